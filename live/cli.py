@@ -10,7 +10,7 @@ import argparse
 import importlib
 import sys
 
-from .errors import LiveMotionError
+from live.errors import LiveMotionError
 
 # name -> one-line help; the module live.commands.<name> does the work.
 COMMANDS: dict[str, str] = {

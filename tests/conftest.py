@@ -8,7 +8,7 @@ from collections.abc import Iterator
 
 import pytest
 
-from .jack import JackServer, JackUnavailable
+from tests.jack import JackServer, JackUnavailable
 
 
 @pytest.fixture(scope="session")

@@ -9,7 +9,7 @@ import sys
 import time
 from pathlib import Path
 
-from live.ports import list_ports
+from live.midi.ports import list_ports
 
 
 class DaemonProcess:

@@ -215,7 +215,7 @@ class Inotify:
 
 _SINK_CHILD = """
 import sys, mido
-from live import ports
+from live.midi import ports
 port = ports.open_input(virtual_name=sys.argv[1], api="jack")
 print("ready " + port.name, flush=True)
 while True:

@@ -8,14 +8,14 @@ from pathlib import Path
 
 import numpy as np
 
-from live.config import load_config
-from live.ik import solve_pose
-from live.motion_params import MotionParams
-from live.objective import SegmentParams
-from live.plan import MotionPlan, plan_song
-from live.rig import Rig, forward_kinematics, load_rig
-from live.segment import Segment, segment_notes
-from live.song import Song, load_song
+from live.body.ik import solve_pose
+from live.body.rig import Rig, forward_kinematics, load_rig
+from live.config.loader import load_config
+from live.midi.song import Song, load_song
+from live.motion.params import MotionParams
+from live.motion.planner import MotionPlan, plan_song
+from live.segmentation.dp import Segment, segment_notes
+from live.segmentation.objective import SegmentParams
 
 MIDI = Path(__file__).resolve().parent / "data" / "midi" / "permissive"
 PIECES = {

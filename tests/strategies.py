@@ -3,8 +3,8 @@ from __future__ import annotations
 
 from hypothesis import strategies as st
 
-from live.notes import Note
-from live.objective import SegmentParams
+from live.midi.notes import Note
+from live.segmentation.objective import SegmentParams
 
 DURATIONS = st.sampled_from([0.0, 0.5, 1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0])
 

@@ -5,7 +5,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from live import bezier
+from live.motion import bezier
 
 
 def random_ctrl(seed: int, n: int = 5) -> np.ndarray:

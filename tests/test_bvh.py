@@ -1,4 +1,4 @@
-"""live.bvh, read back with the independent PyPI ``bvh`` parser."""
+"""live.render.bvh, read back with the independent PyPI ``bvh`` parser."""
 from __future__ import annotations
 
 import io
@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from bvh import Bvh
 
-from live.bvh import bvh_text, depth_first, write_bvh
-from live.ik import BodyTargets, reach_limits, solve_pose
-from live.rig import Pose, joint_positions, load_rig, rest_pose
+from live.body.ik import BodyTargets, reach_limits, solve_pose
+from live.body.rig import Pose, joint_positions, load_rig, rest_pose
+from live.render.bvh import bvh_text, depth_first, write_bvh
 
 MM = 1e-3
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import pytest
 
-from live.clock import FrameClock
+from live.runtime.frame_clock import FrameClock
 
 
 class FakeTime:

@@ -7,9 +7,15 @@ from pathlib import Path
 import pytest
 import yaml
 
-from live.config import NAMED_SECTIONS, check_value, default_config_path, load_config, with_value
+from live.config.loader import (
+    NAMED_SECTIONS,
+    check_value,
+    default_config_path,
+    load_config,
+    with_value,
+)
+from live.config.schema import SCHEMA
 from live.errors import ConfigError
-from live.schema import SCHEMA
 
 ROOT = Path(__file__).resolve().parent.parent
 

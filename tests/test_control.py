@@ -8,11 +8,11 @@ import pytest
 from pythonosc.osc_bundle_builder import IMMEDIATELY, OscBundleBuilder
 from pythonosc.osc_message_builder import OscMessageBuilder
 
-from live.config import load_config
-from live.control import apply_param, apply_preset, cc_changes, cc_rules, current, resolve
-from live.control_server import MAX_PACKET, ControlServer, RateLimitedLog, parse_request
+from live.config.loader import load_config
+from live.config.schema import SCHEMA
 from live.errors import ConfigError
-from live.schema import SCHEMA
+from live.runtime.control import apply_param, apply_preset, cc_changes, cc_rules, current, resolve
+from live.runtime.control_server import MAX_PACKET, ControlServer, RateLimitedLog, parse_request
 
 CONFIG = load_config()
 
@@ -53,7 +53,7 @@ def test_in_range_changes_apply_and_out_of_range_change_nothing():
 
 
 def test_every_live_parameter_has_numeric_or_choice_bounds():
-    from live.control import live_keys
+    from live.runtime.control import live_keys
     for key in live_keys():
         spec = SCHEMA[key]
         assert hasattr(spec, "lo") or hasattr(spec, "values") or type(spec).__name__ == "Bool", key

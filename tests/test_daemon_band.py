@@ -8,7 +8,7 @@ import time
 import numpy as np
 import yaml
 
-from live.rig import load_rig
+from live.body.rig import load_rig
 from tests.daemon_proc import DaemonProcess
 from tests.oscwire import UdpRecorder, vmc_frames
 

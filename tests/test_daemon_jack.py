@@ -14,16 +14,16 @@ import numpy as np
 import pytest
 import yaml
 
-from live.config import load_config
-from live.motion_params import MotionParams
-from live.objective import SegmentParams
-from live.offline import render_song
-from live.player import play, schedule
-from live.ports import open_output
-from live.rig import Pose, forward_kinematics, load_rig
-from live.segment import segment_notes
-from live.smf import read_midi
-from live.song import DEMO_FILE, load_song
+from live.body.rig import Pose, forward_kinematics, load_rig
+from live.config.loader import load_config
+from live.midi.file_player import play, schedule
+from live.midi.ports import open_output
+from live.midi.smf import read_midi
+from live.midi.song import DEMO_FILE, load_song
+from live.motion.params import MotionParams
+from live.render.offline import render_song
+from live.segmentation.dp import segment_notes
+from live.segmentation.objective import SegmentParams
 from tests.daemon_proc import DaemonProcess
 from tests.oscwire import UdpRecorder, decode, vmc_frames
 
@@ -237,7 +237,7 @@ def test_thru_and_live_parameter_changes_through_the_running_daemon(jack_server,
     apply from the next segment, and refused ones change nothing."""
     import socket
 
-    from live.ports import open_input
+    from live.midi.ports import open_input
     piece = first_bars(tmp_path)
     lookahead = 1.0
     control_port = _free_udp_port()

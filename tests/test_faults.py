@@ -34,9 +34,9 @@ import mido
 import pytest
 from pythonosc.osc_message_builder import OscMessageBuilder
 
-from live.control import live_keys
-from live.ports import open_input, open_output
-from live.schema import SCHEMA, Bool, Choice, Float, FloatList, Int, OptionalFloat
+from live.config.schema import SCHEMA, Bool, Choice, Float, FloatList, Int, OptionalFloat
+from live.midi.ports import open_input, open_output
+from live.runtime.control import live_keys
 from tests.daemon_proc import DaemonProcess
 from tests.faultkit import (
     Inotify,
@@ -232,7 +232,7 @@ def test_jack_server_killed_and_restarted(own_jack, spawn):
 
 ORPHANS = """
 import json, sys, time
-from live import ports
+from live.midi import ports
 sink = ports.open_input(virtual_name="orphan-in", api="jack")
 out = ports.open_output(sink.name, api="jack")
 print("open", flush=True)

@@ -30,15 +30,15 @@ import mido
 import pytest
 from pythonosc.osc_message_builder import OscMessageBuilder
 
-from live.config import load_config
-from live.control_server import MAX_PACKET, parse_request
+from live.config.loader import load_config
 from live.errors import MidiFileError
-from live.notes import MAX_DURATION, MAX_INTENSITY, Note, NoteTracker
-from live.objective import SegmentParams
-from live.online import OnlineSegmenter
-from live.segment import Segment, segment_notes
-from live.smf import read_midi_bytes
-from live.song import notes_from_midi, pick_channels
+from live.midi.notes import MAX_DURATION, MAX_INTENSITY, Note, NoteTracker
+from live.midi.smf import read_midi_bytes
+from live.midi.song import notes_from_midi, pick_channels
+from live.runtime.control_server import MAX_PACKET, parse_request
+from live.segmentation.dp import Segment, segment_notes
+from live.segmentation.objective import SegmentParams
+from live.segmentation.online import OnlineSegmenter
 from tests.fuzzing import MUTATORS, CaseTimeout, deadline, frame_like_a_port, scan, truncations
 
 DATA = Path(__file__).parent / "data" / "midi"

@@ -4,7 +4,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from live.gestures import (
+from live.body.rig import load_rig
+from live.midi.notes import Note
+from live.motion.gestures import (
     FAR_PAST,
     RhythmState,
     inter_onset,
@@ -15,10 +17,8 @@ from live.gestures import (
     settle_tail,
     sways,
 )
-from live.motion_params import MotionParams
-from live.notes import Note
-from live.reach import body_frame
-from live.rig import load_rig
+from live.motion.params import MotionParams
+from live.motion.reach import body_frame
 
 S16 = 0.125
 P = MotionParams()

@@ -1,4 +1,4 @@
-"""live.ik: reach, elbow limits, clamping, a natural and continuous elbow."""
+"""live.body.ik: reach, elbow limits, clamping, a natural and continuous elbow."""
 from __future__ import annotations
 
 import numpy as np
@@ -7,8 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from live.ik import BodyTargets, reach_limits, reach_radius, rest_targets, solve_pose
-from live.rig import Pose, joint_positions, load_rig, rest_pose
+from live.body.ik import BodyTargets, reach_limits, reach_radius, rest_targets, solve_pose
+from live.body.rig import Pose, joint_positions, load_rig, rest_pose
 
 RIGS = ("adult", "child", "tall")
 SIDES = (("right", -1.0), ("left", 1.0))   # side, sign of x away from the midline

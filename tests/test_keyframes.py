@@ -4,11 +4,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from live.keyframes import Kind, plan_keyframes
-from live.motion_params import MotionParams
-from live.notes import Note
-from live.reach import body_frame, reach_ratio
-from live.rig import load_rig
+from live.body.rig import load_rig
+from live.midi.notes import Note
+from live.motion.keyframes import Kind, plan_keyframes
+from live.motion.params import MotionParams
+from live.motion.reach import body_frame, reach_ratio
 
 S16 = 0.125
 

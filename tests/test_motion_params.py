@@ -5,10 +5,10 @@ import dataclasses
 
 import pytest
 
-from live.config import load_config
+from live.config.loader import load_config
+from live.config.schema import SCHEMA
 from live.errors import ConfigError
-from live.motion_params import MotionParams, check_presets, preset_names
-from live.schema import SCHEMA
+from live.motion.params import MotionParams, check_presets, preset_names
 
 REQUIRED = {"e1", "e2", "large_l1", "small_l1", "classical", "country", "jazz"}
 

@@ -7,7 +7,7 @@ from itertools import pairwise
 import mido
 import pytest
 
-from live.notes import Note, NoteTracker, sixteenth_seconds
+from live.midi.notes import Note, NoteTracker, sixteenth_seconds
 
 
 def on(note, velocity=80, channel=0):

@@ -7,9 +7,9 @@ from itertools import pairwise
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from live.objective import SegmentParams
-from live.online import OnlineSegmenter, arrival_s, simulate_online
-from live.segment import segment_notes, total_cost
+from live.segmentation.dp import segment_notes, total_cost
+from live.segmentation.objective import SegmentParams
+from live.segmentation.online import OnlineSegmenter, arrival_s, simulate_online
 from tests.strategies import note_lists, segment_params
 
 
@@ -57,7 +57,7 @@ def test_short_lookahead_never_beats_offline(notes, params, lookahead):
 
 
 def test_forced_commits_fire_with_no_lookahead_and_report_the_gap():
-    from live.notes import Note as N
+    from live.midi.notes import Note as N
     notes = [N(i * 0.5, 60 + (i * 5) % 12, 4.0, 80, i % 3 == 0, False) for i in range(60)]
     params = SegmentParams().for_notes(notes)
     online, stats = simulate_online(notes, params, lookahead_s=0.0)
@@ -69,7 +69,7 @@ def test_forced_commits_fire_with_no_lookahead_and_report_the_gap():
 
 
 def test_window_stays_bounded_on_a_long_stream():
-    from live.notes import Note as N
+    from live.midi.notes import Note as N
     notes = [N(i * 0.25, 55 + (i * 7) % 19, 2.0, 70, i % 4 == 0, False) for i in range(5000)]
     params = SegmentParams(max_notes=24).for_notes(notes)
     segmenter = OnlineSegmenter(params)
@@ -81,13 +81,13 @@ def test_window_stays_bounded_on_a_long_stream():
 
 
 def test_arrival_waits_for_the_note_end_and_the_beat_window():
-    from live.notes import Note as N
+    from live.midi.notes import Note as N
     assert arrival_s(N(1.0, 60, 4.0, 80, False, False, 0.125), 0.04) == 1.5
     assert arrival_s(N(1.0, 60, 0.0, 80, False, False, 0.125), 0.04) == 1.04
 
 
 def test_parameter_change_applies_to_pending_notes_only():
-    from live.notes import Note as N
+    from live.midi.notes import Note as N
     notes = [N(i * 0.5, 60 + i % 12, 4.0, 80, i % 4 == 3, False) for i in range(40)]
     params = SegmentParams().for_notes(notes)
     segmenter = OnlineSegmenter(params)

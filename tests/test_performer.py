@@ -1,13 +1,13 @@
-"""live.performer: how live changes and reloads reach a performer's motion
+"""live.runtime.performer: how live changes and reloads reach a performer's motion
 parameters (found by the control-surface fault tests, issue 6)."""
 from __future__ import annotations
 
 import pytest
 
-from live.config import load_config
-from live.control import apply_param, apply_preset
-from live.performer import Performer, PerformerSpec
-from live.rig import load_rig
+from live.body.rig import load_rig
+from live.config.loader import load_config
+from live.runtime.control import apply_param, apply_preset
+from live.runtime.performer import Performer, PerformerSpec
 
 RIG = load_rig("adult")
 

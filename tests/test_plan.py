@@ -9,14 +9,13 @@ import math
 import numpy as np
 import pytest
 
-from live.keyframes import Kind
-from live.motion_params import MotionParams
-from live.plan import MotionPlan, MotionState, plan_segment, plan_song
-from live.reach import body_frame
-from live.rig import load_rig
-from live.trajectory import turn_angle
-
-from .motion_support import PIECES, RIGS, planned, song, speeds
+from live.body.rig import load_rig
+from live.motion.keyframes import Kind
+from live.motion.params import MotionParams
+from live.motion.planner import MotionPlan, MotionState, plan_segment, plan_song
+from live.motion.reach import body_frame
+from live.motion.trajectory import turn_angle
+from tests.motion_support import PIECES, RIGS, planned, song, speeds
 
 HIGH_FPS = 240.0
 CASES = [(p, r) for p in PIECES for r in RIGS]
@@ -109,7 +108,7 @@ def test_left_hand_extends_during_long_notes(piece, rig):
 
 
 def test_left_hand_drops_on_staccato_notes_and_stops_suddenly():
-    from live.gestures import inter_onset, staccato_timing
+    from live.motion.gestures import inter_onset, staccato_timing
     P = planned("drums")
     frame = body_frame(P.rig, P.params)
     drops = [staccato_timing(n, ioi, P.params) for seg in P.segments

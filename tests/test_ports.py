@@ -1,4 +1,4 @@
-"""live.ports: API choice, port listing and matching, the stamping callback;
+"""live.midi.ports: API choice, port listing and matching, the stamping callback;
 JACK tests use a private dummy server (tests/jack.py)."""
 from __future__ import annotations
 
@@ -8,10 +8,10 @@ import time
 import mido
 import pytest
 
-from live import cli, ports
+from live import cli
 from live.errors import PortError
-
-from .jack import wait_until
+from live.midi import ports
+from tests.jack import wait_until
 
 NO_ALSA = not os.path.exists(ports.ALSA_SEQ_DEVICE)
 

@@ -7,15 +7,15 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from live.body.ik import solve_pose
+from live.body.rig import forward_kinematics, load_rig
 from live.errors import ConfigError
-from live.ik import solve_pose
-from live.motion_params import MotionParams
-from live.notes import Note
-from live.objective import SegmentParams
-from live.plan import plan_song
-from live.reach import body_frame, fit_factor, reach_ratio, scale_y
-from live.rig import forward_kinematics, load_rig
-from live.segment import make_segment
+from live.midi.notes import Note
+from live.motion.params import MotionParams
+from live.motion.planner import plan_song
+from live.motion.reach import body_frame, fit_factor, reach_ratio, scale_y
+from live.segmentation.dp import make_segment
+from live.segmentation.objective import SegmentParams
 
 RIGS = {name: load_rig(name) for name in ("adult", "child", "tall")}
 
@@ -69,7 +69,7 @@ def melodies(draw):
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(melodies(), st.sampled_from(list(RIGS)), st.sampled_from([None, "jazz", "e1", "country"]))
 def test_random_music_never_takes_a_wrist_out_of_reach(segments, rig_name, preset):
-    from live.config import load_config
+    from live.config.loader import load_config
     rig = RIGS[rig_name]
     params = MotionParams.from_config(load_config(), preset)
     plan = plan_song(segments, rig, params)

@@ -7,10 +7,9 @@ import numpy as np
 import pytest
 from bvh import Bvh
 
+from live.body.rig import load_rig
 from live.cli import main
-from live.rig import load_rig
-
-from .motion_support import PIECES, song
+from tests.motion_support import PIECES, song
 
 
 @pytest.fixture(scope="module")
@@ -92,7 +91,7 @@ def test_errors_are_one_line(argv, message, tmp_path, monkeypatch, capsys):
 
 def bvh_world_positions(doc: Bvh) -> tuple[list[str], np.ndarray]:
     """Joint positions (frames, joints, 3) straight from a BVH file, with its own
-    hierarchy and ZXY Euler channels: nothing of live.rig or live.ik involved."""
+    hierarchy and ZXY Euler channels: nothing of live.body.rig or live.body.ik involved."""
     from scipy.spatial.transform import Rotation
     names = doc.get_joints_names()
     frames = np.array(doc.frames, dtype=float)

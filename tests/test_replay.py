@@ -1,5 +1,5 @@
-"""live.player (the pure schedule, the paced runner on a fake clock) and
-``live-motion replay`` through a private JACK server into live.ports."""
+"""live.midi.file_player (the pure schedule, the paced runner on a fake clock) and
+``live-motion replay`` through a private JACK server into live.midi.ports."""
 from __future__ import annotations
 
 import io
@@ -16,10 +16,11 @@ from pathlib import Path
 import mido
 import pytest
 
-from live import cli, player, ports
-from live.smf import read_midi, read_midi_bytes
-
-from .jack import wait_until
+from live import cli
+from live.midi import file_player as player
+from live.midi import ports
+from live.midi.smf import read_midi, read_midi_bytes
+from tests.jack import wait_until
 
 DEMO = Path(__file__).resolve().parent.parent / "live" / "data" / "bach_air_bwv1068.mid"
 ROOT = DEMO.parent.parent.parent

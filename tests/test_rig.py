@@ -1,4 +1,4 @@
-"""live.rig: bundled rigs, strict validation of rig files, quaternion helpers, FK."""
+"""live.body.rig: bundled rigs, strict validation of rig files, quaternion helpers, FK."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -8,8 +8,7 @@ import pytest
 import yaml
 from scipy.spatial.transform import Rotation
 
-from live.errors import LiveMotionError, RigError
-from live.rig import (
+from live.body.rig import (
     LOA1_JOINTS,
     LOA1_PARENT,
     Pose,
@@ -23,6 +22,7 @@ from live.rig import (
     rigs_dir,
     stack_poses,
 )
+from live.errors import LiveMotionError, RigError
 
 BAD = Path(__file__).parent / "data" / "rigs"
 RIGS = ("adult", "child", "tall")

@@ -8,10 +8,16 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from live.notes import Note
-from live.objective import SegmentParams, beat_density, feasible, segment_cost, segment_terms
-from live.segment import segment_notes, total_cost
-from live.segment_ref import brute_force, interval_dp
+from live.midi.notes import Note
+from live.segmentation.dp import segment_notes, total_cost
+from live.segmentation.objective import (
+    SegmentParams,
+    beat_density,
+    feasible,
+    segment_cost,
+    segment_terms,
+)
+from live.segmentation.reference import brute_force, interval_dp
 from tests.strategies import note_lists, segment_params
 
 

@@ -1,4 +1,4 @@
-"""live.sinks: UDP sinks that never block or raise on the network, and MIDI
+"""live.output.sinks: UDP sinks that never block or raise on the network, and MIDI
 thru on a monotonic schedule (measured through JACK)."""
 from __future__ import annotations
 
@@ -10,11 +10,10 @@ import time
 import mido
 import pytest
 
-from live import ports
-from live.rig import load_rig, rest_pose
-from live.sinks import MidiThru, OscSink, UdpSink, VmcSink
-
-from .jack import wait_until
+from live.body.rig import load_rig, rest_pose
+from live.midi import ports
+from live.output.sinks import MidiThru, OscSink, UdpSink, VmcSink
+from tests.jack import wait_until
 
 
 def free_udp_port() -> int:

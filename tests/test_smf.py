@@ -1,4 +1,4 @@
-"""live.smf: every file in tests/data/midi (see its MANIFEST.tsv), mido as a
+"""live.midi.smf: every file in tests/data/midi (see its MANIFEST.tsv), mido as a
 second opinion where mido reads a file right, hand-built files for each rule,
 and seeded mutations for robustness (the big fuzzer lives elsewhere)."""
 from __future__ import annotations
@@ -15,9 +15,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from live import smf
 from live.errors import MidiFileError
-from live.smf import MidiData, TimedMessage, read_midi, read_midi_bytes
+from live.midi import smf
+from live.midi.smf import MidiData, TimedMessage, read_midi, read_midi_bytes
 
 DATA = Path(__file__).parent / "data" / "midi"
 MIDI_FILES = sorted(p.relative_to(DATA).as_posix() for p in DATA.rglob("*.mid"))

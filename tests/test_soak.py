@@ -21,10 +21,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from live.player import play, schedule
-from live.ports import open_output
-from live.smf import read_midi
-from live.song import pick_channels
+from live.midi.file_player import play, schedule
+from live.midi.ports import open_output
+from live.midi.smf import read_midi
+from live.midi.song import pick_channels
 from tests.daemon_proc import DaemonProcess
 from tests.faultkit import KernelStampedRecorder, rss_kb
 from tests.oscwire import vmc_frames

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from live.config import load_config
+from live.config.loader import load_config
 from live.errors import MidiFileError
-from live.song import DEMO_FILE, load_song
+from live.midi.song import DEMO_FILE, load_song
 
 DATA = Path(__file__).parent / "data" / "midi"
 MANIFEST = {row["filename"]: row for row in csv.DictReader(

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from live.speed import End, Start, arc_share, profile
+from live.motion.speed_profiles import End, Start, arc_share, profile
 
 X = np.linspace(0.0, 1.0, 20001)
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from live.speed import profiles
-from live.track import Extremes, Timeline, make_pieces
+from live.motion.speed_profiles import profiles
+from live.motion.timeline import Extremes, Timeline, make_pieces
 
 
 def pieces(seed=0, n=6, start=0.0):

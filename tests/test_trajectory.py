@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from live import bezier
-from live.trajectory import (
+from live.motion import bezier
+from live.motion.trajectory import (
     Leave,
     Shape,
     ShapeParams,

@@ -12,9 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from live.config import load_config
-from live.rig import load_rig
-from live.video import VideoError, add_video_arguments, export_video, wants_video
+from live.body.rig import load_rig
+from live.config.loader import load_config
+from live.render.video import VideoError, add_video_arguments, export_video, wants_video
 from live.view.demo import swing_poses
 
 FPS = 30.0
@@ -29,9 +29,9 @@ def parse(*argv: str) -> argparse.Namespace:
 
 @pytest.fixture(scope="module")
 def clip():
-    from live.objective import SegmentParams
-    from live.segment import segment_notes
-    from live.song import load_song
+    from live.midi.song import load_song
+    from live.segmentation.dp import segment_notes
+    from live.segmentation.objective import SegmentParams
     config = load_config()
     song = load_song("demo", config=config)
     segments = segment_notes(song.notes, SegmentParams.from_config(config).for_notes(song.notes))
@@ -97,7 +97,7 @@ def test_frames_writes_one_png_per_frame(tmp_path, clip):
 
 
 def _first(poses, n):
-    from live.rig import Pose
+    from live.body.rig import Pose
     return Pose(poses.root_position[:n], poses.rotations[:n])
 
 

@@ -70,8 +70,8 @@ def _child() -> None:
     import numpy as np
     import pyglet
 
-    from live.clock import FrameClock
-    from live.rig import forward_kinematics, load_rig
+    from live.body.rig import forward_kinematics, load_rig
+    from live.runtime.frame_clock import FrameClock
     from live.view import Param, ViewState, open_view
     from live.view.demo import swing_poses
 

@@ -1,4 +1,4 @@
-"""live.vmc and live.osc_plain, checked with the tests' own OSC decoder
+"""live.output.vmc and live.output.osc_plain, checked with the tests' own OSC decoder
 (tests/oscwire.py, not python-osc's), over a real UDP socket, and once with
 liblo's ``oscdump``."""
 from __future__ import annotations
@@ -13,10 +13,10 @@ import time
 import numpy as np
 import pytest
 
-from live.osc_plain import PlainOscEncoder, quat_to_euler_zxy
-from live.rig import Pose, load_rig, rest_pose
-from live.sinks import VmcSink
-from live.vmc import VmcEncoder, osc_message, pack_bundles
+from live.body.rig import Pose, load_rig, rest_pose
+from live.output.osc_plain import PlainOscEncoder, quat_to_euler_zxy
+from live.output.sinks import VmcSink
+from live.output.vmc import VmcEncoder, osc_message, pack_bundles
 from tests.oscwire import decode  # the independent OSC 1.0 decoder the tests share
 
 

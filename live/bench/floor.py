@@ -8,7 +8,7 @@ It schedules frames exactly as the daemon's frame thread does (a
 avatar, the VMC datagrams of one fixed pose (the rig's rest pose) that were
 encoded once before the loop, with ``/VMC/Ext/OK`` and ``/VMC/Ext/T`` in a
 frame every ``--status-interval`` seconds as the encoder does, over a
-connected non-blocking UDP socket as ``live.sinks`` uses. No pose, no
+connected non-blocking UDP socket as ``live.output.sinks`` uses. No pose, no
 encoding, no threads: what is left is the cost of waking at the deadlines and
 of the system calls. It runs until SIGTERM, then writes the clock's figures
 in the daemon's ``--stats-json`` terms.
@@ -21,10 +21,10 @@ import signal
 import socket
 from pathlib import Path
 
-from ..clock import FrameClock
-from ..rig import load_rig, rest_pose
-from ..team import parse_endpoint
-from ..vmc import VmcEncoder
+from live.body.rig import load_rig, rest_pose
+from live.output.vmc import VmcEncoder
+from live.runtime.band import parse_endpoint
+from live.runtime.frame_clock import FrameClock
 
 
 def frames_for(rig_name: str, status_interval_s: float) -> tuple[list[bytes], list[bytes]]:

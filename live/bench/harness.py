@@ -32,7 +32,7 @@ import time
 import uuid
 from pathlib import Path
 
-from ..errors import LiveMotionError
+from live.errors import LiveMotionError
 
 SAMPLE_RATE = 48000
 PERIOD = 256

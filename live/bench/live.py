@@ -32,14 +32,14 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ..performer import PLAN_MARGIN_S
-from ..player import play, schedule
-from ..ports import list_ports, open_output
-from ..smf import read_midi
-from ..song import pick_channels, resolve_path
-from . import timing
-from .harness import BenchError, JackDummy, UdpCapture, cpu_seconds, log_tail, spawn, stop
-from .stats import summary, table, write_json
+from live.bench import timing
+from live.bench.harness import BenchError, JackDummy, UdpCapture, cpu_seconds, log_tail, spawn, stop
+from live.bench.stats import summary, table, write_json
+from live.midi.file_player import play, schedule
+from live.midi.ports import list_ports, open_output
+from live.midi.smf import read_midi
+from live.midi.song import pick_channels, resolve_path
+from live.runtime.performer import PLAN_MARGIN_S
 
 GOAL_P99_MS = 2.0
 GOAL_CPU_ONE_60 = 0.10

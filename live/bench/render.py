@@ -12,18 +12,18 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..bvh import bvh_text
-from ..config import load_config
-from ..ik import solve_pose
-from ..motion_params import MotionParams
-from ..notes import Note
-from ..objective import SegmentParams
-from ..offline import frame_times, render_plan
-from ..plan import plan_song
-from ..rig import forward_kinematics, load_rig
-from ..segment import segment_notes
-from ..song import load_song
-from .stats import summary, table, write_json
+from live.bench.stats import summary, table, write_json
+from live.body.ik import solve_pose
+from live.body.rig import forward_kinematics, load_rig
+from live.config.loader import load_config
+from live.midi.notes import Note
+from live.midi.song import load_song
+from live.motion.params import MotionParams
+from live.motion.planner import plan_song
+from live.render.bvh import bvh_text
+from live.render.offline import frame_times, render_plan
+from live.segmentation.dp import segment_notes
+from live.segmentation.objective import SegmentParams
 
 GOAL_REALTIME = 500.0
 GOAL_P99_MS = 0.5

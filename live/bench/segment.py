@@ -8,14 +8,14 @@ import sys
 import time
 from dataclasses import replace
 
-from ..config import load_config
-from ..notes import Note
-from ..objective import SegmentParams
-from ..online import OnlineSegmenter
-from ..segment import best_boundaries, segment_notes, total_cost
-from ..segment_ref import interval_dp
-from ..song import load_song
-from .stats import summary, table, write_json
+from live.bench.stats import summary, table, write_json
+from live.config.loader import load_config
+from live.midi.notes import Note
+from live.midi.song import load_song
+from live.segmentation.dp import best_boundaries, segment_notes, total_cost
+from live.segmentation.objective import SegmentParams
+from live.segmentation.online import OnlineSegmenter
+from live.segmentation.reference import interval_dp
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

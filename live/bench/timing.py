@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .stats import summary
+from live.bench.stats import summary
 
 APPLY = b"/VMC/Ext/Blend/Apply\x00"
 
@@ -98,7 +98,7 @@ class Onset:
 def melody_onsets(sent: Sequence[tuple[float, object]], channel: int,
                   chord_window_s: float = 0.02, final_wait_s: float = 0.04) -> list[Onset]:
     """The melody notes of ``(send time, mido message)`` pairs on ``channel``,
-    grouped as ``live.notes.NoteTracker`` groups them (skyline chords; a note
+    grouped as ``live.midi.notes.NoteTracker`` groups them (skyline chords; a note
     ends at its note-off or at the next onset)."""
     out: list[Onset] = []
     cur: list | None = None        # [onset, pitch]

@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from .stats import summary, table, write_json
+from live.bench.stats import summary, table, write_json
 
 GOAL_MS = 8.0
 
@@ -33,16 +33,16 @@ def _size(text: str) -> tuple[int, int]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..rig import load_rig
-    from ..view.display import prepare, require
+    from live.body.rig import load_rig
+    from live.view.display import prepare, require
     prepare(headless=True)
     require(headless=True)
     from pyglet import gl
 
-    from ..view.clip import clip_states
-    from ..view.demo import bar_times, beat_times, swing_poses
-    from ..view.offscreen import Offscreen
-    from ..view.state import Param
+    from live.view.clip import clip_states
+    from live.view.demo import bar_times, beat_times, swing_poses
+    from live.view.offscreen import Offscreen
+    from live.view.state import Param
 
     width, height = _size(args.size)
     rig = load_rig(args.rig)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 
-from .. import ports
+from live.midi import ports
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -11,18 +11,18 @@ import time
 from pathlib import Path
 from typing import TextIO
 
-from ..bvh import write_bvh
-from ..config import load_config
-from ..motion_params import MotionParams
-from ..objective import SegmentParams
-from ..offline import frame_times, render_plan, trace
-from ..plan import plan_song
-from ..report import segment_report
-from ..rig import load_rig
-from ..segment import segment_notes
-from ..song import load_song
-from ..video import add_video_arguments, check_video, export_video, wants_video
-from .segment import add_song_arguments
+from live.body.rig import load_rig
+from live.commands.segment import add_song_arguments
+from live.config.loader import load_config
+from live.midi.song import load_song
+from live.motion.params import MotionParams
+from live.motion.planner import plan_song
+from live.render.bvh import write_bvh
+from live.render.offline import frame_times, render_plan, trace
+from live.render.video import add_video_arguments, check_video, export_video, wants_video
+from live.segmentation.dp import segment_notes
+from live.segmentation.objective import SegmentParams
+from live.segmentation.report import segment_report
 
 PROGRESS_MIN_FRAMES = 3000     # shorter renders finish before a bar is worth drawing
 
@@ -111,13 +111,13 @@ def run(args: argparse.Namespace) -> int:
             fh.write("\n")
         wrote.append(args.json)
     if args.plot:
-        from ..motion_plot import plot_trajectories
+        from live.render.plot import plot_trajectories
         title = (f"{Path(song.path).name}: right hand, first segments "
                  f"(rig {rig.name}, preset {params.preset})")
         plot_trajectories(plan, song.notes, args.plot, title, count=max(1, args.plot_segments))
         wrote.append(args.plot)
     if wants_video(args):
-        from ..view.params import gui_params
+        from live.view.params import gui_params
         video_lines = export_video(args, song, rig, rendered.pose, args.fps, config=config,
                                    segments=segments, params=gui_params(config))
         wrote += [line.removeprefix("wrote ") for line in video_lines]

@@ -18,8 +18,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from .. import player, ports
-from ..errors import LiveMotionError
+from live.errors import LiveMotionError
+from live.midi import file_player as player
+from live.midi import ports
 
 DEMO = Path(__file__).resolve().parent.parent / "data" / "bach_air_bwv1068.mid"
 
@@ -55,7 +56,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..smf import read_midi  # the reader is only needed here
+    from live.midi.smf import read_midi  # the reader is only needed here
 
     path = resolve_file(args.file)
     data = read_midi(path)

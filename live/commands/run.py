@@ -11,12 +11,12 @@ import logging
 import signal
 import sys
 
-from ..config import load_config
-from ..daemon import Daemon, RunOptions
-from ..errors import ConfigError
-from ..runstats import write_stats
-from ..team import PerformerSetup, parse_endpoint
-from .segment import channel_arg
+from live.commands.segment import channel_arg
+from live.config.loader import load_config
+from live.errors import ConfigError
+from live.runtime.band import PerformerSetup, parse_endpoint
+from live.runtime.daemon import Daemon, RunOptions
+from live.runtime.run_stats import write_stats
 
 
 def rhythm_arg(text: str) -> int | str:
@@ -133,7 +133,7 @@ def run(args: argparse.Namespace) -> int:
 
 def window_possible() -> bool:
     """Whether a window can open here; if not, say why in one line."""
-    from ..view import view_available  # before anything imports pyglet.window
+    from live.view import view_available  # before anything imports pyglet.window
     ok, why = view_available()
     if not ok:
         print(f"live-motion: {why.split(': run with')[0]}: running headless", file=sys.stderr)
@@ -143,8 +143,8 @@ def window_possible() -> bool:
 def show_window(daemon: Daemon, config: dict) -> bool:
     """Run the avatar window on this (the main) thread until it closes or the
     daemon stops; False if it could not open (the run goes on headless)."""
-    from ..view import ViewUnavailable, open_view
-    from ..view_feed import ViewFeed
+    from live.view import ViewUnavailable, open_view
+    from live.view.feed import ViewFeed
     feed = ViewFeed(daemon)
     try:
         view = open_view(feed.state,

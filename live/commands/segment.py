@@ -5,12 +5,12 @@ import argparse
 import json
 import sys
 
-from ..config import check_value, load_config
-from ..objective import SegmentParams
-from ..online import simulate_online
-from ..report import segment_report, segment_table
-from ..segment import segment_notes, total_cost
-from ..song import load_song
+from live.config.loader import check_value, load_config
+from live.midi.song import load_song
+from live.segmentation.dp import segment_notes, total_cost
+from live.segmentation.objective import SegmentParams
+from live.segmentation.online import simulate_online
+from live.segmentation.report import segment_report, segment_table
 
 
 def channel_arg(text: str) -> int | str:

@@ -21,12 +21,12 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any
 
-from .camera import OrbitCamera
-from .display import ViewUnavailable, prepare, require, view_available
-from .state import EMPTY_STATE, Param, ViewState
+from live.view.camera import OrbitCamera
+from live.view.display import ViewUnavailable, prepare, require, view_available
+from live.view.state import EMPTY_STATE, Param, ViewState
 
 if TYPE_CHECKING:
-    from .window import AvatarView
+    from live.view.window import AvatarView
 
 
 def open_view(get_state: Callable[[], ViewState],
@@ -42,7 +42,7 @@ def open_view(get_state: Callable[[], ViewState],
     ``ViewUnavailable`` (one line) when there is no display."""
     prepare(headless)
     require(headless)
-    from .window import AvatarView, settings
+    from live.view.window import AvatarView, settings
     kwargs = settings(config)
     kwargs.update(overrides)
     return AvatarView(get_state, control, preset, **kwargs)
@@ -50,7 +50,7 @@ def open_view(get_state: Callable[[], ViewState],
 
 def __getattr__(name: str) -> Any:
     if name == "AvatarView":   # lazily: it imports pyglet.window
-        from .window import AvatarView
+        from live.view.window import AvatarView
         return AvatarView
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..rig import Rig
+from live.body.rig import Rig
 
 MIN_PITCH, MAX_PITCH = math.radians(-10.0), math.radians(85.0)
 MIN_DISTANCE, MAX_DISTANCE = 0.8, 20.0

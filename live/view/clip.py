@@ -11,8 +11,8 @@ from collections.abc import Iterator, Mapping, Sequence
 
 import numpy as np
 
-from ..rig import Pose, Rig, forward_kinematics
-from .state import Param, ViewState
+from live.body.rig import Pose, Rig, forward_kinematics
+from live.view.state import Param, ViewState
 
 
 def wrist_track(rig: Rig, poses: Pose) -> np.ndarray:

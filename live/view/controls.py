@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from .state import Param
+from live.view.state import Param
 
 FINE = 0.2          # Shift: a fifth of a step
 SENT_TTL_S = 2.0    # forget an unconfirmed change after this long

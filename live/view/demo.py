@@ -9,7 +9,7 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ..rig import Pose, Rig, rest_pose
+from live.body.rig import Pose, Rig, rest_pose
 
 
 def _about(axis: tuple[float, float, float], angle: np.ndarray) -> np.ndarray:

@@ -13,7 +13,7 @@ import ctypes.util
 import os
 import sys
 
-from ..errors import LiveMotionError
+from live.errors import LiveMotionError
 
 
 class ViewUnavailable(LiveMotionError, RuntimeError):

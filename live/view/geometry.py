@@ -14,7 +14,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ..rig import FK, Rig
+from live.body.rig import FK, Rig
 
 REFERENCE_HEIGHT = 1.75   # metres; LIMBS radii are for this height
 

@@ -11,8 +11,8 @@ from dataclasses import dataclass, field
 import pyglet
 from pyglet import gl
 
-from .state import Param, ViewState
-from .theme import Theme
+from live.view.state import Param, ViewState
+from live.view.theme import Theme
 
 FONTS = ("DejaVu Sans Mono", "Menlo", "Consolas", "Liberation Mono", "monospace")
 HELP = ("drag orbit  right-drag pan  scroll zoom  R reset  C close-up  "

@@ -19,10 +19,10 @@ from typing import Any
 
 import numpy as np
 
-from .camera import OrbitCamera
-from .display import ViewUnavailable, prepare, require
-from .state import ViewState
-from .theme import Theme
+from live.view.camera import OrbitCamera
+from live.view.display import ViewUnavailable, prepare, require
+from live.view.state import ViewState
+from live.view.theme import Theme
 
 
 def read_pixels(width: int, height: int) -> np.ndarray:
@@ -57,8 +57,8 @@ class Offscreen:
         from pyglet import gl
         from pyglet.image.buffer import Framebuffer, Renderbuffer
 
-        from .hud import Hud, HudInfo
-        from .scene import Scene
+        from live.view.hud import Hud, HudInfo
+        from live.view.scene import Scene
 
         self.width, self.height = width, height
         self.theme = theme or Theme.from_config(config)

@@ -2,7 +2,7 @@
 
 ``gui_params(config)`` builds the ``Param`` list a publisher puts into its
 ``ViewState`` from a (checked) config: values from the config, bounds from
-``live.schema``. Names are the live control names (``w1``..``w4`` for the
+``live.config.schema``. Names are the live control names (``w1``..``w4`` for the
 segment weights, dotted keys otherwise) that ``control(name, value)`` gets.
 """
 from __future__ import annotations
@@ -10,8 +10,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from ..schema import SCHEMA
-from .state import Param
+from live.config.schema import SCHEMA
+from live.view.state import Param
 
 # (control name, config key, list index or None, HUD label, step of one key press)
 GUI_PARAMS: tuple[tuple[str, str, int | None, str, float], ...] = (

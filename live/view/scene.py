@@ -12,10 +12,10 @@ import math
 import numpy as np
 from pyglet import gl
 
-from ..rig import forward_kinematics
-from . import shaders
-from .camera import OrbitCamera, gl_matrix
-from .geometry import (
+from live.body.rig import forward_kinematics
+from live.view import shaders
+from live.view.camera import OrbitCamera, gl_matrix
+from live.view.geometry import (
     body_instances,
     floor_tiles,
     marker_instances,
@@ -24,9 +24,9 @@ from .geometry import (
     unit_cylinder,
     unit_sphere,
 )
-from .gpu import InstancedMesh, Strip, program
-from .state import ViewState
-from .theme import Theme
+from live.view.gpu import InstancedMesh, Strip, program
+from live.view.state import ViewState
+from live.view.theme import Theme
 
 RING_SPEED = 2.5        # m/s: how fast the beat ring spreads from the feet
 RING_START_M = 0.2      # its radius at the beat

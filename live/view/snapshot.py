@@ -13,11 +13,11 @@ from typing import Any
 
 import numpy as np
 
-from ..config import load_config
-from ..rig import load_rig
-from .camera import OrbitCamera
-from .params import gui_params
-from .state import ViewState
+from live.body.rig import load_rig
+from live.config.loader import load_config
+from live.view.camera import OrbitCamera
+from live.view.params import gui_params
+from live.view.state import ViewState
 
 FPS = 60.0
 
@@ -26,13 +26,13 @@ def demo_state(time_s: float, config: Mapping[str, Any] | None = None, rig_name:
                song_name: str = "demo") -> ViewState:
     """The ViewState at ``time_s`` of the song: pose, trail, the planned path
     through the next segment, its boundaries, the last beat, HUD and params."""
-    from ..motion_params import MotionParams
-    from ..objective import SegmentParams
-    from ..offline import render_plan
-    from ..plan import plan_song
-    from ..segment import segment_notes
-    from ..song import load_song
-    from .clip import clip_states
+    from live.midi.song import load_song
+    from live.motion.params import MotionParams
+    from live.motion.planner import plan_song
+    from live.render.offline import render_plan
+    from live.segmentation.dp import segment_notes
+    from live.segmentation.objective import SegmentParams
+    from live.view.clip import clip_states
 
     config = config or load_config()
     rig = load_rig(rig_name)
@@ -64,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--size", default="1280x720", help="WxH")
     parser.add_argument("--close-up", action="store_true", help="frame the upper body")
     args = parser.parse_args(argv)
-    from .offscreen import Offscreen
+    from live.view.offscreen import Offscreen
     width, height = (int(v) for v in args.size.split("x"))
     state = demo_state(args.time)
     with Offscreen(width, height) as off:

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from ..rig import Pose, Rig
+from live.body.rig import Pose, Rig
 
 _NO_POINTS = np.zeros((0, 3), dtype=np.float32)
 _NO_POINTS.setflags(write=False)

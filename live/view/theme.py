@@ -1,7 +1,7 @@
 """Colours and sizes of the view, from the ``view:`` section of the config.
 
 A ``Theme`` is a value; ``Theme.from_config`` reads the tunables (already
-checked against ``live.schema``) and leaves the rest at these defaults.
+checked against ``live.config.schema``) and leaves the rest at these defaults.
 """
 from __future__ import annotations
 

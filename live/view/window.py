@@ -20,16 +20,16 @@ import pyglet
 from pyglet import gl
 from pyglet.window import key, mouse
 
-from ..errors import LiveMotionError
-from .camera import OrbitCamera
-from .controls import Selection
-from .display import ViewUnavailable
-from .hud import Hud, HudInfo
-from .keys import KEY_ACTIONS, MOTION_ACTIONS, PRESET_KEYS
-from .offscreen import read_pixels, save_png
-from .scene import Scene
-from .state import EMPTY_STATE, ViewState
-from .theme import Theme
+from live.errors import LiveMotionError
+from live.view.camera import OrbitCamera
+from live.view.controls import Selection
+from live.view.display import ViewUnavailable
+from live.view.hud import Hud, HudInfo
+from live.view.keys import KEY_ACTIONS, MOTION_ACTIONS, PRESET_KEYS
+from live.view.offscreen import read_pixels, save_png
+from live.view.scene import Scene
+from live.view.state import EMPTY_STATE, ViewState
+from live.view.theme import Theme
 
 log = logging.getLogger(__name__)
 FPS_SMOOTHING = 0.05       # weight of the newest frame in the fps average

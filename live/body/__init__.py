@@ -1,0 +1,1 @@
+"""The body: H-Anim LOA1 rigs, forward kinematics and inverse kinematics."""

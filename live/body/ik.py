@@ -1,0 +1,213 @@
+"""Inverse kinematics (DESIGN §4): body targets -> a Pose, vectorised over frames.
+
+Arms: analytic two-bone IK per side (shoulder, elbow, wrist). The law of
+cosines gives the elbow flexion; the elbow's swivel about the shoulder-wrist
+line comes from a fixed, smooth direction field (below), so it is continuous
+as the target moves; all humeral twist sits in the shoulder and the elbow is
+a pure hinge. Elbow flexion stays inside the rig's limits (never
+hyperextended): a target beyond reach, or too close to the shoulder, is
+moved along the shoulder ray to the nearest reachable distance, never NaN.
+The hand stays in line with the forearm (identity wrist); legs stay at rest.
+
+Wrist targets are rest-pose character-frame points carried along by the
+spine (vl5) rotation, so the arm is solved in vl5's rest frame and a target
+reachable from the rest shoulder stays reachable whatever the torso does.
+The character frame rides on the root: moving ``root_position`` moves the
+targets with the body. ``torso`` and ``head`` are rotation vectors (axis *
+angle, radians) applied at vl5 and at skullbase (local, in vl5's frame).
+
+The elbow direction field. Seen from the shoulder, the elbow leans off the
+shoulder-wrist line toward p(n), n the unit direction to the target. p is
+a reference direction carried to n by the minimal rotation from a reference
+ray: smooth everywhere except straight above the shoulder and a little
+behind and inward (``_SINGULAR``), where no hand of this planner goes (a tangent field
+on a sphere must vanish somewhere). The reference is fixed so that the rest
+target gives the T-pose exactly (elbow back, forearm hinged to the front);
+elsewhere the elbow hangs down and slightly outward for targets in front,
+back and slightly out for targets below, and down-back across the body.
+"""
+from __future__ import annotations
+
+import math
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from live.body.rig import Pose, Rig, quat_from_rotvec, quat_multiply
+
+_SIDES = ("right", "left")   # the stacking order of the two arms below
+_OUTWARD = {"right": -1.0, "left": 1.0}   # sign of x away from the body's midline
+# Where the elbow field is singular, as (inward, up, back) from the shoulder:
+# overhead, behind the head and toward the other side. Tuned by eye and by
+# keeping elbows of front targets out of the chest (tests/test_ik.py).
+_SINGULAR = (0.3, 1.0, 0.4)
+_TINY = 1e-9
+
+
+@dataclass(frozen=True, slots=True)
+class BodyTargets:
+    """What the planner asks of the body, each (..., 3) with matching leading dims:
+    wrist points in the rest character frame, ``torso`` and ``head`` rotation vectors."""
+
+    right_wrist: np.ndarray
+    left_wrist: np.ndarray
+    torso: np.ndarray
+    head: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class _ArmConstants:
+    """Per-rig values for both arms, stacked (right, left) on the first axis."""
+
+    shoulder: np.ndarray   # (2, 3) rest shoulder, relative to the rest root
+    ray: np.ndarray        # (2, 3) reference ray of the elbow field (minus the singular one)
+    upper: np.ndarray      # (2,) upper-arm lengths a
+    fore: np.ndarray       # (2,) forearm lengths b
+    d_min: np.ndarray      # (2,) closest reachable shoulder-wrist distance (max flexion)
+    d_max: np.ndarray      # (2,) farthest (min flexion; a + b when it is 0)
+    rest_dir: np.ndarray   # (2, 3) rest shoulder -> wrist direction
+    hinge_ref: np.ndarray  # (2, 3) elbow hinge of the reference frame
+    hinge: np.ndarray      # (2, 3) elbow hinge axis in the shoulder's (rest) frame
+    frame_fix: np.ndarray  # (2, 4) rest-frame correction, see _constants
+    rest_half: np.ndarray  # (2, 2) cos, sin of half the rest flexion
+    joints: np.ndarray     # (2,) shoulder indices; elbows follow at +1, as in LOA1
+    spine: tuple[int, int]  # vl5, skullbase
+
+
+_CACHE: weakref.WeakKeyDictionary[Rig, _ArmConstants] = weakref.WeakKeyDictionary()
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def _transport(a: np.ndarray, b: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """v rotated by the minimal rotation taking unit a to unit b."""
+    c = np.cross(a, b)
+    cv = np.cross(c, v)
+    return v + cv + np.cross(c, cv) / (1.0 + a @ b)
+
+
+def _constants(rig: Rig) -> _ArmConstants:
+    cached = _CACHE.get(rig)
+    if cached is not None:
+        return cached
+    lo, hi = rig.elbow_flexion
+    rows: list[dict[str, np.ndarray | float]] = []
+    for side in _SIDES:
+        inward, up, back = _SINGULAR
+        u_ref = -_unit(np.array([-inward * _OUTWARD[side], up, -back]))
+        sh, el, wr = rig.joint(side, "shoulder"), rig.joint(side, "elbow"), rig.joint(side, "wrist")
+        off_u, off_f = rig.offsets[el], rig.offsets[wr]
+        a, b = float(np.linalg.norm(off_u)), float(np.linalg.norm(off_f))
+        u0, v0 = off_u / a, off_f / b
+        n0 = _unit(off_u + off_f)
+        bend = np.cross(u0, v0)
+        if np.linalg.norm(bend) > 1e-6:
+            # A bent rest arm: the elbow leans off the shoulder-wrist line toward u0.
+            p0 = _unit(u0 - (u0 @ n0) * n0)
+            rest_flex = math.atan2(float(np.linalg.norm(bend)), float(u0 @ v0))
+        else:
+            # A straight (T-pose) arm: elbow back, so the forearm hinges to the front.
+            back = np.array([0.0, 0.0, -1.0])
+            p0 = _unit(back - (back @ n0) * n0)
+            rest_flex = 0.0
+        h0 = np.cross(p0, n0)
+        p_ref = _transport(n0, u_ref, p0)
+        h_ref = np.cross(p_ref, u_ref)
+        # Shoulder rotation = transport(u_ref -> n) * swing(h_ref, -alpha) * fix,
+        # fix taking the rest arm frame [u0, h0, u0 x h0] to the reference frame.
+        g_ref = np.column_stack([u_ref, h_ref, p_ref])
+        f0 = np.column_stack([u0, h0, np.cross(u0, h0)])
+        rows.append(dict(
+            shoulder=rig.rest_positions[sh] - rig.rest_positions[0], ray=u_ref, upper=a, fore=b,
+            d_min=math.sqrt(a * a + b * b + 2 * a * b * math.cos(hi)),
+            d_max=math.sqrt(a * a + b * b + 2 * a * b * math.cos(lo)),
+            rest_dir=n0, hinge_ref=h_ref, hinge=h0,
+            frame_fix=Rotation.from_matrix(g_ref @ f0.T).as_quat(),
+            rest_half=np.array([math.cos(rest_flex / 2), math.sin(rest_flex / 2)]),
+            joint=sh))
+    consts = _ArmConstants(
+        **{k: np.array([r[k] for r in rows], dtype=float)
+           for k in ("shoulder", "ray", "upper", "fore", "d_min", "d_max", "rest_dir",
+                     "hinge_ref", "hinge", "frame_fix", "rest_half")},
+        joints=np.array([r["joint"] for r in rows], dtype=int),
+        spine=(rig.index("vl5"), rig.index("skullbase")))
+    if any(rig.index(f"{s[0]}_elbow") != j + 1 for s, j in zip(_SIDES, consts.joints, strict=True)):
+        raise AssertionError("LOA1 order puts each elbow right after its shoulder")
+    _CACHE[rig] = consts
+    return consts
+
+
+def reach_limits(rig: Rig, side: str) -> tuple[float, float]:
+    """(closest, farthest) shoulder-wrist distance the elbow limits allow."""
+    c = _constants(rig)
+    i = _SIDES.index(rig.joints[rig.joint(side, "wrist")][0] == "l" and "left" or "right")
+    return float(c.d_min[i]), float(c.d_max[i])
+
+
+def reach_radius(rig: Rig, side: str, reach_factor: float = 1.0) -> float:
+    """Radius of the planner's reach sphere around the shoulder on ``side``."""
+    return reach_limits(rig, side)[1] * reach_factor
+
+
+def rest_targets(rig: Rig, shape: tuple[int, ...] = ()) -> BodyTargets:
+    """Targets that solve to the T-pose: wrists at rest, no torso or head turn."""
+    def at(p: np.ndarray) -> np.ndarray:
+        return np.broadcast_to(p, shape + (3,)).copy()
+    zero = np.zeros(shape + (3,))
+    return BodyTargets(at(rig.wrist("right")), at(rig.wrist("left")), zero, zero.copy())
+
+
+def solve_pose(rig: Rig, targets: BodyTargets, root_position: np.ndarray | None = None) -> Pose:
+    """Local joint rotations that put the wrists on their targets (vectorised).
+
+    ``root_position`` (..., 3) defaults to the rig's rest root position."""
+    c = _constants(rig)
+    wrists = np.stack([np.asarray(targets.right_wrist, dtype=float),
+                       np.asarray(targets.left_wrist, dtype=float)], axis=-2)
+    spin = np.stack([np.asarray(targets.torso, dtype=float),
+                     np.asarray(targets.head, dtype=float)], axis=-2)
+    lead = np.broadcast_shapes(wrists.shape[:-2], spin.shape[:-2])
+    shoulder_q, elbow_q = _solve_arms(c, wrists - (c.shoulder + rig.offsets[0]))
+    rot = np.zeros(lead + (len(rig), 4))
+    rot[..., 3] = 1.0
+    rot[..., c.spine, :] = quat_from_rotvec(spin)
+    rot[..., c.joints, :] = shoulder_q
+    rot[..., c.joints + 1, :] = elbow_q
+    if root_position is None:
+        root = np.broadcast_to(rig.offsets[0], lead + (3,)).copy()
+    else:
+        root = np.broadcast_to(np.asarray(root_position, dtype=float), lead + (3,)).copy()
+    return Pose(root, rot)
+
+
+def _solve_arms(c: _ArmConstants, reach: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Shoulder and elbow quaternions (..., 2, 4) for shoulder -> wrist vectors (..., 2, 3)."""
+    dist = np.linalg.norm(reach, axis=-1)
+    # A target on the shoulder itself has no direction: reach along the rest arm.
+    n = np.where((dist > _TINY)[..., None], reach / np.maximum(dist, _TINY)[..., None], c.rest_dir)
+    d = np.clip(dist, c.d_min, c.d_max)
+    a, b = c.upper, c.fore
+    cos_flex = np.clip((d * d - a * a - b * b) / (2 * a * b), -1.0, 1.0)
+    cos_alpha = np.clip((a * a + d * d - b * b) / (2 * a * d), -1.0, 1.0)
+    # Half-angle cosines and sines straight from the full-angle cosines: no trig calls.
+    cf, sf = np.sqrt(0.5 * (1 + cos_flex)), np.sqrt(0.5 * (1 - cos_flex))
+    ca, sa = np.sqrt(0.5 * (1 + cos_alpha)), np.sqrt(0.5 * (1 - cos_alpha))
+    # Elbow: a hinge about its rest axis by (flexion - rest flexion).
+    cr, sr = c.rest_half[:, 0], c.rest_half[:, 1]
+    elbow = np.concatenate([c.hinge * (sf * cr - cf * sr)[..., None],
+                            (cf * cr + sf * sr)[..., None]], axis=-1)
+    # Shoulder: minimal rotation from the reference ray to n (singular only at
+    # _SINGULAR, kept finite there), then the swing that opens the elbow angle.
+    w = 1.0 + np.sum(n * c.ray, axis=-1)
+    axis = np.cross(c.ray, n)
+    degenerate = (w < _TINY)[..., None]
+    transport = np.where(degenerate, np.concatenate([c.hinge_ref, np.zeros((2, 1))], axis=-1),
+                         np.concatenate([axis, w[..., None]], axis=-1))
+    transport = transport / np.linalg.norm(transport, axis=-1, keepdims=True)
+    swing = np.concatenate([c.hinge_ref * -sa[..., None], ca[..., None]], axis=-1)
+    shoulder = quat_multiply(quat_multiply(transport, swing), c.frame_fix)
+    return shoulder, elbow

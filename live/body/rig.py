@@ -1,0 +1,458 @@
+"""Skeletons and poses (DESIGN §5): H-Anim LOA1 rigs read from YAML, and
+forward kinematics.
+
+A rig is data (``rigs/*.yaml``, or a user's file): 18 LOA1 joints, each with
+its parent, its offset from the parent in metres in the rest pose (a T-pose),
+its Unity HumanBodyBones name and, for leaves, an end site. Frame: +Y up,
++Z front, +X the character's left.
+
+A ``Pose`` holds local joint rotations relative to the T-pose, in the parent's
+frame, as quaternions (x, y, z, w); leading dimensions may be frames. Forward
+kinematics follows BVH: ``world_rot[j] = world_rot[parent] * local[j]`` and
+``world_pos[j] = world_pos[parent] + world_rot[parent] @ offset[j]``; the
+root sits at ``pose.root_position``.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from live.config.loader import load_yaml
+from live.errors import RigError
+
+LOA1_JOINTS: tuple[str, ...] = (
+    "HumanoidRoot", "sacroiliac",
+    "l_hip", "l_knee", "l_ankle", "l_midtarsal",
+    "r_hip", "r_knee", "r_ankle", "r_midtarsal",
+    "vl5", "skullbase",
+    "l_shoulder", "l_elbow", "l_wrist",
+    "r_shoulder", "r_elbow", "r_wrist",
+)
+LOA1_PARENT: dict[str, str | None] = {
+    "HumanoidRoot": None, "sacroiliac": "HumanoidRoot",
+    "l_hip": "sacroiliac", "l_knee": "l_hip", "l_ankle": "l_knee", "l_midtarsal": "l_ankle",
+    "r_hip": "sacroiliac", "r_knee": "r_hip", "r_ankle": "r_knee", "r_midtarsal": "r_ankle",
+    "vl5": "sacroiliac", "skullbase": "vl5",
+    "l_shoulder": "vl5", "l_elbow": "l_shoulder", "l_wrist": "l_elbow",
+    "r_shoulder": "vl5", "r_elbow": "r_shoulder", "r_wrist": "r_elbow",
+}
+LOA1_PARENT_INDEX: tuple[int, ...] = tuple(
+    -1 if LOA1_PARENT[j] is None else LOA1_JOINTS.index(LOA1_PARENT[j]) for j in LOA1_JOINTS)
+LOA1_LEAVES = frozenset(j for j in LOA1_JOINTS if j not in LOA1_PARENT.values())
+
+_FINGERS = [f"{s}{f}{p}" for s in ("Left", "Right")
+            for f in ("Thumb", "Index", "Middle", "Ring", "Little")
+            for p in ("Proximal", "Intermediate", "Distal")]
+# Unity's HumanBodyBones enum (without LastBone): the names a VMC receiver knows.
+HUMAN_BODY_BONES = frozenset([
+    "Hips", "Spine", "Chest", "UpperChest", "Neck", "Head", "Jaw", "LeftEye", "RightEye",
+    *(f"{s}{b}" for s in ("Left", "Right")
+      for b in ("UpperLeg", "LowerLeg", "Foot", "Toes", "Shoulder", "UpperArm", "LowerArm", "Hand")),
+    *_FINGERS,
+])
+
+_SIDES = {"l": "l", "left": "l", "r": "r", "right": "r"}
+_TOP_KEYS = frozenset({"name", "description", "limits", "joints"})
+_JOINT_KEYS = frozenset({"name", "parent", "offset", "unity", "end_site"})
+_LIMIT_KEYS = frozenset({"elbow_flexion_deg"})
+_DEFAULT_ELBOW_DEG = (0.0, 150.0)
+_MIN_ARM_BONE = 0.01  # metres; the arm IK divides by these lengths
+
+
+def _side(side: str) -> str:
+    try:
+        return _SIDES[side]
+    except KeyError:
+        raise ValueError(f"side must be 'left' or 'right', not {side!r}") from None
+
+
+@dataclass(frozen=True, eq=False)
+class Rig:
+    """An LOA1 skeleton in its T-pose rest. Joints are in ``LOA1_JOINTS`` order
+    (parents before children, ``joints[0] == "HumanoidRoot"``); ``offsets[0]``
+    is the root's rest position; ``end_sites[j]`` is a leaf's tip offset (None
+    for inner joints); ``elbow_flexion`` is the allowed range in radians.
+    Arrays stay writeable because scipy's ``Rotation.apply`` refuses read-only
+    input: do not modify them (the accessors below return copies)."""
+
+    name: str
+    joints: tuple[str, ...]
+    parents: tuple[int, ...]          # -1 for the root
+    offsets: np.ndarray               # (n, 3); treat as read-only
+    unity_bones: tuple[str | None, ...]
+    end_sites: tuple[tuple[float, float, float] | None, ...]
+    elbow_flexion: tuple[float, float] = (math.radians(0.0), math.radians(150.0))
+    source: str = ""
+
+    def __len__(self) -> int:
+        return len(self.joints)
+
+    @cached_property
+    def _index(self) -> dict[str, int]:
+        return {name: i for i, name in enumerate(self.joints)}
+
+    def index(self, joint: str) -> int:
+        """The position of ``joint`` in ``joints``; KeyError for an unknown name."""
+        try:
+            return self._index[joint]
+        except KeyError:
+            raise KeyError(f"rig {self.name} has no joint {joint!r}") from None
+
+    def children(self, joint: int) -> tuple[int, ...]:
+        return tuple(i for i, p in enumerate(self.parents) if p == joint)
+
+    @cached_property
+    def levels(self) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+        """(joints, their parents) grouped by depth below the root, for vectorised FK."""
+        depth = [0] * len(self.joints)
+        for i, p in enumerate(self.parents):
+            depth[i] = 0 if p < 0 else depth[p] + 1
+        out = []
+        for d in range(1, max(depth) + 1):
+            idx = np.array([i for i in range(len(depth)) if depth[i] == d])
+            out.append((idx, np.array([self.parents[i] for i in idx])))
+        return tuple(out)
+
+    @cached_property
+    def parent_index(self) -> np.ndarray:
+        """Parents of joints 1..n-1 (every joint but the root), as an index array."""
+        return np.array(self.parents[1:])
+
+    @cached_property
+    def rest_positions(self) -> np.ndarray:
+        """World positions (n, 3) of the joints in the T-pose (pure offset sums)."""
+        pos = np.zeros((len(self.joints), 3))
+        for i, p in enumerate(self.parents):
+            pos[i] = self.offsets[i] + (pos[p] if p >= 0 else 0.0)
+        return pos
+
+    @cached_property
+    def end_site_positions(self) -> dict[int, np.ndarray]:
+        """Rest world position of each leaf's end site, keyed by joint index."""
+        return {i: self.rest_positions[i] + np.asarray(e)
+                for i, e in enumerate(self.end_sites) if e is not None}
+
+    @property
+    def height(self) -> float:
+        """Top of the head minus the lowest point, in the rest pose."""
+        pts = np.vstack([self.rest_positions, *self.end_site_positions.values()])
+        return float(pts[:, 1].max() - pts[:, 1].min())
+
+    def joint(self, side: str, part: str) -> int:
+        """Index of ``part`` ('shoulder', 'elbow', 'wrist', 'hip', ...) on ``side``."""
+        return self.index(f"{_side(side)}_{part}")
+
+    def shoulder(self, side: str) -> np.ndarray:
+        """Rest position of the shoulder joint on ``side`` ('left'/'right')."""
+        return self.rest_positions[self.joint(side, "shoulder")].copy()
+
+    def wrist(self, side: str) -> np.ndarray:
+        return self.rest_positions[self.joint(side, "wrist")].copy()
+
+    def upper_arm_length(self, side: str) -> float:
+        return float(np.linalg.norm(self.offsets[self.joint(side, "elbow")]))
+
+    def forearm_length(self, side: str) -> float:
+        return float(np.linalg.norm(self.offsets[self.joint(side, "wrist")]))
+
+    def arm_length(self, side: str) -> float:
+        """Shoulder to wrist with the elbow straight: the arm's reach."""
+        return self.upper_arm_length(side) + self.forearm_length(side)
+
+
+# --- quaternions (x, y, z, w), vectorised over leading dims ------------------
+
+def quat_from_rotvec(v: np.ndarray) -> np.ndarray:
+    """Quaternions (..., 4) of rotation vectors (axis * angle, radians) (..., 3)."""
+    v = np.asarray(v, dtype=float)
+    angle = np.linalg.norm(v, axis=-1, keepdims=True)
+    half = 0.5 * angle
+    # sin(a/2)/a tends to 1/2 - a^2/48 at 0; the series keeps small angles exact.
+    small = angle < 1e-6
+    scale = np.where(small, 0.5 - angle * angle / 48.0,
+                     np.sin(half) / np.where(small, 1.0, angle))
+    return np.concatenate([v * scale, np.cos(half)], axis=-1)
+
+
+def _qmul_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a * b with the components on the first axis."""
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return np.stack([aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw,
+                     aw * bw - ax * bx - ay * by - az * bz])
+
+
+def _rotate_rows(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """v rotated by unit q: v + w t + u x t with t = 2 u x v (u the vector part)."""
+    ux, uy, uz, w = q
+    vx, vy, vz = v
+    tx, ty, tz = 2 * (uy * vz - uz * vy), 2 * (uz * vx - ux * vz), 2 * (ux * vy - uy * vx)
+    return np.stack([vx + w * tx + uy * tz - uz * ty,
+                     vy + w * ty + uz * tx - ux * tz,
+                     vz + w * tz + ux * ty - uy * tx])
+
+
+# C with (a * b)_i = sum_jk C[i, j, k] a_j b_k: the product is bilinear.
+_HAMILTON = _qmul_rows(np.eye(4)[:, :, None], np.eye(4)[:, None, :])
+_SMALL = 2048  # below this many numbers one einsum call beats sixteen array products
+
+
+def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product a * b (apply b, then a), broadcasting over leading dims."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    if a.size < _SMALL and b.size < _SMALL:
+        return np.einsum("ijk,...j,...k->...i", _HAMILTON, a, b)
+    return np.moveaxis(_qmul_rows(np.moveaxis(a, -1, 0), np.moveaxis(b, -1, 0)), 0, -1)
+
+
+# --- poses and forward kinematics --------------------------------------------
+
+@dataclass(frozen=True, slots=True)
+class Pose:
+    """Root position (..., 3) and local joint rotations (..., n, 4), (x, y, z, w),
+    T-pose relative, in the parent's frame. Leading dims (frames) must agree."""
+
+    root_position: np.ndarray
+    rotations: np.ndarray
+
+    def __post_init__(self) -> None:
+        root = np.asarray(self.root_position, dtype=float)
+        rot = np.asarray(self.rotations, dtype=float)
+        if root.shape[-1:] != (3,) or rot.ndim < 2 or rot.shape[-1] != 4 \
+                or rot.shape[:-2] != root.shape[:-1]:
+            raise ValueError(f"Pose wants root (...,3) and rotations (...,n,4) with the same "
+                             f"leading dims, got {root.shape} and {rot.shape}")
+        object.__setattr__(self, "root_position", root)
+        object.__setattr__(self, "rotations", rot)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """The leading (frame) dims: () for one pose, (frames,) for a clip."""
+        return self.root_position.shape[:-1]
+
+    def __len__(self) -> int:
+        if not self.shape:
+            raise TypeError("a single Pose has no length")
+        return self.shape[0]
+
+    def frame(self, i: int) -> Pose:
+        return Pose(self.root_position[i], self.rotations[i])
+
+
+def rest_pose(rig: Rig, shape: tuple[int, ...] = ()) -> Pose:
+    """The T-pose (all identity rotations, root at rest) with leading dims ``shape``."""
+    rot = np.zeros(shape + (len(rig), 4))
+    rot[..., 3] = 1.0
+    return Pose(np.broadcast_to(rig.offsets[0], shape + (3,)).copy(), rot)
+
+
+def stack_poses(poses: list[Pose] | tuple[Pose, ...]) -> Pose:
+    """Single poses -> one Pose with a leading frame dim (for a BVH of live frames)."""
+    return Pose(np.stack([p.root_position for p in poses]),
+                np.stack([p.rotations for p in poses]))
+
+
+class FK(NamedTuple):
+    """Forward kinematics in the character frame; unpacks as (positions, rotations)."""
+
+    positions: np.ndarray        # (..., n, 3) world joint positions
+    rotations: np.ndarray        # (..., n, 4) world joint rotations
+
+
+def forward_kinematics(rig: Rig, pose: Pose) -> FK:
+    """World joint positions (..., n, 3) and rotations (..., n, 4) of ``pose``."""
+    if pose.rotations.size < _SMALL:
+        return _fk_few(rig, pose)
+    return _fk_many(rig, pose)
+
+
+def _fk_few(rig: Rig, pose: Pose) -> FK:
+    """One or a few frames: few, larger numpy calls, since each call costs ~1 us."""
+    local = pose.rotations
+    lead = local.shape[:-2]
+    world = np.empty_like(local)
+    world[..., 0, :] = local[..., 0, :]
+    # One step per tree depth (5 below the root in LOA1): a level's joints at once.
+    for idx, par in rig.levels:
+        world[..., idx, :] = quat_multiply(world[..., par, :], local[..., idx, :])
+    # scipy turns quaternions into matrices in C with little per-call overhead.
+    mats = Rotation.from_quat(world.reshape(-1, 4)).as_matrix().reshape(lead + (len(rig), 3, 3))
+    moved = (mats[..., rig.parent_index, :, :] @ rig.offsets[1:, :, None])[..., 0]
+    pos = np.empty(lead + (len(rig), 3))
+    pos[..., 0, :] = pose.root_position
+    for idx, par in rig.levels:
+        pos[..., idx, :] = pos[..., par, :] + moved[..., idx - 1, :]
+    return FK(pos, world)
+
+
+def _fk_many(rig: Rig, pose: Pose) -> FK:
+    """Many frames: component-major arrays (component, joint, frame), so every
+    product runs over contiguous rows of frames instead of strided 4-vectors."""
+    lead = pose.rotations.shape[:-2]
+    n = len(rig)
+    local = np.ascontiguousarray(pose.rotations.reshape(-1, n, 4).transpose(2, 1, 0))
+    world = np.empty_like(local)
+    world[:, 0] = local[:, 0]
+    pos = np.empty((3,) + local.shape[1:])
+    pos[:, 0] = pose.root_position.reshape(-1, 3).T
+    offsets = rig.offsets.T[:, :, None]                       # (3, n, 1)
+    for idx, par in rig.levels:
+        parent = world[:, par]
+        world[:, idx] = _qmul_rows(parent, local[:, idx])
+        pos[:, idx] = pos[:, par] + _rotate_rows(parent, offsets[:, idx])
+    return FK(np.ascontiguousarray(pos.transpose(2, 1, 0)).reshape(lead + (n, 3)),
+              np.ascontiguousarray(world.transpose(2, 1, 0)).reshape(lead + (n, 4)))
+
+
+def joint_positions(rig: Rig, pose: Pose) -> np.ndarray:
+    """World joint positions (..., n, 3) of ``pose``."""
+    return forward_kinematics(rig, pose).positions
+
+
+# --- loading -----------------------------------------------------------------
+
+def rigs_dir() -> Path:
+    """Bundled rigs: ``live/rigs`` inside a wheel, ``<repo>/rigs`` in a checkout."""
+    package = Path(__file__).resolve().parent.parent
+    inside = package / "rigs"
+    return inside if inside.is_dir() else package.parent / "rigs"
+
+
+def list_rigs() -> tuple[str, ...]:
+    """Names of the bundled rigs, sorted."""
+    return tuple(sorted(p.stem for p in rigs_dir().glob("*.yaml")))
+
+
+def load_rig(name_or_path: str | Path) -> Rig:
+    """A bundled rig by name ('adult', 'child', 'tall') or a rig YAML file.
+
+    Raises RigError with a one-line message naming the file and the problem."""
+    text = str(name_or_path)
+    looks_like_path = isinstance(name_or_path, Path) or "/" in text or "\\" in text \
+        or text.endswith((".yaml", ".yml"))
+    if looks_like_path:
+        path = Path(name_or_path)
+    else:
+        path = rigs_dir() / f"{text}.yaml"
+        if not path.is_file():
+            raise RigError(f"unknown rig {text!r}: choose one of {', '.join(list_rigs())} "
+                           f"or give a path to a rig YAML file")
+    data = load_yaml(path, RigError)
+    try:
+        return _build(data, path)
+    except _Bad as bad:
+        raise RigError(f"{path}: {bad}") from None
+
+
+class _Bad(Exception):
+    """A problem in a rig document; load_rig prefixes the file name."""
+
+
+def _vec3(value: Any, what: str) -> tuple[float, float, float]:
+    ok = isinstance(value, list) and len(value) == 3 and all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+        for v in value)
+    if not ok:
+        raise _Bad(f"{what} must be a list of 3 finite numbers (metres), got {value!r}")
+    return (float(value[0]), float(value[1]), float(value[2]))
+
+
+def _build(data: Any, path: Path) -> Rig:
+    if not isinstance(data, dict):
+        raise _Bad("the top level must be a mapping with name, limits and joints")
+    _no_extra(data, _TOP_KEYS, "")
+    name = data.get("name", path.stem)
+    if not isinstance(name, str) or not name:
+        raise _Bad("name must be a non-empty string")
+    joints = data.get("joints")
+    if not isinstance(joints, list) or not joints:
+        raise _Bad("joints must be a list of {name, parent, offset, unity} mappings")
+    by_name: dict[str, dict[str, Any]] = {}
+    for k, j in enumerate(joints):
+        if not isinstance(j, dict) or not isinstance(j.get("name"), str):
+            raise _Bad(f"joints[{k}] must be a mapping with a string name")
+        if j["name"] in by_name:
+            raise _Bad(f"joint {j['name']} is given twice")
+        _no_extra(j, _JOINT_KEYS, f"joint {j['name']}: ")
+        by_name[j["name"]] = j
+    unknown = [jn for jn in by_name if jn not in LOA1_PARENT]
+    if unknown:
+        raise _Bad(f"unknown joint {unknown[0]!r}: an H-Anim LOA1 rig has exactly "
+                   f"{', '.join(LOA1_JOINTS)}")
+    missing = [jn for jn in LOA1_JOINTS if jn not in by_name]
+    if missing:
+        raise _Bad(f"missing joint {missing[0]} (an H-Anim LOA1 rig has all 18)")
+    _check_tree(by_name)
+    offsets = [_vec3(by_name[jn].get("offset"), f"joint {jn}: offset") for jn in LOA1_JOINTS]
+    bones = [by_name[jn].get("unity") for jn in LOA1_JOINTS]
+    for jn, bone in zip(LOA1_JOINTS, bones, strict=True):
+        if bone is not None and bone not in HUMAN_BODY_BONES:
+            raise _Bad(f"joint {jn}: unity {bone!r} is not a Unity HumanBodyBones name")
+        if bone is not None and bones.count(bone) > 1:
+            raise _Bad(f"unity bone {bone} is given to two joints")
+        if ("end_site" in by_name[jn]) != (jn in LOA1_LEAVES):
+            raise _Bad(f"joint {jn}: a leaf needs an end_site offset (its tip)"
+                       if jn in LOA1_LEAVES else f"joint {jn}: only leaves have an end_site")
+    ends = [_vec3(by_name[jn]["end_site"], f"joint {jn}: end_site") if jn in LOA1_LEAVES else None
+            for jn in LOA1_JOINTS]
+    for jn in ("l_elbow", "l_wrist", "r_elbow", "r_wrist"):
+        if math.dist(offsets[LOA1_JOINTS.index(jn)], (0.0, 0.0, 0.0)) < _MIN_ARM_BONE:
+            raise _Bad(f"joint {jn}: the arm bone ending here is shorter than 1 cm")
+    return Rig(name=name, joints=LOA1_JOINTS,
+               parents=LOA1_PARENT_INDEX,
+               offsets=np.array(offsets), unity_bones=tuple(bones),
+               end_sites=tuple(ends), elbow_flexion=_limits(data.get("limits")),
+               source=str(path))
+
+
+def _no_extra(mapping: dict, allowed: frozenset[str], where: str) -> None:
+    extra = sorted(set(map(str, mapping)) - allowed)
+    if extra:
+        raise _Bad(f"{where}unknown key {extra[0]!r} (allowed: {', '.join(sorted(allowed))})")
+
+
+def _check_tree(by_name: dict[str, dict[str, Any]]) -> None:
+    """A single root, parents that exist, no cycle, then the LOA1 shape itself."""
+    roots = [jn for jn, j in by_name.items() if j.get("parent") is None]
+    if roots != ["HumanoidRoot"]:
+        raise _Bad(f"exactly one joint, HumanoidRoot, must have parent null (found {roots or 'none'})")
+    for jn, j in by_name.items():
+        parent = j.get("parent")
+        if parent is not None and parent not in by_name:
+            raise _Bad(f"joint {jn}: parent {parent!r} is not a joint of this rig")
+    for jn in by_name:
+        chain, cur = [jn], by_name[jn].get("parent")
+        while cur is not None:
+            if cur in chain:
+                loop = chain[chain.index(cur):] + [cur]
+                raise _Bad(f"the hierarchy has a cycle: {' -> '.join(loop)}")
+            chain.append(cur)
+            cur = by_name[cur].get("parent")
+    for jn in LOA1_JOINTS:
+        if by_name[jn].get("parent") != LOA1_PARENT[jn]:
+            raise _Bad(f"joint {jn}: parent must be {LOA1_PARENT[jn]} in H-Anim LOA1, "
+                       f"not {by_name[jn].get('parent')}")
+
+
+def _limits(limits: Any) -> tuple[float, float]:
+    limits = {} if limits is None else limits
+    if not isinstance(limits, dict):
+        raise _Bad("limits must be a mapping")
+    _no_extra(limits, _LIMIT_KEYS, "limits: ")
+    lo_hi = limits.get("elbow_flexion_deg", list(_DEFAULT_ELBOW_DEG))
+    ok = isinstance(lo_hi, list) and len(lo_hi) == 2 and all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) for v in lo_hi) \
+        and 0.0 <= lo_hi[0] < lo_hi[1] <= 175.0
+    if not ok:
+        raise _Bad(f"limits.elbow_flexion_deg must be [lo, hi] with 0 <= lo < hi <= 175, "
+                   f"got {lo_hi!r}")
+    return (math.radians(lo_hi[0]), math.radians(lo_hi[1]))

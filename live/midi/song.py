@@ -1,0 +1,180 @@
+"""A MIDI file as the note model sees it (DESIGN §1): channels picked, notes built.
+
+The file's messages are replayed through ``NoteTracker`` in time order, the
+same code path a live port feeds, so offline and live notes agree.
+"""
+from __future__ import annotations
+
+import heapq
+import statistics
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import mido
+
+from live.errors import MidiFileError
+from live.midi.notes import CLOCKS_PER_QUARTER, Note, NoteTracker
+from live.midi.smf import MidiData, read_midi
+
+DRUM_CHANNEL = 9          # channel 10 as musicians count
+DEMO_NAME = "demo"
+DEMO_FILE = Path(__file__).resolve().parent.parent / "data" / "bach_air_bwv1068.mid"
+MIN_BUSY_NOTES = 8        # a part with fewer notes is ornament, not a voice
+MIN_BUSY_SHARE = 0.02     # ... or with under 2% of the notes
+# Beats from the metre cost one MIDI clock message per 1/24 quarter note of the
+# file, gaps included; a corrupt delta time or division can ask for billions
+# (tests/test_fuzz.py: test_grid_beats_of_an_absurdly_long_file_are_refused_fast).
+# 8192 quarters is 68 minutes at 120 bpm, about a quarter of a second of clocks.
+MAX_GRID_QUARTERS = 8192
+
+
+@dataclass(frozen=True, slots=True)
+class Song:
+    path: str
+    notes: tuple[Note, ...]
+    melody_channel: int          # 1-16
+    rhythm_channel: int          # 1-16 (with rhythm_source "grid": the melody's own)
+    rhythm_source: str           # "channel": its note_ons; "grid": the metre's beats
+    tempo_bpm: float             # tempo at the start
+    duration_s: float
+
+
+@dataclass(frozen=True, slots=True)
+class ChannelPick:
+    melody: int                  # mido channel 0-15
+    rhythm: int | None           # None: beats from the metre grid
+
+
+def resolve_path(name: str | Path) -> Path:
+    return DEMO_FILE if str(name) == DEMO_NAME else Path(name)
+
+
+def channel_profile(data: MidiData) -> dict[int, list[int]]:
+    """Pitches of the note_ons of each channel."""
+    pitches: dict[int, list[int]] = {}
+    for event in data.events:
+        msg = event.message
+        if msg.type == "note_on" and msg.velocity > 0:
+            pitches.setdefault(msg.channel, []).append(msg.note)
+    return pitches
+
+
+def pick_channels(data: MidiData, melody: int | str = "auto",
+                  rhythm: int | str = "auto") -> ChannelPick:
+    """DESIGN §1: melody = the highest-pitched busy non-drum part; rhythm =
+    channel 10 if it has notes, else the lowest-pitched busy part. A piece with
+    a single part takes its beats from the metre rather than from itself."""
+    profile = channel_profile(data)
+    if not profile:
+        raise MidiFileError(data.path, "no notes in any channel")
+    total = sum(len(p) for p in profile.values())
+    busy = [ch for ch, p in profile.items()
+            if len(p) >= min(MIN_BUSY_NOTES, total) and len(p) >= MIN_BUSY_SHARE * total]
+    busy = busy or list(profile)
+    median = {ch: statistics.median(profile[ch]) for ch in busy}
+
+    if melody == "auto":
+        tuned = [ch for ch in busy if ch != DRUM_CHANNEL] or busy
+        melody_ch = max(tuned, key=lambda ch: (median[ch], len(profile[ch])))
+    else:
+        melody_ch = int(melody) - 1
+        if melody_ch not in profile:
+            raise MidiFileError(data.path, f"melody channel {melody} has no notes "
+                                f"(channels with notes: {_channel_list(profile)})")
+    if rhythm == "auto":
+        if DRUM_CHANNEL in profile:
+            rhythm_ch: int | None = DRUM_CHANNEL
+        else:
+            others = [ch for ch in busy if ch != melody_ch]
+            rhythm_ch = min(others, key=lambda ch: median[ch]) if others else None
+    else:
+        rhythm_ch = int(rhythm) - 1
+        if rhythm_ch not in profile:
+            raise MidiFileError(data.path, f"rhythm channel {rhythm} has no notes "
+                                f"(channels with notes: {_channel_list(profile)})")
+    return ChannelPick(melody_ch, rhythm_ch)
+
+
+def _channel_list(profile: Mapping[int, list[int]]) -> str:
+    return ", ".join(str(ch + 1) for ch in sorted(profile))
+
+
+def clock_events(data: MidiData) -> Iterator[tuple[float, mido.Message]]:
+    """MIDI clock at 24 per quarter note over the file, as a sequencer sends it."""
+    if data.ticks_per_beat <= 0:
+        return
+    step = data.ticks_per_beat / CLOCKS_PER_QUARTER
+    clock = mido.Message("clock")
+    last_tick = data.events[-1].tick if data.events else 0
+    k = 0
+    while k * step <= last_tick:
+        yield data.seconds_at(k * step), clock
+        k += 1
+
+
+def timed_messages(data: MidiData, with_clock: bool) -> Iterator[tuple[float, Any]]:
+    messages = ((e.time_s, e.message) for e in data.events)
+    if not with_clock:
+        return messages
+    return heapq.merge(messages, clock_events(data), key=lambda pair: pair[0])
+
+
+def initial_tempo(data: MidiData, default_bpm: float) -> float:
+    for event in data.events:
+        if event.tick > 0:
+            break
+        if event.message.type == "set_tempo":
+            return mido.tempo2bpm(event.message.tempo)
+    return default_bpm
+
+
+def notes_from_midi(data: MidiData, pick: ChannelPick, config: Mapping[str, Any]) -> list[Note]:
+    midi_cfg = config.get("midi", {})
+    tracker = NoteTracker(
+        melody=pick.melody,
+        rhythm=pick.rhythm,
+        tempo_bpm=midi_cfg.get("tempo_bpm", 120.0),
+        chord_window_s=midi_cfg.get("chord_window_s", 0.02),
+        beat_window_s=midi_cfg.get("beat_window_s", 0.04),
+        max_note_s=midi_cfg.get("max_note_s", 10.0),
+    )
+    if pick.rhythm is None:
+        quarters = data.events[-1].tick / data.ticks_per_beat if data.events else 0.0
+        if quarters > MAX_GRID_QUARTERS:
+            raise MidiFileError(data.path, f"{quarters:.0f} quarter notes long: too long to take "
+                                f"beats from the metre (limit {MAX_GRID_QUARTERS}); "
+                                "name a rhythm channel")
+    notes: list[Note] = []
+    for t, msg in timed_messages(data, with_clock=pick.rhythm is None):
+        tracker.feed(t, msg)
+        notes.extend(tracker.advance(t))
+    notes.extend(tracker.flush(data.duration_s))
+    return notes
+
+
+def load_song(path: str | Path, melody: int | str = "auto", rhythm: int | str = "auto",
+              config: Mapping[str, Any] | None = None) -> Song:
+    """Read a MIDI file (or the bundled ``demo``) into a Song."""
+    config = config or {}
+    midi_cfg = config.get("midi", {})
+    if melody == "auto":
+        melody = midi_cfg.get("melody_channel", "auto")
+    if rhythm == "auto":
+        rhythm = midi_cfg.get("rhythm_channel", "auto")
+    file = resolve_path(path)
+    data = read_midi(file)
+    pick = pick_channels(data, melody, rhythm)
+    notes = notes_from_midi(data, pick, config)
+    if not notes:
+        raise MidiFileError(str(file), f"no melody notes on channel {pick.melody + 1}")
+    return Song(
+        path=str(path),
+        notes=tuple(notes),
+        melody_channel=pick.melody + 1,
+        rhythm_channel=(pick.rhythm if pick.rhythm is not None else pick.melody) + 1,
+        rhythm_source="channel" if pick.rhythm is not None else "grid",
+        tempo_bpm=initial_tempo(data, midi_cfg.get("tempo_bpm", 120.0)),
+        duration_s=data.duration_s,
+    )

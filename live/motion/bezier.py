@@ -1,0 +1,87 @@
+"""Cubic Bezier curves, vectorised: points, derivatives, arc-length tables, and
+the inverse of a monotone 1-D cubic (for time profiles).
+
+Control points are arrays ``(..., 4, D)``; parameters ``u`` broadcast against
+the leading dims. Nothing here knows about music or bodies.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+ARC_SAMPLES = 32          # chords per piece in an arc-length table
+NEWTON_STEPS = 6          # enough for the profiles of live.motion.speed_profiles (error < 1e-12)
+
+
+def bernstein(u: np.ndarray) -> np.ndarray:
+    """The four cubic Bernstein weights (..., 4) at ``u`` (...)."""
+    u = np.asarray(u, dtype=float)
+    w = 1.0 - u
+    return np.stack([w * w * w, 3.0 * w * w * u, 3.0 * w * u * u, u * u * u], axis=-1)
+
+
+def point(ctrl: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """B(u) for control points ``ctrl`` (..., 4, D) and parameters ``u`` (...)."""
+    return np.einsum("...k,...kd->...d", bernstein(u), ctrl)
+
+
+def derivative(ctrl: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """B'(u) (per unit parameter), same shapes as ``point``."""
+    u = np.asarray(u, dtype=float)
+    w = 1.0 - u
+    d = np.diff(ctrl, axis=-2)                                   # (..., 3, D)
+    basis = np.stack([w * w, 2.0 * w * u, u * u], axis=-1) * 3.0
+    return np.einsum("...k,...kd->...d", basis, d)
+
+
+def sample_uniform(ctrl: np.ndarray, n: int) -> np.ndarray:
+    """Points at ``n + 1`` uniform parameters for every curve: (..., n + 1, D)."""
+    u = np.linspace(0.0, 1.0, n + 1)
+    basis = bernstein(u)                                         # (n + 1, 4)
+    return np.einsum("jk,...kd->...jd", basis, ctrl)
+
+
+def arc_table(ctrl: np.ndarray, n: int = ARC_SAMPLES) -> tuple[np.ndarray, np.ndarray]:
+    """Cumulative chord length at ``n + 1`` uniform parameters, normalised to
+    [0, 1] per curve, and each curve's total length: ((..., n + 1), (...)).
+
+    A curve of zero length gets the identity table (arc share = parameter), so
+    the table stays increasing and inverting it never divides by zero."""
+    pts = sample_uniform(ctrl, n)
+    steps = np.linalg.norm(np.diff(pts, axis=-2), axis=-1)
+    total = steps.sum(axis=-1)
+    cum = np.concatenate([np.zeros(steps.shape[:-1] + (1,)), np.cumsum(steps, axis=-1)], axis=-1)
+    flat = total <= 1e-12
+    safe = np.where(flat, 1.0, total)
+    table = np.where(flat[..., None], np.linspace(0.0, 1.0, n + 1), cum / safe[..., None])
+    return table, total
+
+
+def cubic_1d(c1: np.ndarray, c2: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """The 1-D cubic Bezier with controls (0, c1, c2, 1) at ``v``."""
+    w = 1.0 - v
+    return 3.0 * w * w * v * c1 + 3.0 * w * v * v * c2 + v * v * v
+
+
+def cubic_1d_slope(c1: np.ndarray, c2: np.ndarray, v: np.ndarray) -> np.ndarray:
+    w = 1.0 - v
+    return 3.0 * (w * w * c1 + 2.0 * w * v * (c2 - c1) + v * v * (1.0 - c2))
+
+
+def invert_cubic_1d(c1: np.ndarray, c2: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """v in [0, 1] with cubic_1d(c1, c2, v) == x, for 0 < c1 <= c2 < 1 (so the
+    cubic is strictly increasing). Newton from v = x, a fixed number of steps:
+    the same arithmetic as the scalar path of live.motion.timeline, so both agree."""
+    v = np.clip(np.asarray(x, dtype=float), 0.0, 1.0)
+    target = v
+    for _ in range(NEWTON_STEPS):
+        v = np.clip(v - (cubic_1d(c1, c2, v) - target) / cubic_1d_slope(c1, c2, v), 0.0, 1.0)
+    return v
+
+
+def unit(v: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:
+    """``v`` / |v| along the last axis; ``fallback`` (or zeros) where |v| ~ 0."""
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    out = v / np.where(n > 1e-12, n, 1.0)
+    if fallback is None:
+        return np.where(n > 1e-12, out, 0.0)
+    return np.where(n > 1e-12, out, fallback)

@@ -1,0 +1,354 @@
+"""The motion planner (paper V, Figure 8; DESIGN §4): segments in, a motion
+plan out, and the plan sampled at any time as body targets for the IK.
+
+``plan_segment(segment, state, params, rig)`` is pure and needs only the
+segment and the state the previous segment left (where the hand is and how
+it leaves, the sweep direction, the head's and torso's last extremes). The
+live daemon appends each committed segment's plan and samples frame by frame
+with ``MotionPlan.sample``; an offline render samples every frame at once with
+``sample_many``. Both run the same arithmetic.
+
+How a segment's right-hand part runs: from the hand's position at the last
+keyframe of the segment before (or from the ready pose after a silence), a
+lead-in piece reaches the first keyframe, at the end of the sweep, where the
+hand turns; then one piece per note; then a provisional tail to the sweep's
+end and back to the ready pose, which the next segment's part supersedes.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from live.body.ik import BodyTargets
+from live.body.rig import Rig
+from live.motion.gestures import RhythmState, left_hand, nods, settle_tail, sways
+from live.motion.keyframes import KIND_NAMES, Keyframes, Kind, plan_keyframes, rescaled
+from live.motion.params import MotionParams
+from live.motion.reach import BodyFrame, body_frame, curve_in_reach, fit_factor
+from live.motion.speed_profiles import End, Start, profiles
+from live.motion.timeline import Extremes, Pieces, Timeline, make_pieces
+from live.motion.trajectory import Leave, Shape, ShapeParams, chain_controls, shrink_toward_chords
+from live.segmentation.dp import Segment
+
+MIN_LEAD_S = 0.002    # a lead-in shorter than this is dropped: the first keyframe is the hand
+HOLD_SHARE = 0.3      # the hold after a beat takes at most this share of the next piece
+MIN_FACTOR = 0.02     # below this y factor a trajectory's reach problem is in x: shrink instead
+
+# Per keyframe kind: (shape, how the piece into it ends, how the next one starts).
+KIND_MOTION = {
+    Kind.REGULAR: (Shape.SMOOTH, End.CRUISE, Start.CRUISE),
+    Kind.BEAT: (Shape.BREAK, End.STOP, Start.FROM_REST),
+    Kind.REST: (Shape.BREAK, End.SETTLE, Start.FROM_REST),
+}
+# The turn at a sweep's end breaks the slope whatever the note (paper IV.B:
+# the turning point has discontinuous velocity), so the hand slows into it.
+TURN_MOTION = {
+    Kind.REGULAR: (Shape.BREAK, End.SETTLE, Start.FROM_REST),
+    Kind.BEAT: (Shape.BREAK, End.STOP, Start.FROM_REST),
+    Kind.REST: (Shape.BREAK, End.SETTLE, Start.FROM_REST),
+}
+
+
+@dataclass(frozen=True, slots=True)
+class MotionState:
+    """What one segment's plan hands the next. ``hand`` None: at the ready pose."""
+
+    time_s: float = -math.inf       # when the hand is at ``hand`` (the last keyframe)
+    hand: np.ndarray | None = None
+    leave: Leave = field(default_factory=Leave.straight)
+    start: Start = Start.FROM_REST  # how the next piece sets off from ``hand``
+    at_beat: bool = False           # ``hand`` is at a beat: the hand holds there a moment
+    free_s: float = -math.inf       # the previous segment's end
+    ready: np.ndarray | None = None  # where the previous tail put the hand at rest
+    direction: int = 1              # sweep direction of the next segment (+1: toward +x)
+    rhythm: RhythmState = field(default_factory=RhythmState)
+    segments: int = 0               # segments planned so far
+
+
+@dataclass(frozen=True, slots=True)
+class SegmentPlan:
+    index: int                      # position of the segment in the plan
+    note_start: int                 # the segment's first note index in the piece
+    start_s: float
+    end_s: float
+    direction: int
+    keyframes: Keyframes
+    y_factor: float                 # Figure 8's rescale (keyframes x trajectory), 1 = none
+    shrunk: bool                    # controls pulled toward chords (reach lost in x)
+    chain: np.ndarray               # (pieces, 4, 3) lead-in, one per note, to the sweep's end
+    right: Pieces
+    left: Pieces
+    nod: Extremes
+    sway: Extremes
+    params: MotionParams
+
+    def keyframe_records(self) -> list[dict]:
+        kf = self.keyframes
+        return [{"t": round(float(t), 6), "x": round(float(p[0]), 6), "y": round(float(p[1]), 6),
+                 "z": round(float(p[2]), 6), "note_index": self.note_start + k,
+                 "kind": KIND_NAMES[Kind(int(kind))]}
+                for k, (t, p, kind) in enumerate(zip(kf.times, kf.points, kf.kinds, strict=True))]
+
+
+def _lead_in(segment: Segment, state: MotionState, frame: BodyFrame,
+             params: MotionParams) -> tuple[np.ndarray, float, Leave, Start, bool]:
+    """Where and when the part starts, how it leaves there, and whether the
+    first keyframe is a turn (the hand arrives from the previous sweep)."""
+    start = segment.start_s
+    gap = start - max(state.free_s, state.time_s)
+    if state.hand is None or gap > max(params.neutral_gap_s, 2.0 * params.ease_s):
+        # From the ready pose: the previous tail took the hand there.
+        ready = frame.neutral_right if state.ready is None else state.ready
+        free = state.free_s + params.ease_s if state.hand is not None else -math.inf
+        return ready, max(start - params.ease_s, free, state.time_s), Leave.straight(), \
+            Start.FROM_REST, False
+    return state.hand, state.time_s, state.leave, state.start, True
+
+
+def _controls(q0: np.ndarray, t0: float, kf: Keyframes, motion: Sequence[tuple],
+              first: Leave, direction: int, sp: ShapeParams,
+              skip_lead: bool) -> tuple[np.ndarray, np.ndarray, list[Leave]]:
+    points = np.vstack([q0[None], kf.points, kf.end_point[None]])
+    times = np.concatenate([[t0], kf.times, [kf.end_time]])
+    if skip_lead:
+        points[1] = q0               # no time to travel: the first keyframe is the hand
+        points, times = points[1:], times[1:]
+    m = len(kf)
+    shapes = [0] * len(points)
+    intensity = np.zeros(len(points))
+    off = 0 if skip_lead else 1
+    for k in range(m):
+        shapes[off + k] = motion[k][0]
+        intensity[off + k] = kf.intensity[k]
+    ctrl, leaves = chain_controls(points, times, np.array(shapes), intensity,
+                                  np.full(len(points), direction), first, sp)
+    return ctrl, times, leaves
+
+
+def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
+                 rig: Rig, index: int | None = None) -> tuple[SegmentPlan, MotionState]:
+    """Plan one segment from the state the previous one left."""
+    frame = body_frame(rig, params)
+    direction = state.direction
+    notes = segment.notes
+    kf = plan_keyframes(notes, segment.start_s, segment.end_s, direction, frame,
+                        params.y_scale, params.rest_dip)
+    q0, t0, first, start_kind, turn = _lead_in(segment, state, frame, params)
+    skip_lead = segment.start_s - t0 < MIN_LEAD_S
+    table = [KIND_MOTION[Kind(int(k))] for k in kf.kinds]
+    if turn:
+        table[0] = TURN_MOTION[Kind(int(kf.kinds[0]))]
+    arm = frame.arm
+    sp = ShapeParams(params.l1 * arm, params.l2 * arm, params.bounce, params.v_max * arm)
+
+    def build(factor: float):
+        k = rescaled(kf, frame, factor) if factor != 1.0 else kf
+        return (k,) + _controls(q0, t0, k, table, first, direction, sp, skip_lead)
+
+    # Figure 8, lines 12-14: a trajectory out of reach rescales the segment's y.
+    factor = fit_factor(lambda f: curve_in_reach(build(f)[1], frame.shoulder, frame.radius),
+                        lo=MIN_FACTOR)
+    kf2, ctrl, times, leaves = build(factor)
+    if skip_lead:
+        kf2 = _with_first(kf2, q0)
+    shrunk = False
+    if not curve_in_reach(ctrl, frame.shoulder, frame.radius):
+        # Out of reach in x (a tangent overshooting the sweep): straighten the
+        # offending pieces just enough, which always works (the sphere is convex).
+        bad = _outside(ctrl, frame)
+        g = fit_factor(lambda g: curve_in_reach(shrink_toward_chords(ctrl, bad, g),
+                                                frame.shoulder, frame.radius))
+        ctrl = shrink_toward_chords(ctrl, bad, g)
+        shrunk = True
+
+    n = len(ctrl)
+    off = 0 if skip_lead else 1
+    starts = np.full(n, int(Start.FROM_REST))
+    ends = np.full(n, int(End.SETTLE))             # the last piece settles at the sweep's end
+    starts[0] = start_kind
+    for k, (_, end_kind, next_start) in enumerate(table):
+        if off + k - 1 >= 0:
+            ends[off + k - 1] = end_kind
+        if off + k < n:
+            starts[off + k] = next_start
+    if skip_lead:
+        starts[0] = start_kind                     # K_0 is the hand: it sets off as before
+    prof = profiles(starts, ends, params.stop_fraction, params.accel)
+    # The provisional tail back to the ready pose, after the segment's end.
+    back = np.stack([kf2.end_point, kf2.end_point + (frame.neutral_right - kf2.end_point) / 3,
+                     frame.neutral_right - (frame.neutral_right - kf2.end_point) / 3,
+                     frame.neutral_right])
+    # The ictus: after a beat the hand rests a moment (a still piece) before it
+    # sets off, so the stop reads as one even when the next note is very close.
+    after_beat = np.zeros(n, dtype=bool)
+    after_beat[0] = state.at_beat and turn
+    for k in range(len(kf2)):
+        if off + k < n and kf2.kinds[k] == Kind.BEAT:
+            after_beat[off + k] = True
+    hold = np.where(after_beat, np.minimum(params.beat_hold_s,
+                                           HOLD_SHARE * (times[1:] - times[:-1])), 0.0)
+    still = np.repeat(ctrl[:, :1], 4, axis=1)
+    calm = profiles([Start.FROM_REST], [End.SETTLE], 0.1, 1.0)[0]
+    t_a = np.concatenate([times[:-1], times[:-1] + hold, [kf2.end_time]])
+    t_b = np.concatenate([times[:-1] + hold, times[1:], [kf2.end_time + params.ease_s]])
+    order = np.argsort(t_a, kind="stable")
+    right = make_pieces(t_a[order], t_b[order],
+                        np.concatenate([still, ctrl, back[None]])[order],
+                        np.vstack([np.tile(calm, (n, 1)), prof, calm[None]])[order], q0)
+
+    beats = [(n_.onset_s, n_.intensity) for n_ in notes if n_.is_beat]
+    nod_t, nod_v, rhythm = nods(beats, state.rhythm, params)
+    sway_t, sway_v, rhythm = sways(beats, rhythm, state.free_s, params)
+    last = len(kf2) - 1
+    last_leave = leaves[last + off - 1] if last + off - 1 >= 0 else first
+    last_start = table[last][2]
+    plan = SegmentPlan(
+        index=state.segments if index is None else index, note_start=segment.start,
+        start_s=segment.start_s, end_s=segment.end_s, direction=direction,
+        keyframes=kf2, y_factor=kf2.y_factor,
+        shrunk=shrunk, chain=ctrl, right=right, left=left_hand(notes, frame, params),
+        nod=Extremes(np.array(nod_t), np.array(nod_v)),
+        sway=settle_tail(sway_t, sway_v, segment.end_s, params.ease_s), params=params)
+    new_state = MotionState(
+        time_s=float(kf2.times[-1]), hand=kf2.points[-1],
+        leave=last_leave, start=last_start, at_beat=bool(kf2.kinds[-1] == Kind.BEAT),
+        free_s=segment.end_s, ready=frame.neutral_right,
+        direction=-direction, rhythm=rhythm, segments=state.segments + 1)
+    return plan, new_state
+
+
+def _with_first(kf: Keyframes, q0: np.ndarray) -> Keyframes:
+    pts = kf.points.copy()
+    pts[0] = q0
+    return replace(kf, points=pts)
+
+
+def _outside(ctrl: np.ndarray, frame: BodyFrame) -> np.ndarray:
+    return np.array([not curve_in_reach(c[None], frame.shoulder, frame.radius) for c in ctrl])
+
+
+def _rotate_z(v: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    x, y = v[..., 0], v[..., 1]
+    return np.stack([c * x - s * y, s * x + c * y, v[..., 2]], axis=-1)
+
+
+@dataclass(frozen=True, slots=True)
+class MotionPlan:
+    """Segment plans in order and the four timelines they make."""
+
+    rig: Rig
+    pivot: np.ndarray                # vl5 at rest: the torso sways about it
+    plans: tuple[SegmentPlan, ...]
+    right: Timeline
+    left: Timeline
+    nod: Timeline
+    sway: Timeline
+    _pivot_xy: tuple[float, float] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_pivot_xy", (float(self.pivot[0]), float(self.pivot[1])))
+
+    @classmethod
+    def empty(cls, rig: Rig, params: MotionParams) -> MotionPlan:
+        """A plan with no segments yet: the body holds its ready pose."""
+        frame = body_frame(rig, params)
+        def still(p):
+            return Timeline((make_pieces([], [], np.zeros((0, 4, 3)), np.zeros((0, 4)), p),))
+        zero = Timeline((Extremes(np.array([-1e9]), np.array([0.0])),))
+        return cls(rig, frame.pivot, (), still(frame.neutral_right), still(frame.home_left),
+                   zero, zero)
+
+    def appended(self, plan: SegmentPlan) -> MotionPlan:
+        """This plan with one more segment; it rules from its parts' starts on."""
+        left = self.left.appended(plan.left) if len(plan.left) else self.left
+        return MotionPlan(self.rig, self.pivot, self.plans + (plan,), self.right.appended(plan.right),
+                          left, self.nod.appended(plan.nod), self.sway.appended(plan.sway))
+
+    def since(self, t: float) -> MotionPlan:
+        """Drop the oldest segment plans whose every part is over or superseded
+        by ``t`` (for a long live run); samples at ``t`` and later are unchanged."""
+        drop = 0
+        for k in range(len(self.plans) - 1):
+            nxt = self.plans[k + 1]
+            if max(nxt.right.start, nxt.nod.start, nxt.sway.start) <= t \
+                    and self.plans[k].left.end <= t:
+                drop = k + 1
+            else:
+                break
+        if not drop:
+            return self
+        out = MotionPlan.empty(self.rig, self.plans[drop].params)
+        for p in self.plans[drop:]:
+            out = out.appended(p)
+        return out
+
+    def resume_state(self, state: MotionState, now: float) -> MotionState:
+        """``state`` moved to ``now`` when the next segment comes late (the
+        clock already runs on this plan's provisional tail): the next part then
+        starts where the body is now, so there is no jump."""
+        if now <= state.time_s:
+            return state
+        hand = np.array(self.right.sample_one(now))
+        rhythm = state.rhythm
+        sway = self.sway.sample_one(now)
+        rhythm = replace(rhythm, nod_up_s=max(rhythm.nod_up_s, now),
+                         sway_s=max(rhythm.sway_s, now), sway_value=sway)
+        return replace(state, time_s=now, hand=hand, leave=Leave.straight(),
+                       start=Start.FROM_REST, at_beat=False, rhythm=rhythm)
+
+    def sample(self, t: float) -> BodyTargets:
+        """Body targets at one time (the live path: plain floats inside)."""
+        x, y, z = self.right.sample_one(t)
+        lx, ly, lz = self.left.sample_one(t)
+        roll = self.sway.sample_one(t)
+        nod = self.nod.sample_one(t)
+        # Hands hold still in the world while the torso sways: the IK carries
+        # wrist targets with the spine, so turn them back by the sway first.
+        c, s = math.cos(roll), math.sin(roll)
+        px, py = self._pivot_xy
+        dx, dy, lx, ly = x - px, y - py, lx - px, ly - py
+        rows = np.array(((px + c * dx + s * dy, py - s * dx + c * dy, z),
+                         (px + c * lx + s * ly, py - s * lx + c * ly, lz),
+                         (0.0, 0.0, roll), (nod, 0.0, 0.0)))   # one numpy call, four views
+        return BodyTargets(rows[0], rows[1], rows[2], rows[3])
+
+    def sample_many(self, times: np.ndarray) -> BodyTargets:
+        """Body targets (n, 3) at many times at once (offline)."""
+        times = np.asarray(times, dtype=float)
+        roll = self.sway.sample(times)
+        nod = self.nod.sample(times)
+        def back(p):
+            return self.pivot + _rotate_z(p - self.pivot, -roll)
+        zeros = np.zeros_like(times)
+        return BodyTargets(back(self.right.sample(times)), back(self.left.sample(times)),
+                           np.stack([zeros, zeros, roll], axis=-1),
+                           np.stack([nod, zeros, zeros], axis=-1))
+
+    def world_right(self, times: np.ndarray) -> np.ndarray:
+        """The planned right wrist (character frame, before the sway turn-back)."""
+        return self.right.sample(np.asarray(times, dtype=float))
+
+    def keyframes(self) -> list[dict]:
+        return [k for p in self.plans for k in p.keyframe_records()]
+
+
+def plan_song(segments: Iterable[Segment], rig: Rig,
+              params: MotionParams | Callable[[int, Segment], MotionParams],
+              state: MotionState | None = None) -> MotionPlan:
+    """Plan every segment in order (``params`` may vary per segment)."""
+    choose = params if callable(params) else (lambda _k, _s: params)
+    state = state or MotionState()
+    plan: MotionPlan | None = None
+    for k, seg in enumerate(segments):
+        p = choose(k, seg)
+        if plan is None:
+            plan = MotionPlan.empty(rig, p)
+        sp, state = plan_segment(seg, state, p, rig, index=k)
+        plan = plan.appended(sp)
+    if plan is None:
+        plan = MotionPlan.empty(rig, params if isinstance(params, MotionParams) else MotionParams())
+    return plan

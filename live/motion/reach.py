@@ -1,0 +1,156 @@
+"""Where the hands may go (paper Figure 4 and 8, DESIGN §4): the reach sphere
+around each shoulder, the right hand's working plane, the ready poses, and
+the y-rescaling that keeps a segment's keyframes and trajectory in reach.
+
+All positions are in the rest character frame (+Y up, +Z front, +X the
+character's left), in metres; params give lengths in arm lengths.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from live.body.ik import reach_radius
+from live.body.rig import Rig
+from live.errors import ConfigError
+from live.motion import bezier
+from live.motion.params import MotionParams
+
+# Left hand poses, as offsets from the left shoulder in arm lengths (x to the
+# character's left, y up, z front): a relaxed hand in front of the belly.
+LEFT_HOME = (-0.05, -0.6, 0.45)
+LEFT_OUT = (1.0, 0.0, 0.3)      # direction of a long note's extension (normalised), plus lift
+CHECK_SAMPLES = 24              # curve points per piece for the trajectory's reach check
+MARGIN = 0.995                  # the check's radius share: chords between samples bulge out a little
+
+
+@dataclass(frozen=True, slots=True)
+class BodyFrame:
+    """The geometry one rig and one set of params give the planner."""
+
+    arm: float                 # right arm length (m): the unit of params' lengths
+    arm_left: float
+    shoulder: np.ndarray       # (3,) right shoulder, rest
+    shoulder_left: np.ndarray
+    pivot: np.ndarray          # (3,) vl5, rest: the torso turns about it
+    radius: float              # right hand's planning reach (m)
+    radius_left: float
+    plane_z: float             # the right hand's working plane
+    y_mid: float               # where a segment's median pitch goes
+    x_centre: float            # middle of the sweep
+    x_scale: float             # width of one segment's sweep
+    neutral_right: np.ndarray  # (3,) ready pose of the right wrist
+    home_left: np.ndarray      # (3,) ready pose of the left wrist
+    plane_radius: float        # the reach sphere's circle in the working plane
+
+    def sweep_start(self, direction: int) -> float:
+        """x of a segment's first keyframe when it sweeps toward ``direction``."""
+        return self.x_centre - direction * self.x_scale / 2.0
+
+
+def sway_margin(rig: Rig, params: MotionParams) -> float:
+    """How far the torso's largest sway moves a shoulder: the wrists are held
+    still in the world while the body sways, so their reach shrinks by this."""
+    pivot = rig.rest_positions[rig.index("vl5")]
+    lever = max(float(np.linalg.norm(rig.shoulder(s) - pivot)) for s in ("right", "left"))
+    return 2.0 * lever * math.sin(math.radians(params.sway_deg) / 2.0)
+
+
+def body_frame(rig: Rig, params: MotionParams) -> BodyFrame:
+    """The planner's geometry for ``rig``; ConfigError if params leave no room."""
+    arm, arm_l = rig.arm_length("right"), rig.arm_length("left")
+    margin = sway_margin(rig, params)
+    radius = reach_radius(rig, "right", params.reach_factor) - margin
+    radius_l = reach_radius(rig, "left", params.reach_factor) - margin
+    s = rig.shoulder("right").astype(float)
+    s_l = rig.shoulder("left").astype(float)
+    depth = params.plane_depth * arm
+    if depth >= radius * 0.98:
+        raise ConfigError(f"motion.plane_depth {params.plane_depth} puts the hand's plane "
+                          f"beyond reach (reach_factor {params.reach_factor})")
+    r_plane = math.sqrt(radius * radius - depth * depth)
+    dy = params.mid_height * arm
+    if abs(dy) >= r_plane * 0.9:
+        raise ConfigError(f"motion.mid_height {params.mid_height} leaves no room to sweep "
+                          f"in the hand's plane")
+    half = math.sqrt(r_plane * r_plane - dy * dy)
+    toward_mid = -math.copysign(1.0, s[0]) if s[0] != 0 else 1.0
+    shift = params.inward * arm * toward_mid
+    room = half - abs(shift)
+    if room <= 0.05 * half:
+        raise ConfigError(f"motion.inward {params.inward} moves the sweep out of reach")
+    x_centre = float(s[0] + shift)
+    plane_z = float(s[2] + depth)
+    y_mid = float(s[1] + dy)
+    home = s_l + arm_l * np.asarray(LEFT_HOME)
+    home = _inside(home, s_l, radius_l)
+    return BodyFrame(arm=arm, arm_left=arm_l, shoulder=s, shoulder_left=s_l,
+                     pivot=rig.rest_positions[rig.index("vl5")].astype(float),
+                     radius=radius, radius_left=radius_l, plane_z=plane_z, y_mid=y_mid,
+                     x_centre=x_centre, x_scale=2.0 * room * params.sweep,
+                     neutral_right=np.array([x_centre, y_mid, plane_z]), home_left=home,
+                     plane_radius=r_plane)
+
+
+def _inside(p: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
+    """``p`` pulled toward ``centre`` onto the sphere if it lies outside (for
+    fixed poses only, computed once per rig; motion is rescaled, never pulled)."""
+    d = p - centre
+    n = float(np.linalg.norm(d))
+    limit = radius * MARGIN * 0.98
+    return p if n <= limit else centre + d * (limit / n)
+
+
+def left_extended(frame: BodyFrame, params: MotionParams, amount: float) -> np.ndarray:
+    """The left wrist at a long note: out to the side and up, ``amount`` in [0, 1]."""
+    out = np.asarray(LEFT_OUT, dtype=float)
+    out = out / np.linalg.norm(out)
+    offset = (out * params.left_extend + np.array([0.0, params.left_lift, 0.0])) * frame.arm_left
+    return _inside(frame.home_left + amount * offset, frame.shoulder_left, frame.radius_left)
+
+
+def left_dropped(frame: BodyFrame, params: MotionParams) -> np.ndarray:
+    """The left wrist at the bottom of a staccato drop."""
+    p = frame.home_left - np.array([0.0, params.staccato_drop * frame.arm_left, 0.0])
+    return _inside(p, frame.shoulder_left, frame.radius_left)
+
+
+def reach_ratio(points: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
+    """Distance from ``centre`` over ``radius`` for points (..., 3)."""
+    return np.linalg.norm(points - centre, axis=-1) / radius
+
+
+def scale_y(points: np.ndarray, y_mid: float, factor: float,
+            fixed: np.ndarray | None = None) -> np.ndarray:
+    """Heights pulled toward ``y_mid`` by ``factor``; ``fixed`` marks points
+    (same leading shape, bool) that must not move (the hand's start)."""
+    out = np.array(points, dtype=float)
+    moved = y_mid + factor * (out[..., 1] - y_mid)
+    out[..., 1] = moved if fixed is None else np.where(fixed, out[..., 1], moved)
+    return out
+
+
+def fit_factor(inside, lo: float = 0.0, steps: int = 18) -> float:
+    """The largest factor in [lo, 1] for which ``inside(factor)`` holds, by
+    bisection (every reach test here is monotone in the y factor: points move
+    toward mid height, which the sweep's geometry keeps in reach)."""
+    if inside(1.0):
+        return 1.0
+    hi = 1.0
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        if inside(mid):
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+def curve_in_reach(ctrl: np.ndarray, centre: np.ndarray, radius: float) -> bool:
+    """Whether sampled points of every piece (n, 4, 3) lie within the sphere."""
+    if not len(ctrl):
+        return True
+    pts = bezier.sample_uniform(ctrl, CHECK_SAMPLES)
+    return bool(np.all(reach_ratio(pts, centre, radius) <= MARGIN))

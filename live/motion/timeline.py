@@ -1,0 +1,219 @@
+"""Timelines that the plan is sampled from: timed Bezier pieces for a hand,
+timed extremes for an angle, and a Timeline that chains one part per segment.
+
+Each part samples two ways with the same arithmetic: ``sample(times)`` on
+numpy arrays for offline rendering, and ``sample_one(t)`` on plain floats for
+the live path, where numpy's per-call overhead (about a microsecond, times the
+~60 calls of a vectorised sample) would eat most of a frame's budget.
+
+Before its first piece a part holds the first piece's start; after a piece
+ends and until the next begins, it holds that piece's end.
+"""
+from __future__ import annotations
+
+from bisect import bisect_right
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from live.motion import bezier
+from live.motion.speed_profiles import arc_share
+
+_MIN_DUR = 1e-6
+
+
+@dataclass(frozen=True, slots=True)
+class Pieces:
+    """``n`` cubic pieces: piece i runs from t0[i] for dur[i] seconds along
+    ctrl[i] (4, 3), timed by the speed profile prof[i] (t1, s1, t2, s2)."""
+
+    t0: np.ndarray
+    dur: np.ndarray
+    ctrl: np.ndarray
+    prof: np.ndarray
+    hold: np.ndarray                       # (3,) where the hand is with no piece yet
+    arc: np.ndarray = field(init=False, repr=False)
+    length: np.ndarray = field(init=False, repr=False)
+    _py: tuple = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        n = len(self.t0)
+        t0 = np.asarray(self.t0, dtype=float).reshape(n)
+        dur = np.maximum(np.asarray(self.dur, dtype=float).reshape(n), _MIN_DUR)
+        ctrl = np.asarray(self.ctrl, dtype=float).reshape(n, 4, 3)
+        prof = np.asarray(self.prof, dtype=float).reshape(n, 4)
+        if n and np.any(np.diff(t0) < 0):
+            raise ValueError("pieces must be in time order")
+        arc, length = bezier.arc_table(ctrl) if n else (np.zeros((0, bezier.ARC_SAMPLES + 1)),
+                                                        np.zeros(0))
+        for name, value in (("t0", t0), ("dur", dur), ("ctrl", ctrl), ("prof", prof),
+                            ("hold", np.asarray(self.hold, dtype=float).reshape(3)),
+                            ("arc", arc), ("length", length)):
+            object.__setattr__(self, name, value)
+        py = (t0.tolist(), dur.tolist(), ctrl.reshape(n, 12).tolist(), prof.tolist(),
+              arc.tolist(), (ctrl[0, 0] if n else self.hold).tolist())
+        object.__setattr__(self, "_py", py)
+
+    def __len__(self) -> int:
+        return len(self.t0)
+
+    @property
+    def start(self) -> float:
+        return float(self.t0[0]) if len(self) else -np.inf
+
+    @property
+    def end(self) -> float:
+        return float(self.t0[-1] + self.dur[-1]) if len(self) else -np.inf
+
+    def sample(self, times: np.ndarray) -> np.ndarray:
+        """Positions (..., 3) at ``times`` (...)."""
+        times = np.asarray(times, dtype=float)
+        if not len(self):
+            return np.broadcast_to(self.hold, times.shape + (3,)).copy()
+        idx = np.searchsorted(self.t0, times, side="right") - 1
+        before = idx < 0
+        i = np.maximum(idx, 0)
+        x = np.clip((times - self.t0[i]) / self.dur[i], 0.0, 1.0)
+        x = np.where(before, 0.0, x)
+        sigma = arc_share(self.prof[i], x)
+        table = self.arc[i]
+        k = table.shape[-1] - 1
+        j = np.clip(np.sum(table <= sigma[..., None], axis=-1) - 1, 0, k - 1)
+        lo = np.take_along_axis(table, j[..., None], axis=-1)[..., 0]
+        hi = np.take_along_axis(table, j[..., None] + 1, axis=-1)[..., 0]
+        frac = np.clip((sigma - lo) / np.where(hi > lo, hi - lo, 1.0), 0.0, 1.0)
+        u = (j + frac) / k
+        return bezier.point(self.ctrl[i], u)
+
+    def sample_one(self, t: float) -> tuple[float, float, float]:
+        """The position at one time, in plain floats (the live path)."""
+        t0s, durs, ctrls, profs, arcs, first = self._py
+        i = bisect_right(t0s, t) - 1
+        if i < 0:
+            return first[0], first[1], first[2]
+        x = (t - t0s[i]) / durs[i]
+        x = 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)
+        t1, s1, t2, s2 = profs[i]
+        v = x
+        for _ in range(bezier.NEWTON_STEPS):
+            w = 1.0 - v
+            f = 3.0 * w * w * v * t1 + 3.0 * w * v * v * t2 + v * v * v - x
+            slope = 3.0 * (w * w * t1 + 2.0 * w * v * (t2 - t1) + v * v * (1.0 - t2))
+            v = v - f / slope
+            v = 0.0 if v < 0.0 else (1.0 if v > 1.0 else v)
+        w = 1.0 - v
+        sigma = 3.0 * w * w * v * s1 + 3.0 * w * v * v * s2 + v * v * v
+        table = arcs[i]
+        k = len(table) - 1
+        j = bisect_right(table, sigma) - 1
+        j = 0 if j < 0 else (k - 1 if j > k - 1 else j)
+        lo, hi = table[j], table[j + 1]
+        frac = (sigma - lo) / (hi - lo) if hi > lo else 0.0
+        frac = 0.0 if frac < 0.0 else (1.0 if frac > 1.0 else frac)
+        u = (j + frac) / k
+        w = 1.0 - u
+        b0, b1, b2, b3 = w * w * w, 3.0 * w * w * u, 3.0 * w * u * u, u * u * u
+        c = ctrls[i]
+        return (b0 * c[0] + b1 * c[3] + b2 * c[6] + b3 * c[9],
+                b0 * c[1] + b1 * c[4] + b2 * c[7] + b3 * c[10],
+                b0 * c[2] + b1 * c[5] + b2 * c[8] + b3 * c[11])
+
+
+def make_pieces(t0: Sequence[float], t1: Sequence[float], ctrl: np.ndarray, prof: np.ndarray,
+                hold: np.ndarray) -> Pieces:
+    """Pieces from start and end times (zero-length pieces are dropped)."""
+    t0 = np.asarray(t0, dtype=float)
+    dur = np.asarray(t1, dtype=float) - t0
+    keep = dur > _MIN_DUR
+    return Pieces(t0[keep], dur[keep], np.asarray(ctrl)[keep], np.asarray(prof)[keep], hold)
+
+
+def concat_pieces(parts: Sequence[Pieces], hold: np.ndarray) -> Pieces:
+    parts = [p for p in parts if len(p)]
+    if not parts:
+        return Pieces(np.zeros(0), np.zeros(0), np.zeros((0, 4, 3)), np.zeros((0, 4)), hold)
+    return Pieces(np.concatenate([p.t0 for p in parts]), np.concatenate([p.dur for p in parts]),
+                  np.concatenate([p.ctrl for p in parts]), np.concatenate([p.prof for p in parts]),
+                  hold)
+
+
+def smoothstep(x):
+    return x * x * (3.0 - 2.0 * x)
+
+
+@dataclass(frozen=True, slots=True)
+class Extremes:
+    """An angle that eases (smoothstep) from one extreme to the next, so its
+    velocity is zero at each extreme and its direction changes only there."""
+
+    times: np.ndarray
+    values: np.ndarray
+    _py: tuple = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        times = np.asarray(self.times, dtype=float).reshape(-1)
+        values = np.asarray(self.values, dtype=float).reshape(-1)
+        if len(times) != len(values) or not len(times):
+            raise ValueError("extremes need matching, non-empty times and values")
+        if np.any(np.diff(times) < 0):
+            raise ValueError("extremes must be in time order")
+        object.__setattr__(self, "times", times)
+        object.__setattr__(self, "values", values)
+        object.__setattr__(self, "_py", (times.tolist(), values.tolist()))
+
+    @property
+    def start(self) -> float:
+        return float(self.times[0])
+
+    def sample(self, times: np.ndarray) -> np.ndarray:
+        times = np.asarray(times, dtype=float)
+        tt, vv = self.times, self.values
+        i = np.clip(np.searchsorted(tt, times, side="right") - 1, 0, len(tt) - 1)
+        j = np.minimum(i + 1, len(tt) - 1)
+        span = tt[j] - tt[i]
+        x = np.clip((times - tt[i]) / np.where(span > 0, span, 1.0), 0.0, 1.0)
+        return vv[i] + (vv[j] - vv[i]) * smoothstep(x)
+
+    def sample_one(self, t: float) -> float:
+        tt, vv = self._py
+        i = bisect_right(tt, t) - 1
+        if i < 0:
+            return vv[0]
+        if i >= len(tt) - 1:
+            return vv[-1]
+        span = tt[i + 1] - tt[i]
+        x = (t - tt[i]) / span if span > 0 else 1.0
+        x = 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)
+        return vv[i] + (vv[i + 1] - vv[i]) * (x * x * (3.0 - 2.0 * x))
+
+
+@dataclass(frozen=True, slots=True)
+class Timeline:
+    """One part per planned segment; at time t the last part that has started
+    rules (a later part supersedes the provisional tail of the one before)."""
+
+    parts: tuple
+    starts: tuple[float, ...] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "starts", tuple(p.start for p in self.parts))
+
+    def appended(self, part) -> Timeline:
+        return Timeline(self.parts + (part,))
+
+    def part_at(self, t: float):
+        return self.parts[max(0, bisect_right(self.starts, t) - 1)]
+
+    def sample_one(self, t: float):
+        return self.part_at(t).sample_one(t)
+
+    def sample(self, times: np.ndarray) -> np.ndarray:
+        times = np.asarray(times, dtype=float)
+        which = np.maximum(np.searchsorted(np.asarray(self.starts), times, side="right") - 1, 0)
+        first = self.parts[0].sample(times[:1])
+        out = np.empty(times.shape + first.shape[1:])
+        for k in np.unique(which):
+            mask = which == k
+            out[mask] = self.parts[k].sample(times[mask])
+        return out

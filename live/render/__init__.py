@@ -1,0 +1,1 @@
+"""Offline output of a whole song: frames, BVH, the trajectory plot, video."""

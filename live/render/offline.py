@@ -1,0 +1,80 @@
+"""Offline rendering: a song's segments planned, sampled at every frame, solved
+onto a rig (the same plan, IK and FK the live daemon runs, all frames at once).
+
+No I/O: ``live.commands.render`` writes the results, ``live.bench.render``
+times them.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from live.body.ik import solve_pose
+from live.body.rig import Pose, Rig, forward_kinematics
+from live.motion.params import MotionParams
+from live.motion.planner import MotionPlan, plan_song
+from live.segmentation.dp import Segment
+
+CHUNK = 4096                # frames per IK batch: bounded memory, and a progress tick
+
+
+@dataclass(frozen=True, slots=True)
+class Rendered:
+    times: np.ndarray          # (frames,) seconds
+    plan: MotionPlan
+    pose: Pose                 # (frames, n) local rotations, root
+    positions: np.ndarray      # (frames, n, 3) FK joint positions, character frame
+    head_top: np.ndarray       # (frames, 3) the head's end site (shows nods)
+
+
+def frame_count(duration_s: float, fps: float) -> int:
+    """Frames in a clip of ``duration_s`` at ``fps`` (at least one)."""
+    return max(1, int(round(duration_s * fps)))
+
+
+def frame_times(duration_s: float, fps: float) -> np.ndarray:
+    return np.arange(frame_count(duration_s, fps)) / float(fps)
+
+
+def render_plan(plan: MotionPlan, rig: Rig, times: np.ndarray,
+                progress: Callable[[int, int], None] | None = None) -> Rendered:
+    """Sample, solve and run FK for every time, in chunks of CHUNK frames."""
+    times = np.asarray(times, dtype=float)
+    n = len(times)
+    rot = np.empty((n, len(rig), 4))
+    root = np.empty((n, 3))
+    pos = np.empty((n, len(rig), 3))
+    top = np.empty((n, 3))
+    head = rig.index("skullbase")
+    tip = np.asarray(rig.end_sites[head] or (0.0, 0.0, 0.0), dtype=float)
+    for a in range(0, n, CHUNK):
+        b = min(n, a + CHUNK)
+        pose = solve_pose(rig, plan.sample_many(times[a:b]))
+        fk = forward_kinematics(rig, pose)
+        rot[a:b], root[a:b], pos[a:b] = pose.rotations, pose.root_position, fk.positions
+        top[a:b] = fk.positions[:, head] + Rotation.from_quat(fk.rotations[:, head]).apply(tip)
+        if progress is not None:
+            progress(b, n)
+    return Rendered(times, plan, Pose(root, rot), pos, top)
+
+
+def render_song(segments: Sequence[Segment], rig: Rig, params: MotionParams,
+                duration_s: float, fps: float,
+                progress: Callable[[int, int], None] | None = None) -> Rendered:
+    plan = plan_song(segments, rig, params)
+    return render_plan(plan, rig, frame_times(duration_s, fps), progress)
+
+
+def trace(rendered: Rendered, rig: Rig, decimals: int = 5) -> dict[str, Any]:
+    """Per-frame wrist and head positions, as lists for JSON."""
+    def rows(a: np.ndarray) -> list[list[float]]:
+        return np.round(a, decimals).tolist()
+    return {
+        "right_wrist": rows(rendered.positions[:, rig.index("r_wrist")]),
+        "left_wrist": rows(rendered.positions[:, rig.index("l_wrist")]),
+        "head": rows(rendered.head_top),
+    }

@@ -1,0 +1,386 @@
+"""The live daemon (issue 4; DESIGN §3, §6, §7): threads and clocks at the edge.
+
+    source thread   port / virtual port / file player -> StampedQueue (stamp, enqueue)
+    worker thread   drains the queue: performers' notes, segments and plans;
+                    MIDI thru; CC and OSC control; config reloads
+    frame thread    a FrameClock at ``fps``, woken ``frame_lead_s`` before each
+                    deadline: each performer's pose at render time ``deadline -
+                    lookahead`` -> its sinks, which encode it at once and send it
+                    on the deadline (each sink has its own thread and a one-frame
+                    mailbox, so none delays another)
+    main thread     waits (or runs the pyglet view) and handles signals
+
+All music and motion maths is in ``live.runtime.performer`` and below, on injected time.
+"""
+from __future__ import annotations
+
+import logging
+import queue
+import sys
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import mido
+
+from live.config.loader import load_config
+from live.errors import ConfigError, LiveMotionError
+from live.midi.ports import StampedQueue, open_output
+from live.midi.sources import FileSource, PortSource
+from live.output.sinks import MidiThru, OscSink, VmcSink
+from live.runtime.band import PerformerSetup, build_performers
+from live.runtime.control import apply_param, apply_preset, cc_changes, cc_rules
+from live.runtime.control_server import ControlServer
+from live.runtime.frame_clock import FrameClock
+from live.runtime.performer import Performer
+from live.runtime.run_stats import RunStats, status_line
+
+log = logging.getLogger(__name__)
+
+WORKER_TICK_S = 0.005     # the worker advances at least this often (stuck notes, forced commits)
+FINISH_GRACE_S = 0.1      # after a file's last message, before its notes are flushed
+CONFIG_POLL_S = 1.0
+
+
+@dataclass(frozen=True, slots=True)
+class RunOptions:
+    source: str | None = None          # a MIDI file or "demo"
+    port: str | None = None            # an input port (substring)
+    virtual: str | None = None         # a virtual input name
+    api: str = "auto"
+    fps: float = 60.0
+    lookahead_s: float = 4.0
+    frame_lead_s: float = 0.004        # poses are computed this long before their frame goes out
+    bpm: float | None = None
+    loop: bool = False
+    speed: float = 1.0
+    config_path: str | None = None
+    midi_out: str | None = None
+    control: tuple[str, int] | None = ("127.0.0.1", 9000)
+    status_interval_s: float = 5.0
+    setup: PerformerSetup = field(default_factory=PerformerSetup)
+
+
+@dataclass(slots=True)
+class Station:
+    """A performer and its sinks."""
+
+    performer: Performer
+    vmc: VmcSink | None = None
+    osc: OscSink | None = None
+    beats: int = 0
+
+
+class Daemon:
+    def __init__(self, options: RunOptions, config: dict[str, Any] | None = None,
+                 status: Callable[[str], None] | None = None,
+                 now: Callable[[], float] = time.perf_counter) -> None:
+        self.options = options
+        self.config = config if config is not None else load_config(options.config_path)
+        self._status = status or (lambda line: print(line, file=sys.stderr, flush=True))
+        self.now = now
+        self.stop_event = threading.Event()
+        self.queue = StampedQueue(now)
+        self.requests: queue.SimpleQueue[tuple] = queue.SimpleQueue()
+        self.stats = RunStats()
+        self.stations: list[Station] = []
+        self.source: FileSource | PortSource | None = None
+        self.thru: MidiThru | None = None
+        self.thru_port = None
+        self.control: ControlServer | None = None
+        self.clock = FrameClock(options.fps, now=now)
+        self._threads: list[threading.Thread] = []
+        self._finished = threading.Event()     # a file source has played out and been flushed
+        self._cc = cc_rules(self.config)
+        self._config_mtime = self._mtime()
+        self.latest: dict[str, Any] = {}        # what the view reads (render time, poses)
+        self._t_start = now()
+        self._shown = None                      # the first performer's latest pose
+        self.last_message = ""                  # the answer to the last control (for the view)
+
+    # --- lifecycle -----------------------------------------------------------------
+
+    def start(self) -> Daemon:
+        """Open everything; raise LiveMotionError (one line) if anything cannot."""
+        o = self.options
+        try:
+            self._open_source_and_performers()
+            self._open_thru()
+            if o.control is not None:
+                self.control = ControlServer(self.requests.put, *o.control).start()
+        except BaseException:
+            self.close()
+            raise
+        sys.setswitchinterval(0.0005)   # the frame thread must not wait out a planning burst
+        self._threads = [threading.Thread(target=self._guard(self._work), name="worker", daemon=True),
+                         threading.Thread(target=self._guard(self._frames), name="frames", daemon=True)]
+        for thread in self._threads:
+            thread.start()
+        self.source.start()
+        return self
+
+    def _open_source_and_performers(self) -> None:
+        o = self.options
+        if o.port is not None or o.virtual is not None:
+            self.source = PortSource(self.queue, name=o.port, virtual_name=o.virtual, api=o.api,
+                                     on_lost=self._thru_lost, on_back=self._thru_back)
+            midi_data = None
+        else:
+            self.source = FileSource(o.source or "demo", self.queue, speed=o.speed, loop=o.loop)
+            midi_data = self.source.data
+        performers = build_performers(self.config, o.setup, midi_data, o.lookahead_s, o.bpm)
+        for performer in performers:
+            station = Station(performer)
+            spec = performer.spec
+            vmc_cfg = self.config.get("vmc", {})
+            if spec.vmc is not None:
+                station.vmc = VmcSink(performer.rig, *spec.vmc, bundled=o.setup.vmc_bundled,
+                                      bundle_limit=vmc_cfg.get("bundle_limit", 1200),
+                                      status_interval_s=vmc_cfg.get("status_interval_s", 1.0)).start()
+            if spec.osc is not None:
+                osc_cfg = self.config.get("osc", {})
+                station.osc = OscSink(performer.rig.joints, *spec.osc,
+                                      prefix=osc_cfg.get("prefix", "/live"),
+                                      rotation=osc_cfg.get("rotation", "both"),
+                                      bundle=osc_cfg.get("bundle", False),
+                                      bundle_limit=osc_cfg.get("bundle_limit", 1200)).start()
+            self.stations.append(station)
+        if isinstance(self.source, PortSource):
+            # a port source opens now so a wrong name fails before anything runs
+            self.source.start()
+            self.source.start = lambda: self.source  # type: ignore[method-assign]
+
+    def _open_thru(self) -> None:
+        o = self.options
+        if o.midi_out is None:
+            return
+        thru_cfg = self.config.get("thru", {})
+        self.thru_port = open_output(o.midi_out, api=o.api)
+        self.thru = MidiThru(self._thru_send, o.lookahead_s + thru_cfg.get("offset_s", 0.0),
+                             min_gap_s=thru_cfg.get("min_gap_s", 0.0002), now=self.now).start()
+
+    def _thru_send(self, message: mido.Message) -> bool:
+        port = self.thru_port              # None while the input is away (below)
+        return port.send(message) if port is not None else False
+
+    def _thru_lost(self) -> None:
+        """The input went away (its port, or the JACK server with everything).
+        If the thru output went with the server, let go of it (live.midi.ports never
+        closes a port of a dead server) until the input is back; else, once what
+        came before has gone out, end the notes left sounding, whose note-offs
+        will not come now."""
+        port = self.thru_port
+        if port is None or self.thru is None:
+            return
+        if not port.orphaned:
+            self.thru.release(self.now())
+            return
+        self.thru_port = None
+        self.thru.reset()               # what waits cannot reach a synth of the dead server
+        port.close()
+        log.warning("MIDI thru %r went with the JACK server; back with the input", port.name)
+
+    def _thru_back(self) -> None:
+        if self.thru is None or self.thru_port is not None:
+            return
+        try:
+            self.thru_port = open_output(self.options.midi_out, api=self.options.api)
+        except LiveMotionError as err:
+            log.warning("MIDI thru not reopened: %s", err)
+            return
+        log.warning("MIDI thru to %r again", self.thru_port.name)
+
+    def wait(self, timeout: float | None = None) -> bool:
+        """Block until the run ends (stop requested, or a file played out); True if it ended."""
+        return self.stop_event.wait(timeout)
+
+    def stop(self) -> None:
+        self.stop_event.set()
+
+    def close(self) -> None:
+        """Stop every thread, leave the avatars at rest, release the ports."""
+        self.stop_event.set()
+        for thread in self._threads:
+            thread.join(1.0)
+        if self.source is not None:
+            self.source.close()
+        if self.control is not None:
+            self.control.close()
+        for station in self.stations:
+            try:
+                rest = station.performer.rest_pose()
+                if station.vmc is not None:
+                    station.vmc.submit(rest, self.now() - self._t_start)
+                if station.osc is not None:
+                    station.osc.submit(rest)
+            except Exception:  # noqa: BLE001 - closing must finish
+                log.exception("rest pose")
+            for sink in (station.vmc, station.osc):
+                if sink is not None:
+                    sink.close()
+        if self.thru is not None:
+            self.thru.close()           # releases every note it left sounding
+        if self.thru_port is not None:
+            self.thru_port.all_notes_off()
+            self.thru_port.close()
+        self.stats.finish(self)
+
+    def _guard(self, body: Callable[[], None]) -> Callable[[], None]:
+        def run() -> None:
+            try:
+                body()
+            except Exception:  # noqa: BLE001 - a dead thread must stop the show loudly
+                log.exception("%s thread failed; stopping", threading.current_thread().name)
+                self.stats.thread_failures += 1
+                self.stop_event.set()
+        return run
+
+    # --- the worker ----------------------------------------------------------------
+
+    def _work(self) -> None:
+        stop = self.stop_event
+        last_poll = self.now()
+        finish_at: float | None = None
+        while not stop.is_set():
+            first = self.queue.get(timeout=WORKER_TICK_S)
+            batch = [first, *self.queue.drain()] if first is not None else []
+            # the input queue is unbounded (nothing is lost there): its high-water
+            # mark in the stats shows whether the worker ever fell behind a flood
+            self.stats.queue_max = max(self.stats.queue_max, len(batch))
+            for item in batch:
+                self._dispatch(item.time, item.message)
+            now = self.now()
+            for station in self.stations:
+                self.stats.segments += len(station.performer.advance(now))
+                self._post_events(station)
+            self._apply_requests()
+            if now - last_poll >= CONFIG_POLL_S:
+                last_poll = now
+                self._maybe_reload()
+            if self.source.done.is_set() and not self._finished.is_set():
+                finish_at = finish_at or now + FINISH_GRACE_S
+                if now >= finish_at and not len(self.queue):
+                    for station in self.stations:
+                        self.stats.segments += len(station.performer.finish(now))
+                        self._post_events(station)
+                    self._finished.set()
+
+    def _dispatch(self, t: float, msg: mido.Message) -> None:
+        self.stats.messages += 1
+        for station in self.stations:
+            station.performer.feed(t, msg)
+        if self.thru is not None and not isinstance(msg, mido.MetaMessage):
+            self.thru.submit(msg, t)
+        if msg.type == "control_change" and self._cc:
+            for name, value in cc_changes(self._cc, msg.channel, msg.control, msg.value):
+                self.requests.put(("param", name, value))
+
+    def _apply_requests(self) -> None:
+        while True:
+            try:
+                request = self.requests.get_nowait()
+            except queue.Empty:
+                return
+            try:
+                if request[0] == "param":
+                    self.config, ref = apply_param(self.config, request[1], request[2])
+                    log.info("set %s = %s", ref.name, request[2])
+                else:
+                    self.config = apply_preset(self.config, request[1])
+                    log.info("preset %s", request[1])
+            except ConfigError as err:
+                self.stats.refused += 1
+                self.last_message = f"refused: {err}"
+                log.warning("refused: %s", err)
+                continue
+            self.last_message = ""
+            self.stats.changes += 1
+            for station in self.stations:
+                station.performer.set_config(self.config, live=True)
+
+    def _mtime(self) -> float | None:
+        path = self.options.config_path
+        try:
+            return Path(path).stat().st_mtime if path else None
+        except OSError:
+            return None
+
+    def _maybe_reload(self) -> None:
+        mtime = self._mtime()
+        if mtime is None or mtime == self._config_mtime:
+            return
+        self._config_mtime = mtime
+        try:
+            config = load_config(self.options.config_path)
+            self._cc = cc_rules(config)
+        except LiveMotionError as err:
+            self.stats.refused += 1
+            log.warning("config not reloaded, keeping the running one: %s", err)
+            return
+        self.config = config
+        for station in self.stations:
+            station.performer.set_config(config)
+        self.stats.reloads += 1
+        log.warning("config reloaded from %s", self.options.config_path)
+
+    # --- the frame clock -----------------------------------------------------------
+
+    def _frames(self) -> None:
+        clock = self.clock
+        stop = self.stop_event
+        lookahead = self.options.lookahead_s
+        # The clock wakes ``lead`` before each frame's deadline; the sinks
+        # encode at once and send on the deadline, so however many avatars
+        # there are, their frames leave together and on time.
+        lead = min(self.options.frame_lead_s, clock.period / 2)
+        self._t_start = clock.start()
+        next_status = self.now() + self.options.status_interval_s
+        while True:
+            woke_for = clock.wait(stop=stop.is_set)
+            if woke_for is None:
+                return
+            deadline = woke_for + lead
+            render = deadline - lookahead
+            for station in self.stations:
+                self._frame(station, render, deadline)
+            self.latest = {"render_s": render, "deadline": deadline, "pose": self._shown}
+            now = self.now()
+            if now >= next_status:
+                next_status = now + self.options.status_interval_s
+                self._status(status_line(self))
+            if self._finished.is_set() and all(render > s.performer.render_end_s
+                                               for s in self.stations):
+                stop.set()          # the file has played out and the avatars are at rest
+                return
+
+    def _frame(self, station: Station, render: float, deadline: float) -> None:
+        performer = station.performer
+        pose = performer.pose_at(render)
+        if station is self.stations[0]:
+            self._shown = pose          # what the window draws
+        if station.vmc is not None:
+            station.vmc.submit(pose, render - self._t_start, at=deadline)   # /VMC/Ext/T: seconds of this run
+        if station.osc is not None:
+            station.osc.submit(pose, at=deadline)
+
+    def _post_events(self, station: Station) -> None:
+        """Hand the musical events of newly planned segments to the OSC sink,
+        each timed for when the avatar shows it: its render time plus the
+        look-ahead on the wall clock (the sink's thread sends it then)."""
+        events = station.performer.take_events()
+        osc = station.osc
+        if osc is None:
+            return
+        lag = self.options.lookahead_s
+        for event in events:
+            at = event.t + lag
+            if event.kind == "note":
+                osc.note(*event.args, at=at)
+            elif event.kind == "beat":
+                station.beats += 1
+                osc.beat(station.beats, at=at)
+            else:
+                osc.segment(*event.args, at=at)

@@ -1,0 +1,198 @@
+"""One avatar's pipeline, clock-free (DESIGN §3, §7): messages in, a motion
+plan out, sampled by render time.
+
+    feed(t, msg)       every stamped message (the worker thread)
+    advance(now)       final notes -> online segmenter -> committed segments
+                       -> planned; forces a commit when the render clock
+                       (now - look-ahead) reaches uncommitted notes
+    pose_at(r)         the solved pose at render time r (the frame thread)
+
+The plan is an immutable ``MotionPlan`` replaced whole on each commit, so the
+frame thread reads a consistent snapshot without a lock.
+"""
+from __future__ import annotations
+
+import collections
+import dataclasses
+import logging
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from live.body.ik import solve_pose
+from live.body.rig import Pose, Rig
+from live.midi.notes import NoteTracker
+from live.motion.params import MotionParams
+from live.motion.planner import MotionPlan, MotionState, plan_segment
+from live.segmentation.dp import Segment
+from live.segmentation.objective import SegmentParams
+from live.segmentation.online import OnlineSegmenter
+
+log = logging.getLogger(__name__)
+
+PLAN_MARGIN_S = 0.05   # commit a segment this long before the render clock reaches it
+KEEP_PAST_S = 30.0     # plan history kept behind the render clock (the view's trail)
+MAX_EVENTS = 4096      # musical events of planned segments not yet handed to the sinks
+
+
+@dataclass(frozen=True, slots=True)
+class Event:
+    """A musical moment for the plain OSC sink, due at render time ``t`` (the
+    note's own time: the render clock runs a look-ahead behind the input)."""
+
+    t: float
+    kind: str            # "note", "beat", "segment"
+    args: tuple
+
+
+@dataclass(frozen=True, slots=True)
+class PerformerSpec:
+    name: str
+    melody: int | None              # mido channel 0-15; None: every channel
+    rhythm: int | None              # mido channel; None: beats from MIDI clock
+    rig: str = "adult"
+    preset: str | None = None
+    vmc: tuple[str, int] | None = None
+    osc: tuple[str, int] | None = None
+
+
+class Performer:
+    def __init__(self, spec: PerformerSpec, rig: Rig, config: Mapping[str, Any],
+                 lookahead_s: float, fixed_bpm: float | None = None) -> None:
+        self.spec = spec
+        self.rig = rig
+        self.lookahead_s = lookahead_s
+        midi = config.get("midi", {})
+        self.tracker = NoteTracker(
+            melody=spec.melody if spec.melody is not None else 0,
+            rhythm=spec.rhythm,
+            tempo_bpm=fixed_bpm or midi.get("tempo_bpm", 120.0),
+            chord_window_s=midi.get("chord_window_s", 0.02),
+            beat_window_s=midi.get("beat_window_s", 0.04),
+            max_note_s=midi.get("max_note_s", 10.0),
+            fixed_tempo=fixed_bpm is not None,
+        )
+        self.segmenter = OnlineSegmenter(SegmentParams.from_config(config))
+        self.motion = MotionParams.from_config(config, spec.preset)
+        self._motion_section = dict(config.get("motion", {}))  # what ``motion`` was last set from
+        self.state = MotionState()
+        self.plan = MotionPlan.empty(rig, self.motion)
+        self.events: collections.deque[Event] = collections.deque(maxlen=MAX_EVENTS)
+        self.notes_seen = 0
+        self.segments_planned = 0
+        self.last_segment: Segment | None = None
+
+    # --- the worker thread ---------------------------------------------------
+
+    def feed(self, t: float, msg: Any) -> None:
+        self.tracker.feed(t, msg)
+
+    def advance(self, now: float) -> list[Segment]:
+        """Take what became final by ``now``; return the segments planned."""
+        planned: list[Segment] = []
+        render = now - self.lookahead_s
+        for note in self.tracker.advance(now):
+            self.notes_seen += 1
+            for segment in self.segmenter.push(note):
+                self._plan(segment, render)
+                planned.append(segment)
+        pending = self.segmenter.pending
+        while pending:
+            # The next segment must be planned before the hand leaves the last
+            # keyframe of the one before (its part starts there), not only
+            # before its own first note: rule (b) of DESIGN §3, one step early.
+            due = pending[0].onset_s
+            if self.plan.plans:
+                due = min(due, self.state.time_s)
+            if render + PLAN_MARGIN_S < due:
+                break
+            segment = self.segmenter.commit_first(at_rest=self.tracker.idle)
+            self._plan(segment, render)
+            planned.append(segment)
+            pending = self.segmenter.pending
+        return planned
+
+    def finish(self, now: float) -> list[Segment]:
+        """End of input: close what sounds, commit and plan everything left."""
+        committed: list[Segment] = []
+        for note in self.tracker.flush(now):
+            self.notes_seen += 1
+            committed += self.segmenter.push(note)
+        committed += self.segmenter.flush()
+        for segment in committed:
+            self._plan(segment, now - self.lookahead_s)
+        return committed
+
+    def _plan(self, segment: Segment, render: float) -> None:
+        state = self.plan.resume_state(self.state, render)  # a late segment starts from here
+        segment_plan, self.state = plan_segment(segment, state, self.motion, self.rig,
+                                                index=self.segments_planned)
+        plan = self.plan
+        if plan.plans and render - KEEP_PAST_S > plan.plans[0].end_s:
+            plan = plan.since(render - KEEP_PAST_S)
+        self.plan = plan.appended(segment_plan)
+        self.segments_planned += 1
+        self.last_segment = segment
+        self.events.append(Event(segment.start_s, "segment",
+                                 (self.segments_planned - 1, segment.end - segment.start,
+                                  segment.end_s - segment.start_s)))
+        for note in segment.notes:
+            if note.is_rest:
+                continue
+            self.events.append(Event(note.onset_s, "note",
+                                     (note.pitch, note.intensity, note.duration_s)))
+            if note.is_beat:
+                self.events.append(Event(note.onset_s, "beat", ()))
+
+    def set_config(self, config: Mapping[str, Any], live: bool = False) -> None:
+        """New parameters: segment params for what is not committed, motion
+        params from the next planned segment on.
+
+        ``live``: a control change (``control.apply_param`` / ``apply_preset``,
+        which writes a preset's values into the motion section): only the motion
+        keys whose value changed change. Else a reloaded file: the motion is
+        rebuilt as at start, this performer's own preset laid over it again.
+        Rebuilding on a live change, as before, laid ``motion.preset`` over the
+        section again, which undid every later change to a key the preset sets
+        (``/live/preset jazz`` then ``/live/param/l1 0.5`` was logged as set and
+        left l1 at jazz's 0.3), and passing no preset dropped a performer's own
+        (``--preset``) at the first change of anything (tests/test_performer.py)."""
+        self.segmenter.set_params(SegmentParams.from_config(config))
+        section = dict(config.get("motion", {}))
+        if live:
+            fields = {f.name for f in dataclasses.fields(MotionParams)}
+            changed = {k: v for k, v in section.items()
+                       if k in fields and self._motion_section.get(k) != v}
+            if changed:
+                self.motion = self.motion.with_overrides(**changed)
+        else:
+            self.motion = MotionParams.from_config(config, self.spec.preset)
+        self._motion_section = section
+        midi = config.get("midi", {})
+        self.tracker.chord_window_s = midi.get("chord_window_s", self.tracker.chord_window_s)
+        self.tracker.beat_window_s = midi.get("beat_window_s", self.tracker.beat_window_s)
+        self.tracker.max_note_s = midi.get("max_note_s", self.tracker.max_note_s)
+
+    # --- the frame thread ----------------------------------------------------
+
+    def pose_at(self, render_s: float) -> Pose:
+        return solve_pose(self.rig, self.plan.sample(render_s))
+
+    def rest_pose(self) -> Pose:
+        """The ready pose (arms down), what a stopped show leaves on screen."""
+        return solve_pose(self.rig, MotionPlan.empty(self.rig, self.motion).sample(0.0))
+
+    def take_events(self) -> list[Event]:
+        """The musical events of the segments planned since the last call, in
+        order; each is due at render time ``t`` (wall time ``t + lookahead``)."""
+        out = list(self.events)
+        self.events.clear()
+        return out
+
+    @property
+    def render_end_s(self) -> float:
+        """When the plan's last motion (the tail to the ready pose) is over."""
+        if not self.plan.plans:
+            return float("-inf")
+        last = self.plan.plans[-1]
+        return last.end_s + self.motion.ease_s
