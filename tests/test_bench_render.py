@@ -5,7 +5,7 @@ import json
 
 from live.bench.render import looped
 from live.cli import main
-from tests.motion_support import song
+from tests.support.motion_support import song
 
 
 def test_looped_notes_fill_the_duration_in_order():

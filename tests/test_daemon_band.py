@@ -9,8 +9,8 @@ import numpy as np
 import yaml
 
 from live.body.rig import load_rig
-from tests.daemon_proc import DaemonProcess
-from tests.oscwire import UdpRecorder, vmc_frames
+from tests.support.daemon_proc import DaemonProcess
+from tests.support.oscwire import UdpRecorder, vmc_frames
 
 
 def upper_arm_rotations(datagrams, rig):

@@ -24,8 +24,8 @@ from live.motion.params import MotionParams
 from live.render.offline import render_song
 from live.segmentation.dp import segment_notes
 from live.segmentation.objective import SegmentParams
-from tests.daemon_proc import DaemonProcess
-from tests.oscwire import UdpRecorder, decode, vmc_frames
+from tests.support.daemon_proc import DaemonProcess
+from tests.support.oscwire import UdpRecorder, decode, vmc_frames
 
 FPS = 60.0
 BPM = 72.0             # the demo's tempo: fixed so live durations equal the file's
@@ -288,7 +288,7 @@ def test_thru_and_live_parameter_changes_through_the_running_daemon(jack_server,
                 lags.append(t_back - t_sent - lookahead)
                 break
     lags = np.array(lags)
-    # JACK drops MIDI only in an xrun (tests/jack.py counts them in the server log)
+    # JACK drops MIDI only in an xrun (tests/support/jack.py counts them in the server log)
     allowed = 1 if jack_server.xruns() == xruns_before else max(3, len(sent) // 5)
     assert len(lags) >= len(sent) - allowed, (len(lags), len(sent), jack_server.xruns())
     # the change: nods and sway before it, none in segments planned after it

@@ -37,8 +37,8 @@ from pythonosc.osc_message_builder import OscMessageBuilder
 from live.config.schema import SCHEMA, Bool, Choice, Float, FloatList, Int, OptionalFloat
 from live.midi.ports import open_input, open_output
 from live.runtime.control import live_keys
-from tests.daemon_proc import DaemonProcess
-from tests.faultkit import (
+from tests.support.daemon_proc import DaemonProcess
+from tests.support.faultkit import (
     Inotify,
     KernelStampedRecorder,
     MidiSinkProcess,
@@ -54,8 +54,8 @@ from tests.faultkit import (
     wait_for,
     window,
 )
-from tests.jack import JackServer
-from tests.midi_flood import MELODY, flood_messages, kinds
+from tests.support.jack import JackServer
+from tests.support.midi_flood import MELODY, flood_messages, kinds
 
 FPS = 60.0
 LOOKAHEAD = 0.5
@@ -404,7 +404,7 @@ def test_midi_flood(jack_server, spawn, tmp_path):
         with open(tmp_path / "dump.txt", "w") as dump_file:
             dump = subprocess.Popen(["jack_midi_dump", dump_name], stdout=dump_file,
                                     stderr=subprocess.DEVNULL)
-        sender = subprocess.Popen([sys.executable, "-m", "tests.midi_flood", f"flood-src-{os.getpid()}",
+        sender = subprocess.Popen([sys.executable, "-m", "tests.support.midi_flood", f"flood-src-{os.getpid()}",
                                    "--virtual", "--seconds", str(seconds), "--rate", str(rate)],
                                   stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
                                   cwd=Path(__file__).parent.parent)

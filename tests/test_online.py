@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from live.segmentation.dp import segment_notes, total_cost
 from live.segmentation.objective import SegmentParams
 from live.segmentation.online import OnlineSegmenter, arrival_s, simulate_online
-from tests.strategies import note_lists, segment_params
+from tests.support.strategies import note_lists, segment_params
 
 
 def covers(segments, n):

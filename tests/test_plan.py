@@ -15,7 +15,7 @@ from live.motion.params import MotionParams
 from live.motion.planner import MotionPlan, MotionState, plan_segment, plan_song
 from live.motion.reach import body_frame
 from live.motion.trajectory import turn_angle
-from tests.motion_support import PIECES, RIGS, planned, song, speeds
+from tests.support.motion_support import PIECES, RIGS, planned, song, speeds
 
 HIGH_FPS = 240.0
 CASES = [(p, r) for p in PIECES for r in RIGS]

@@ -1,5 +1,5 @@
 """live.midi.ports: API choice, port listing and matching, the stamping callback;
-JACK tests use a private dummy server (tests/jack.py)."""
+JACK tests use a private dummy server (tests/support/jack.py)."""
 from __future__ import annotations
 
 import os
@@ -11,7 +11,7 @@ import pytest
 from live import cli
 from live.errors import PortError
 from live.midi import ports
-from tests.jack import wait_until
+from tests.support.jack import wait_until
 
 NO_ALSA = not os.path.exists(ports.ALSA_SEQ_DEVICE)
 

@@ -9,7 +9,7 @@ from bvh import Bvh
 
 from live.body.rig import load_rig
 from live.cli import main
-from tests.motion_support import PIECES, song
+from tests.support.motion_support import PIECES, song
 
 
 @pytest.fixture(scope="module")

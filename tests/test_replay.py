@@ -20,7 +20,7 @@ from live import cli
 from live.midi import file_player as player
 from live.midi import ports
 from live.midi.smf import read_midi, read_midi_bytes
-from tests.jack import wait_until
+from tests.support.jack import wait_until
 
 DEMO = Path(__file__).resolve().parent.parent / "live" / "data" / "bach_air_bwv1068.mid"
 ROOT = DEMO.parent.parent.parent

@@ -18,7 +18,7 @@ from live.segmentation.objective import (
     segment_terms,
 )
 from live.segmentation.reference import brute_force, interval_dp
-from tests.strategies import note_lists, segment_params
+from tests.support.strategies import note_lists, segment_params
 
 
 def n(pitch, duration=4.0, beat=False, rest=False, onset=0.0):

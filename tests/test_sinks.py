@@ -13,7 +13,7 @@ import pytest
 from live.body.rig import load_rig, rest_pose
 from live.midi import ports
 from live.output.sinks import MidiThru, OscSink, UdpSink, VmcSink
-from tests.jack import wait_until
+from tests.support.jack import wait_until
 
 
 def free_udp_port() -> int:

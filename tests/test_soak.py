@@ -25,9 +25,9 @@ from live.midi.file_player import play, schedule
 from live.midi.ports import open_output
 from live.midi.smf import read_midi
 from live.midi.song import pick_channels
-from tests.daemon_proc import DaemonProcess
-from tests.faultkit import KernelStampedRecorder, rss_kb
-from tests.oscwire import vmc_frames
+from tests.support.daemon_proc import DaemonProcess
+from tests.support.faultkit import KernelStampedRecorder, rss_kb
+from tests.support.oscwire import vmc_frames
 
 PIECES = Path(__file__).parent / "data" / "midi" / "permissive"
 PLAYLIST = ("rock_multitrack_with_drums_magenta", "ragtime_joplin_entertainer_tonejs",

@@ -179,7 +179,7 @@ def test_the_real_daemon_keeps_its_frame_rate_with_its_window_open(xvfb, tmp_pat
     thread) and its VMC output still holds the frame rate."""
     import numpy as np
 
-    from tests.oscwire import UdpRecorder, vmc_frames
+    from tests.support.oscwire import UdpRecorder, vmc_frames
     env = dict(os.environ, DISPLAY=xvfb.display)
     env.pop("WAYLAND_DISPLAY", None)
     stats = tmp_path / "stats.json"

@@ -1,5 +1,5 @@
 """live.output.vmc and live.output.osc_plain, checked with the tests' own OSC decoder
-(tests/oscwire.py, not python-osc's), over a real UDP socket, and once with
+(tests/support/oscwire.py, not python-osc's), over a real UDP socket, and once with
 liblo's ``oscdump``."""
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from live.body.rig import Pose, load_rig, rest_pose
 from live.output.osc_plain import PlainOscEncoder, quat_to_euler_zxy
 from live.output.sinks import VmcSink
 from live.output.vmc import VmcEncoder, osc_message, pack_bundles
-from tests.oscwire import decode  # the independent OSC 1.0 decoder the tests share
+from tests.support.oscwire import decode  # the independent OSC 1.0 decoder the tests share
 
 
 @pytest.fixture(scope="module")

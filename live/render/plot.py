@@ -2,15 +2,18 @@
 the paper's Figure 10: the path coloured by speed, keyframes marked by kind,
 the reach circle of the working plane, the sweep direction.
 
-Needs matplotlib (Agg: no display). Only ``live.commands.render`` calls it.
+Needs matplotlib (Agg: no display), an optional extra: ``pip install
+'live-motion[plot]'``. Only ``live.commands.render`` calls it.
 """
 from __future__ import annotations
 
+import importlib.util
 import math
 from pathlib import Path
 
 import numpy as np
 
+from live.errors import LiveMotionError
 from live.midi.notes import Note
 from live.motion.keyframes import Kind
 from live.motion.planner import MotionPlan
@@ -26,6 +29,12 @@ NOTE_NAMES = ("C", "C#", "D", "D#", "E", "F", "F#", "G", "G#", "A", "A#", "B")
 
 def note_name(pitch: int | None) -> str:
     return "rest" if pitch is None else f"{NOTE_NAMES[pitch % 12]}{pitch // 12 - 1}"
+
+
+def require_matplotlib() -> None:
+    """Refuse ``--plot`` in one line, before any work, when matplotlib is missing."""
+    if importlib.util.find_spec("matplotlib") is None:
+        raise LiveMotionError("--plot needs matplotlib: pip install 'live-motion[plot]'")
 
 
 def plot_trajectories(plan: MotionPlan, notes: tuple[Note, ...], path: str | Path,

@@ -1,8 +1,8 @@
 """A MIDI flood for the fault tests (issue 6): a test-owned sender that writes
 ``rate`` messages a second into a port, in a process of its own.
 
-    python -m tests.midi_flood PORT --seconds 30 --rate 5000   -> one JSON line on stdout
-    python -m tests.midi_flood --virtual NAME ...               a virtual output instead: prints
+    python -m tests.support.midi_flood PORT --seconds 30 --rate 5000   -> one JSON line on stdout
+    python -m tests.support.midi_flood --virtual NAME ...               a virtual output instead: prints
                                                                 {"port": ...}, floods on a line on stdin
 
 It runs as a separate process so that its pacing loop neither competes with

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tests.oscwire import UdpRecorder, decode, vmc_frames
+from tests.support.oscwire import UdpRecorder, decode, vmc_frames
 
 SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)   # Linux
 
@@ -235,7 +235,7 @@ class MidiSinkProcess:
         import sys
         self.proc = subprocess.Popen([sys.executable, "-c", _SINK_CHILD, name],
                                      stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-                                     text=True, cwd=Path(__file__).parent.parent)
+                                     text=True, cwd=Path(__file__).parent.parent.parent)
         first = self.proc.stdout.readline().split()
         if first[:1] != ["ready"]:
             self.stop()

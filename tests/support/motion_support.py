@@ -17,7 +17,7 @@ from live.motion.planner import MotionPlan, plan_song
 from live.segmentation.dp import Segment, segment_notes
 from live.segmentation.objective import SegmentParams
 
-MIDI = Path(__file__).resolve().parent / "data" / "midi" / "permissive"
+MIDI = Path(__file__).resolve().parent.parent / "data" / "midi" / "permissive"
 PIECES = {
     "demo": "demo",                                                   # Bach, Air (BWV 1068)
     "folk": str(MIDI / "folk_english_william_and_nancy_magenta.mid"),  # melody + accompaniment
