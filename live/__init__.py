@@ -9,7 +9,7 @@ Pipeline, one module per stage (docs/CONTRACTS.md says what each hands the next)
 - ``live.segmentation.dp``      production DP segmentation; ``live.segmentation.reference`` the paper's reference
 - ``live.segmentation.online``       the incremental segmenter with a look-ahead
 - ``live.motion.planner``         keyframes, Bezier trajectories, speed profiles -> ``MotionPlan``
-  (with ``keyframes``, ``trajectory``, ``speed``, ``gestures``, ``reach``, ``track``)
+  (with ``keyframes``, ``trajectory``, ``speed_profiles``, ``gestures``, ``reach``, ``timeline``)
 - ``live.body.rig``, ``live.body.ik``   LOA1 rigs, forward and inverse kinematics -> ``Pose``
 - ``live.render.bvh``, ``live.render.offline``   offline render to BVH
 - ``live.runtime.performer``    one avatar's live pipeline on injected time

@@ -1,4 +1,4 @@
-"""Tools of the fault and soak tests (issue 6): what the test sees of the
+"""Tools of the fault and soak tests (docs/FAULTS.md): what the test sees of the
 daemon from outside, by means of its own.
 
     KernelStampedRecorder   UDP receiver whose times are the kernel's arrival

@@ -1,4 +1,4 @@
-"""A private JACK dummy server for tests (ENVIRONMENT.md).
+"""A private JACK dummy server for tests (jackd2's ``jackd``; tests/setup.sh installs it).
 
     with JackServer() as server:          # jackd -n NAME --no-realtime -d dummy -r 48000 -p 256
         os.environ["JACK_DEFAULT_SERVER"] = server.name

@@ -1,4 +1,4 @@
-"""A MIDI flood for the fault tests (issue 6): a test-owned sender that writes
+"""A MIDI flood for the fault tests (docs/FAULTS.md): a test-owned sender that writes
 ``rate`` messages a second into a port, in a process of its own.
 
     python -m tests.midi_flood PORT --seconds 30 --rate 5000   -> one JSON line on stdout
@@ -8,7 +8,7 @@
 It runs as a separate process so that its pacing loop neither competes with
 the test's UDP recorder for the GIL nor is slowed by it, as an external
 device would be. Pacing: JACK drops messages sent back to back
-(ENVIRONMENT.md), so each message waits for its absolute deadline ``k / rate``
+(~300 of 1000 arrive), so each message waits for its absolute deadline ``k / rate``
 and for a minimum spacing; the thread's timer slack is cut to 1 us
 (``PR_SET_TIMERSLACK``) because Linux's default 50 us slack alone makes
 ``sleep`` overshoot a 0.2 ms period by a quarter.

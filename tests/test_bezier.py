@@ -25,7 +25,7 @@ def test_derivative_matches_finite_differences_and_end_tangents():
     h = 1e-6
     numeric = (bezier.point(ctrl, u + h) - bezier.point(ctrl, u - h)) / (2 * h)
     assert np.allclose(bezier.derivative(ctrl, u), numeric, atol=1e-6)
-    # end speed is 3 |P3 - P2| per unit parameter: the fact DESIGN's L1 cap rests on
+    # end speed is 3 |P3 - P2| per unit parameter: the fact docs/DESIGN.md §4.3's L1 cap rests on
     assert np.allclose(bezier.derivative(ctrl, np.ones(5)), 3 * (ctrl[:, 3] - ctrl[:, 2]))
 
 

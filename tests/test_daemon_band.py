@@ -1,4 +1,4 @@
-"""Several performers in one daemon (issue 4): each its own channels, rig,
+"""Several performers in one daemon (docs/DESIGN.md §7): each its own channels, rig,
 preset and VMC port, all fed by one source and one frame clock."""
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The live daemon end to end (issue 4): a real MIDI file replayed into the
+"""The live daemon end to end (docs/DESIGN.md §7): a real MIDI file replayed into the
 daemon's virtual JACK port, its VMC and plain OSC received on UDP sockets and
 decoded by the test's own decoder, compared with the offline render."""
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Faults against the running daemon (issue 6, DESIGN §8): each test starts the
+"""Faults against the running daemon (docs/DESIGN.md §8, docs/FAULTS.md): each test starts the
 real ``live-motion run`` process, attacks it from outside and judges it only
 by what an outsider sees: its VMC and plain OSC datagrams (kernel-stamped, so a
 stall of the test process is not mistaken for one of the daemon), the MIDI it
@@ -65,7 +65,7 @@ LIVE = ("--api", "jack", "--melody", "1", "--rhythm", "2", "--bpm", "120",
         "--lookahead", str(LOOKAHEAD), "--fps", str(FPS))
 MAX_GAP_S = 0.2          # "a few frames": 12 at 60 fps, on a loaded box
 MIN_RATE = 0.9           # share of the frame rate that must arrive through a fault
-RECONNECT_S = 2.0        # DESIGN §8 / issue 6: input back within 2 s of the port's return
+RECONNECT_S = 2.0        # docs/FAULTS.md: input back within 2 s of the port's return
 EXIT_S = 1.0
 
 

@@ -1,4 +1,4 @@
-"""Fuzzing (issue 6, DESIGN §8): the MIDI file reader on mutated bytes of every
+"""Fuzzing (docs/DESIGN.md §8, docs/FAULTS.md): the MIDI file reader on mutated bytes of every
 file in tests/data/midi, the live note model on random message streams, and
 the OSC control parser on random and mutated datagrams.
 
@@ -54,7 +54,7 @@ SEED = 0x5EED_F11E
 # --- shared checks -----------------------------------------------------------------
 
 def check_notes(notes: Sequence[Note], where: str) -> None:
-    """DESIGN §1 on every note: durations in [0, 64] sixteenths, intensities in
+    """docs/DESIGN.md §1 on every note: durations in [0, 64] sixteenths, intensities in
     [0, 120], MIDI pitches (None for rests), finite non-decreasing onsets."""
     last = -math.inf
     for i, n in enumerate(notes):
@@ -80,7 +80,7 @@ def check_segments(segments: Sequence[Segment], n: int, where: str) -> None:
 
 
 def check_refusal(err: MidiFileError, name: str) -> None:
-    """The one-line answer of DESIGN §8, and never the reader's safety net (which
+    """The one-line answer of docs/DESIGN.md §8, and never the reader's safety net (which
     would mean an unexpected exception was caught and relabelled)."""
     text = str(err)
     assert text.startswith(f"{name}: ") and err.path == name, text

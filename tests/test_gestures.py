@@ -1,4 +1,4 @@
-"""Left hand, head nods, torso sways (paper V.G, DESIGN §4)."""
+"""Left hand, head nods, torso sways (paper V.G, docs/DESIGN.md §4.5, §4.6)."""
 from __future__ import annotations
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""Keyframes (eq. 7-8 as DESIGN §4 reads them) and the Figure 8 y-rescale."""
+"""Keyframes (eq. 7-8 as docs/DESIGN.md §4.2 reads them) and the Figure 8 y-rescale."""
 from __future__ import annotations
 
 import numpy as np

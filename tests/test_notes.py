@@ -1,4 +1,4 @@
-"""The note model on live-style message streams (DESIGN §1)."""
+"""The note model on live-style message streams (docs/DESIGN.md §1)."""
 from __future__ import annotations
 
 import random

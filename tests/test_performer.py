@@ -1,5 +1,5 @@
 """live.runtime.performer: how live changes and reloads reach a performer's motion
-parameters (found by the control-surface fault tests, issue 6)."""
+parameters (found by the control-surface fault tests, tests/test_faults.py)."""
 from __future__ import annotations
 
 import pytest

@@ -1,4 +1,4 @@
-"""DESIGN §4's acceptance properties, on real pieces (the demo, folk tunes, a
+"""docs/DESIGN.md §4.8's acceptance properties, on real pieces (the demo, folk tunes, a
 band piece with drums) and every rig size, checked on the SOLVED pose through
 forward kinematics, plus the planner's own contracts (live = offline, no jumps,
 the ready pose outside segments, per-segment params)."""

@@ -115,7 +115,7 @@ def bvh_world_positions(doc: Bvh) -> tuple[list[str], np.ndarray]:
 
 
 def test_acceptance_properties_hold_on_the_bvh_file_itself(tmp_path):
-    """DESIGN §4's properties checked from outside: a 240 fps BVH, frames
+    """docs/DESIGN.md §4.8's properties checked from outside: a 240 fps BVH, frames
     nearest each onset, as a tool reading only the files would see them."""
     fps = 240
     bvh_path, json_path = tmp_path / "demo.bvh", tmp_path / "demo.json"

@@ -27,7 +27,7 @@ from live.errors import LiveMotionError, RigError
 BAD = Path(__file__).parent / "data" / "rigs"
 RIGS = ("adult", "child", "tall")
 HEIGHTS = {"adult": (1.70, 1.80), "child": (1.10, 1.30), "tall": (1.90, 2.00)}
-# DESIGN §5: LOA1 joint -> Unity HumanBodyBones.
+# docs/DESIGN.md §5.1: LOA1 joint -> Unity HumanBodyBones.
 UNITY = {
     "HumanoidRoot": None, "sacroiliac": "Hips", "vl5": "Spine", "skullbase": "Head",
     "l_shoulder": "LeftUpperArm", "l_elbow": "LeftLowerArm", "l_wrist": "LeftHand",

@@ -1,4 +1,4 @@
-"""Soak (issue 6): more than 20 minutes of real music replayed four times as
+"""Soak (docs/FAULTS.md): more than 20 minutes of real music replayed four times as
 fast (about 5.5 minutes of wall time) through JACK into the daemon's virtual
 port, as a sequencer would play it, while its VMC stream is received and its
 resident memory read from /proc.

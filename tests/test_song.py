@@ -66,7 +66,7 @@ def test_a_single_part_takes_its_beats_from_the_metre():
 
 def test_prelude_melody_never_meets_the_bass():
     # The WTC prelude's right hand starts after the left hand on every beat: with
-    # beats read from the rhythm channel (DESIGN §1) almost none coincide.
+    # beats read from the rhythm channel (docs/DESIGN.md §1) almost none coincide.
     song = load_song(DATA / "rendered/classical_bach_wtc1_prelude1_bwv846_mutopia.mid",
                      config=CONFIG)
     assert sum(n.is_beat for n in song.notes) <= 5

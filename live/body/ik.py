@@ -1,4 +1,4 @@
-"""Inverse kinematics (DESIGN §4): body targets -> a Pose, vectorised over frames.
+"""Inverse kinematics (docs/DESIGN.md §5.2): body targets -> a Pose, vectorised over frames.
 
 Arms: analytic two-bone IK per side (shoulder, elbow, wrist). The law of
 cosines gives the elbow flexion; the elbow's swivel about the shoulder-wrist

@@ -1,4 +1,4 @@
-"""Skeletons and poses (DESIGN §5): H-Anim LOA1 rigs read from YAML, and
+"""Skeletons and poses (docs/DESIGN.md §5.1): H-Anim LOA1 rigs read from YAML, and
 forward kinematics.
 
 A rig is data (``rigs/*.yaml``, or a user's file): 18 LOA1 joints, each with

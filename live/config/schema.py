@@ -114,14 +114,14 @@ class Text:
 
 
 SCHEMA: dict[str, Any] = {
-    # --- midi: reading notes (DESIGN §1) ---
+    # --- midi: reading notes (docs/DESIGN.md §1) ---
     "midi.melody_channel": Channel(),
     "midi.rhythm_channel": Channel(),
     "midi.tempo_bpm": Float(20.0, 400.0),
     "midi.chord_window_s": Float(0.0, 0.2),
     "midi.beat_window_s": Float(0.0, 0.2),
     "midi.max_note_s": Float(0.5, 120.0),
-    # --- segment: objective and DP (DESIGN §2, §3) ---
+    # --- segment: objective and DP (docs/DESIGN.md §2, §3) ---
     "segment.weights": FloatList(4, 0.0, 100.0),
     "segment.ideal_pitch_range": Float(1.0, 48.0),
     "segment.ideal_duration": Float(1.0, 64.0),
@@ -131,7 +131,7 @@ SCHEMA: dict[str, Any] = {
     "segment.rho_ref": OptionalFloat(0.0, 16.0),
 }
 
-# --- live I/O edges: ports, VMC, plain OSC, MIDI thru (DESIGN §6, §7) ---
+# --- live I/O edges: ports, VMC, plain OSC, MIDI thru (docs/DESIGN.md §6, §7) ---
 SCHEMA.update({
     "live.api": Choice(("auto", "jack", "alsa")),
     "live.input": Text(200),
@@ -161,7 +161,7 @@ SCHEMA.update({
     "thru.min_gap_s": Float(0.0, 0.01),
 })
 
-# --- motion: keyframes, trajectories, speed, other body parts (DESIGN §4) ---
+# --- motion: keyframes, trajectories, speed, other body parts (docs/DESIGN.md §4) ---
 # Lengths are in arm lengths (shoulder to wrist) so every rig size gets the same motion.
 SCHEMA.update({
     "motion.preset": Text(60),
@@ -193,7 +193,7 @@ SCHEMA.update({
     "motion.min_reversal_s": Float(0.05, 5.0),
 })
 
-# --- view: the pyglet window and video export (DESIGN §6 "pyglet view") ---
+# --- view: the pyglet window and video export (docs/VIEW.md) ---
 SCHEMA.update({
     "view.width": Int(160, 7680),
     "view.height": Int(120, 4320),

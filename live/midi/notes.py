@@ -1,4 +1,4 @@
-"""The note model (DESIGN §1): timestamped MIDI messages in, final Note records out.
+"""The note model (docs/DESIGN.md §1): timestamped MIDI messages in, final Note records out.
 
 One code path for files and live input: a file is replayed into
 ``NoteTracker.feed`` in time order exactly as a port would deliver it, and

@@ -452,7 +452,7 @@ def open_input(
         raise PortError(f"no {chosen.upper()} MIDI input ports; start your sequencer, "
                         "or open a virtual input for it to connect to")
     target = inputs[0] if name is None else match_port(name, inputs, "input port")
-    # No client_name here: mido would then open a *virtual* port (ENVIRONMENT.md).
+    # No client_name here: given one, mido opens a *virtual* port even for an input.
     before = jack_port_names() if chosen == "jack" else None
     port = _open(backend.open_input, chosen, target, "input", callback=callback)
     return MidiInput(port, chosen, False, callback, own=_own_port(before))

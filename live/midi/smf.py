@@ -1,4 +1,4 @@
-"""Tolerant Standard MIDI File reader (DESIGN §8, docs/CONTRACTS.md "live.midi.smf").
+"""Tolerant Standard MIDI File reader (docs/DESIGN.md §8, docs/CONTRACTS.md "live.midi.smf").
 
 mido's own file parser aborts on files the SMF spec or common practice allows
 (an unknown chunk, a track cut one byte short, running status across a sysex)
@@ -162,7 +162,7 @@ def read_midi_bytes(data: bytes, name: str) -> MidiData:
     except MidiFileError:
         raise
     except (IndexError, KeyError, ValueError, TypeError, OverflowError) as err:
-        # A bug here must still give the user one line, not a traceback (DESIGN §8).
+        # A bug here must still give the user one line, not a traceback (docs/DESIGN.md §8).
         log.debug("reader error on %s", name, exc_info=True)
         detail = " ".join(str(err).split())
         raise MidiFileError(name, f"reader error ({type(err).__name__}: {detail})") from err

@@ -1,4 +1,4 @@
-"""A MIDI file as the note model sees it (DESIGN §1): channels picked, notes built.
+"""A MIDI file as the note model sees it (docs/DESIGN.md §1): channels picked, notes built.
 
 The file's messages are replayed through ``NoteTracker`` in time order, the
 same code path a live port feeds, so offline and live notes agree.
@@ -63,7 +63,7 @@ def channel_profile(data: MidiData) -> dict[int, list[int]]:
 
 def pick_channels(data: MidiData, melody: int | str = "auto",
                   rhythm: int | str = "auto") -> ChannelPick:
-    """DESIGN §1: melody = the highest-pitched busy non-drum part; rhythm =
+    """docs/DESIGN.md §1: melody = the highest-pitched busy non-drum part; rhythm =
     channel 10 if it has notes, else the lowest-pitched busy part. A piece with
     a single part takes its beats from the metre rather than from itself."""
     profile = channel_profile(data)

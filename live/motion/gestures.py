@@ -1,4 +1,4 @@
-"""The other body parts (paper V.G, DESIGN §4): the left hand's long-note
+"""The other body parts (paper V.G, docs/DESIGN.md §4.5, §4.6): the left hand's long-note
 extensions and staccato drops, head nods and torso sways on beats.
 
 The left hand lives at its ready pose and every gesture returns there before

@@ -1,4 +1,4 @@
-"""Right-hand keyframes of one segment (paper eq. 7-8 as DESIGN §4 reads them).
+"""Right-hand keyframes of one segment (paper eq. 7-8 as docs/DESIGN.md §4.2 reads them).
 
 ``x_k = x_start + dir * (t_k / T_seg) * x_scale``: time runs across the sweep,
 ``dir`` alternating per segment so the hand goes back and forth without

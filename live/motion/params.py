@@ -1,4 +1,4 @@
-"""Motion tunables (DESIGN §4) as one frozen record, and the named style presets.
+"""Motion tunables (docs/DESIGN.md §4) as one frozen record, and the named style presets.
 
 Defaults live in ``config.yaml`` under ``motion:`` (bounds in ``live.config.schema``);
 a preset from ``presets:`` lays a few overrides over them. Lengths are in arm

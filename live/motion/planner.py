@@ -1,4 +1,4 @@
-"""The motion planner (paper V, Figure 8; DESIGN §4): segments in, a motion
+"""The motion planner (paper V, Figure 8; docs/DESIGN.md §4): segments in, a motion
 plan out, and the plan sampled at any time as body targets for the IK.
 
 ``plan_segment(segment, state, params, rig)`` is pure and needs only the

@@ -1,4 +1,4 @@
-"""Where the hands may go (paper Figure 4 and 8, DESIGN §4): the reach sphere
+"""Where the hands may go (paper Figure 4 and 8, docs/DESIGN.md §4.1): the reach sphere
 around each shoulder, the right hand's working plane, the ready poses, and
 the y-rescaling that keeps a segment's keyframes and trajectory in reach.
 

@@ -1,4 +1,4 @@
-"""Speed profiles (paper Figure 7, DESIGN §4): how far along its piece the hand
+"""Speed profiles (paper Figure 7, docs/DESIGN.md §4.4): how far along its piece the hand
 is at each moment, as a cubic Bezier in (time, arc length).
 
 Each profile runs from (0, 0) to (T, S); with both axes normalised it is the

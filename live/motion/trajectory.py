@@ -1,5 +1,5 @@
 """Control points of the right hand's C0 chain of cubic Beziers (paper
-Figures 5 and 6, DESIGN §4).
+Figures 5 and 6, docs/DESIGN.md §4.3).
 
 A chain is points Q_0 .. Q_n with one piece between each consecutive pair.
 At each inner point (a keyframe, Figure 5's P0) the piece arriving gets the
@@ -63,7 +63,7 @@ class ShapeParams:
 
 
 def l1_capped(l1: float, v_max: float, dur: np.ndarray) -> np.ndarray:
-    """DESIGN §4: L1 <= v_max * T / 3, a Bezier's end speed being 3 |P3 - P2| / T."""
+    """docs/DESIGN.md §4.3: L1 <= v_max * T / 3, a Bezier's end speed being 3 |P3 - P2| / T."""
     return np.minimum(l1, v_max * np.asarray(dur, dtype=float) / 3.0)
 
 

@@ -19,7 +19,7 @@ that comes back when nobody listens (``ECONNREFUSED`` on a later send) is
 counted, never raised.
 
 :class:`MidiThru` forwards messages to a MIDI output ``delay_s`` after their
-arrival stamps (the look-ahead, DESIGN §7), on a heap of absolute deadlines
+arrival stamps (the look-ahead, docs/DESIGN.md §7), on a heap of absolute deadlines
 served by its thread; sends are spaced by ``min_gap_s`` (JACK drops bursts),
 and closing releases every note it left sounding.
 """

@@ -1,6 +1,6 @@
 """VMC protocol frames (protocol.vmc.info), as OSC datagrams; pure, no sockets.
 
-We are a Performer sending to a Marionette (DESIGN §6). One frame is::
+We are a Performer sending to a Marionette (docs/DESIGN.md §6.1). One frame is::
 
     /VMC/Ext/OK 1             (i)      loaded; in the first frame, then every status_interval_s
     /VMC/Ext/T  time          (f)      the performer's time, with OK

@@ -1,4 +1,4 @@
-"""BVH output (DESIGN §6): a rig's LOA1 hierarchy and a clip of poses.
+"""BVH output (docs/DESIGN.md §6.3): a rig's LOA1 hierarchy and a clip of poses.
 
 Metres, +Y up, the rig's offsets; the root has ``Xposition Yposition
 Zposition Zrotation Xrotation Yrotation``, every other joint ``Zrotation

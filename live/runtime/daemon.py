@@ -1,4 +1,4 @@
-"""The live daemon (issue 4; DESIGN §3, §6, §7): threads and clocks at the edge.
+"""The live daemon (docs/DESIGN.md §7): threads and clocks at the edge.
 
     source thread   port / virtual port / file player -> StampedQueue (stamp, enqueue)
     worker thread   drains the queue: performers' notes, segments and plans;

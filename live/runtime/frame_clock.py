@@ -1,4 +1,4 @@
-"""The frame clock (DESIGN §7): frames on a fixed-rate monotonic schedule.
+"""The frame clock (docs/DESIGN.md §7): frames on a fixed-rate monotonic schedule.
 
 Deadlines are ``t0 + k / fps`` on ``time.perf_counter``, never "sleep a
 period" (which drifts). A frame that wakes late is still drawn once; when the

@@ -1,4 +1,4 @@
-"""One avatar's pipeline, clock-free (DESIGN §3, §7): messages in, a motion
+"""One avatar's pipeline, clock-free (docs/DESIGN.md §3.2, §7): messages in, a motion
 plan out, sampled by render time.
 
     feed(t, msg)       every stamped message (the worker thread)
@@ -100,7 +100,7 @@ class Performer:
         while pending:
             # The next segment must be planned before the hand leaves the last
             # keyframe of the one before (its part starts there), not only
-            # before its own first note: rule (b) of DESIGN §3, one step early.
+            # before its own first note: rule (b) of docs/DESIGN.md §3.2, one step early.
             due = pending[0].onset_s
             if self.plan.plans:
                 due = min(due, self.state.time_s)

@@ -1,4 +1,4 @@
-"""Production segmentation (DESIGN §3): a prefix DP over note boundaries.
+"""Production segmentation (docs/DESIGN.md §3.1): a prefix DP over note boundaries.
 
 ``best[j] = min over feasible i of best[i] + w(i, j)`` where ``w`` is a
 segment's time-weighted cost. The costs of every segment of 1..max_notes notes

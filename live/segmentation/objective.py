@@ -1,4 +1,4 @@
-"""The segment objective f1-f4 and feasibility (DESIGN §2, paper IV.B).
+"""The segment objective f1-f4 and feasibility (docs/DESIGN.md §2, paper IV.B).
 
 All terms lie in [0, 1]; smaller is better. A segmentation costs the
 time-weighted sum of its segments' f: each moment of music is scored by the

@@ -1,4 +1,4 @@
-"""The online segmenter (DESIGN §3): the prefix DP run as notes arrive.
+"""The online segmenter (docs/DESIGN.md §3.2): the prefix DP run as notes arrive.
 
 The DP covers only the notes after the last committed boundary. Each new note
 costs O(max_notes): the segments ending at it are scored by extending running

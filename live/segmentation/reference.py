@@ -1,4 +1,4 @@
-"""Reference segmentations, kept for tests and the benchmark (DESIGN §3).
+"""Reference segmentations, kept for tests and the benchmark (docs/DESIGN.md §3.1).
 
 ``interval_dp`` is the paper's Figure 2: a table ``T[i][j]`` over every interval,
 filled by increasing length, the split value ``T[i][mid] + T[mid][j]``

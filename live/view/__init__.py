@@ -1,4 +1,4 @@
-"""The avatar view (DESIGN §6 "pyglet view"): a 3D window, offscreen frames.
+"""The avatar view (docs/VIEW.md): a 3D window, offscreen frames.
 
 Public surface:
 

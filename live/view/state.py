@@ -5,7 +5,7 @@ whenever it has a new frame and publishes it by replacing a reference; the
 view calls ``get_state()`` once per draw and never waits for a new one. Every
 field has a default, so a publisher fills only what it knows.
 
-Frames and units are the rig's (DESIGN §4, docs/CONTRACTS.md): the character
+Frames and units are the rig's (docs/DESIGN.md §5.1, docs/CONTRACTS.md): the character
 frame (+Y up, +Z front, +X the character's left), metres, seconds. Arrays are
 converted once here to contiguous float32 ``(k, 3)``, the layout the GPU
 buffers take; a publisher must not modify them (or the ``hud`` mapping) after
