@@ -1,6 +1,6 @@
 # live-motion configuration: every tunable with its default.
 # Pass your own file with --config PATH; it only needs the keys you change.
-# Bounds are checked at load time and on every live change (live/schema.py).
+# Bounds are checked at load time and on every live change (live/config/schema.py).
 
 midi:
   melody_channel: auto      # 1-16, or auto: the highest-pitched busy non-drum part

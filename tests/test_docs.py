@@ -4,6 +4,7 @@ local links of README.md and docs/*.md lead to files."""
 from __future__ import annotations
 
 import re
+from functools import cache
 from pathlib import Path
 
 import pytest
@@ -29,11 +30,13 @@ SECTION_CITE = re.compile(r"docs/DESIGN\.md((?:\s*(?:,|and|/)?\s*§\d+(?:\.\d+)*
 SECTION_NUMBER = re.compile(r"§(\d+(?:\.\d+)*)")
 HEADING = re.compile(r"^#{1,6}\s+§(\d+(?:\.\d+)*)\s", re.MULTILINE)
 DOCS_PATH = re.compile(r"(?<![\w./-])docs/[\w./-]*[\w/]")
+CODE_PATH = re.compile(r"(?<![\w./-])(?:live|tests|rigs)/[\w/.-]*\.(?:py|yaml|sh|tsv)\b")
 MD_PATH = re.compile(r"(?<![\w./:-])([\w.-]+(?:/[\w.-]+)*\.md)\b")
 MD_LINK = re.compile(r"\[[^\]]*\]\(([^)\s]+)(?:\s+\"[^\"]*\")?\)")
 
 
-def text_files() -> list[Path]:
+@cache
+def text_files() -> tuple[Path, ...]:
     files = [ROOT / name for name in TOP_FILES if (ROOT / name).is_file()]
     for top in SCANNED:
         for path in sorted((ROOT / top).rglob("*")):
@@ -42,12 +45,15 @@ def text_files() -> list[Path]:
                     and not SKIP_DIRS.intersection(rel.parts[:-1])
                     and path != Path(__file__).resolve()):
                 files.append(path)
-    return files
+    return tuple(files)
 
 
-def lines_of(path: Path):
-    for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
-        yield f"{path.relative_to(ROOT)}:{number}", line
+@cache
+def lines_of(path: Path) -> tuple[tuple[str, str], ...]:
+    """(file:line, text) of every line of ``path``."""
+    text = path.read_text(encoding="utf-8")
+    return tuple((f"{path.relative_to(ROOT)}:{n}", line)
+                 for n, line in enumerate(text.splitlines(), 1))
 
 
 def design_sections() -> set[str]:
@@ -62,8 +68,10 @@ def test_the_scan_sees_the_code_and_the_docs():
 
 
 def test_no_reference_to_a_document_outside_the_repository():
+    any_outside = re.compile("|".join(f"(?:{p.pattern})" for p, _ in OUTSIDE), re.IGNORECASE)
     found = [f"{where}: {why}: {line.strip()}"
              for path in text_files() for where, line in lines_of(path)
+             if any_outside.search(line)      # one pass first: the lines are many
              for pattern, why in OUTSIDE if pattern.search(line)]
     assert not found, "\n".join(found)
 
@@ -96,11 +104,12 @@ def test_every_cited_design_section_exists():
     assert not missing, "no such section in docs/DESIGN.md:\n" + "\n".join(missing)
 
 
-def test_every_named_docs_path_and_markdown_file_exists():
+def test_every_named_docs_path_code_path_and_markdown_file_exists():
     missing = []
     for path in text_files():
         for where, line in lines_of(path):
-            for match in DOCS_PATH.finditer(line):
+            code = CODE_PATH.finditer(line) if path.suffix != ".toml" else ()  # wheel targets
+            for match in [*DOCS_PATH.finditer(line), *code]:
                 if not (ROOT / match.group(0)).exists():
                     missing.append(f"{where}: {match.group(0)}")
             for match in MD_PATH.finditer(line):
