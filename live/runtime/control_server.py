@@ -27,7 +27,7 @@ log = logging.getLogger(__name__)
 
 MAX_PACKET = 2048          # a control message is tiny; anything bigger is refused
 PREFIX = "/live"
-# A parameter name as live.control knows them: a dotted key or a short name,
+# A parameter name as live.runtime.control knows them: a dotted key or a short name,
 # ASCII words joined by single dots. Nothing else can reach the consumer, so
 # no name can carry a path ("..", "/"), a NUL or anything odd to a log.
 PARAM_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z_][A-Za-z0-9_]*)*")
