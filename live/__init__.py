@@ -1,6 +1,6 @@
 """live-motion: expressive upper-body motion of a humanoid from MIDI, live.
 
-Pipeline, one module per stage (docs/CONTRACTS.md says what each hands the next):
+Pipeline by stage package (docs/DESIGN.md says why, docs/CONTRACTS.md what each hands the next):
 
 - ``live.midi.smf``          tolerant Standard MIDI File reader -> timed messages
 - ``live.midi.notes``        ``Note`` records from timestamped messages (files and live alike)
