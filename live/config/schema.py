@@ -30,14 +30,16 @@ class Int:
     hi: int
 
     def check(self, value: Any) -> int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            if isinstance(value, float) and value.is_integer():
-                value = int(value)
-            else:
-                raise TypeError(f"an integer in [{self.lo}, {self.hi}]")
-        if not self.lo <= value <= self.hi:
+        number: int
+        if isinstance(value, int) and not isinstance(value, bool):
+            number = value
+        elif isinstance(value, float) and value.is_integer():
+            number = int(value)
+        else:
+            raise TypeError(f"an integer in [{self.lo}, {self.hi}]")
+        if not self.lo <= number <= self.hi:
             raise ValueError(f"an integer in [{self.lo}, {self.hi}]")
-        return value
+        return number
 
 
 @dataclass(frozen=True, slots=True)
@@ -53,7 +55,7 @@ class Choice:
     values: tuple[str, ...]
 
     def check(self, value: Any) -> str:
-        if value not in self.values:
+        if not isinstance(value, str) or value not in self.values:
             raise ValueError("one of " + ", ".join(self.values))
         return value
 

@@ -12,8 +12,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from itertools import pairwise
 from operator import add
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from live.midi.notes import Note
 from live.segmentation.objective import SegmentParams, segment_terms, time_weight, weighted
@@ -42,7 +44,7 @@ class Segment:
     def duration(self) -> float:
         return sum(n.duration for n in self.notes)
 
-    def as_json(self) -> dict:
+    def as_json(self) -> dict[str, Any]:
         return {
             "start": self.start,
             "end": self.end,
@@ -123,6 +125,7 @@ def _table_block(feat: _Features, params: SegmentParams, first: int, last: int) 
         count = feat.cum_p[ends] - feat.cum_p[s]
         prange = np.where(count >= 2, run_hi - run_lo, 0.0)
         f2 = np.minimum(1.0, np.abs(prange - ideal_r) / ideal_r)
+        f3: npt.NDArray[np.float64] | float
         if rho > 0:
             safe_d = np.where(d > 0, d, 1.0)
             f3 = np.where(d > 0, np.minimum(1.0, np.abs(b / safe_d - rho) / rho), 1.0)

@@ -26,15 +26,17 @@ class SegmentParams:
 
     @classmethod
     def from_config(cls, config: Mapping[str, Any]) -> SegmentParams:
-        seg = config.get("segment", {})
-        rho = seg.get("rho_ref", "auto")
+        # load_config lays the user's file over config.yaml, so every key is present
+        # (and a slotted dataclass has no class-level defaults to fall back on)
+        seg = config["segment"]
+        rho = seg["rho_ref"]
         return cls(
-            weights=tuple(seg.get("weights", cls.weights)),
-            ideal_pitch_range=seg.get("ideal_pitch_range", cls.ideal_pitch_range),
-            ideal_duration=seg.get("ideal_duration", cls.ideal_duration),
-            min_notes=seg.get("min_notes", cls.min_notes),
-            max_notes=seg.get("max_notes", cls.max_notes),
-            max_duration=seg.get("max_duration", cls.max_duration),
+            weights=tuple(seg["weights"]),
+            ideal_pitch_range=seg["ideal_pitch_range"],
+            ideal_duration=seg["ideal_duration"],
+            min_notes=seg["min_notes"],
+            max_notes=seg["max_notes"],
+            max_duration=seg["max_duration"],
             rho_ref=None if rho == "auto" else float(rho),
         )
 

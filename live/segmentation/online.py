@@ -37,9 +37,9 @@ class OnlineStats:
 class OnlineSegmenter:
     params: SegmentParams
     stats: OnlineStats = field(default_factory=OnlineStats)
-    _window: list = field(default_factory=list)   # notes after the committed boundary
-    _best: list = field(default_factory=lambda: [0.0])
-    _back: list = field(default_factory=lambda: [0])
+    _window: list[Note] = field(default_factory=list)   # notes after the committed boundary
+    _best: list[float] = field(default_factory=lambda: [0.0])
+    _back: list[int] = field(default_factory=lambda: [0])
     _base: int = 0                                 # global index of _window[0]
     _beats_seen: int = 0
     _duration_seen: float = 0.0
