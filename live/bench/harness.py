@@ -30,6 +30,7 @@ import tempfile
 import threading
 import time
 import uuid
+from collections.abc import Callable
 from pathlib import Path
 
 from live.errors import LiveMotionError
@@ -45,7 +46,7 @@ class BenchError(LiveMotionError, RuntimeError):
     """The benchmark cannot run here (no jackd, a child that would not start)."""
 
 
-def _libc_prctl():
+def _libc_prctl() -> Callable[..., int] | None:
     """libc's prctl, or None where there is none."""
     with contextlib.suppress(OSError, AttributeError):
         return ctypes.CDLL(None, use_errno=True).prctl
@@ -60,7 +61,8 @@ _PRCTL = _libc_prctl() if os.uname().sysname == "Linux" else None
 def _die_with_parent() -> None:
     """In the child before exec: SIGKILL it when the bench dies, even by a
     crash that skips every ``finally`` (Linux ``PR_SET_PDEATHSIG``)."""
-    _PRCTL(1, signal.SIGKILL)
+    if _PRCTL is not None:  # spawn only passes this hook then
+        _PRCTL(1, signal.SIGKILL)
 
 
 def spawn(argv: list[str], env: dict[str, str], log_path: Path) -> subprocess.Popen:
@@ -166,6 +168,7 @@ def realtime_offset_ns() -> int:
         b = time.perf_counter_ns()
         if best is None or b - a < best[0]:
             best = (b - a, r - (a + b) // 2)
+    assert best is not None  # the loop ran
     return best[1]
 
 
@@ -202,7 +205,8 @@ class UdpCapture:
         try:
             while not self._stop.is_set():
                 for key, _ in selector.select(0.05):
-                    sock, index = key.fileobj, key.data
+                    index = key.data
+                    sock = self.socks[index]  # the key.fileobj, as a socket not a file-like
                     while True:
                         try:
                             data, cmsgs, _, _ = sock.recvmsg(65535, ancillary)

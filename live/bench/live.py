@@ -28,6 +28,7 @@ import tempfile
 import threading
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import yaml
@@ -191,11 +192,13 @@ def daemon_case(ctx: _Context, fps: float, n: int) -> dict:
                 player = threading.Thread(target=play, args=(ctx.events, send),
                                           kwargs={"stop": halt, "lead_s": LEAD_S}, daemon=True)
                 t_play = time.perf_counter() + LEAD_S
+                jackd = ctx.jack.proc
+                assert jackd is not None  # started before the first case, stopped after the last
                 player.start()
                 try:
                     cpu, w0, w1 = _window_cpu(
                         {"daemon": (proc.pid, True), "daemon_threads": (proc.pid, False),
-                         "bench": (os.getpid(), False), "jackd": (ctx.jack.proc.pid, False)},
+                         "bench": (os.getpid(), False), "jackd": (jackd.pid, False)},
                         t_play + lookahead + WARM_S, ctx.args.seconds)
                 finally:
                     halt.set()
@@ -328,7 +331,7 @@ def _run(args: argparse.Namespace, data, fpss: list[float], avatars: list[int]) 
             ctx = _Context(args, data, Path(tmp), jack)
             for fps in fpss:
                 for n in avatars:
-                    case = {"fps": fps, "avatars": n, "load_before": os.getloadavg()[0]}
+                    case: dict[str, Any] = {"fps": fps, "avatars": n, "load_before": os.getloadavg()[0]}
                     for attempt in range(1, MAX_ATTEMPTS + 1):
                         case["daemon"], case["daemon_attempts"] = daemon_case(ctx, fps, n), attempt
                         # a daemon that dropped its input lost our connection to it:

@@ -6,7 +6,10 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import replace
+from functools import partial
+from typing import TypeVar
 
 from live.bench.stats import summary, table, write_json
 from live.config.loader import load_config
@@ -16,6 +19,8 @@ from live.segmentation.dp import best_boundaries, segment_notes, total_cost
 from live.segmentation.objective import SegmentParams
 from live.segmentation.online import OnlineSegmenter
 from live.segmentation.reference import interval_dp
+
+T = TypeVar("T")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -38,10 +43,12 @@ def tiled(notes: tuple[Note, ...], n: int) -> list[Note]:
     return out
 
 
-def timed(fn, repeats: int) -> tuple[float, object]:
-    best = float("inf")
-    result = None
-    for _ in range(repeats):
+def timed(fn: Callable[[], T], repeats: int) -> tuple[float, T]:
+    """The best time of ``repeats`` calls (at least one) and the last result."""
+    t0 = time.perf_counter()
+    result = fn()
+    best = time.perf_counter() - t0
+    for _ in range(repeats - 1):
         t0 = time.perf_counter()
         result = fn()
         best = min(best, time.perf_counter() - t0)
@@ -57,8 +64,8 @@ def run(args: argparse.Namespace) -> int:
     rows = []
     for n in [int(x) for x in args.reference_sizes.split(",") if x]:
         notes = tiled(song.notes, n)
-        t_ref, (_, ref_cost) = timed(lambda notes=notes: interval_dp(notes, base), 1)
-        t_prod, segs = timed(lambda notes=notes: segment_notes(notes, base), args.repeats)
+        t_ref, (_, ref_cost) = timed(partial(interval_dp, notes, base), 1)
+        t_prod, segs = timed(partial(segment_notes, notes, base), args.repeats)
         prod_cost = total_cost(segs)
         same = abs(prod_cost - ref_cost) <= 1e-9 * max(1.0, abs(ref_cost))
         rows.append([n, t_ref * 1e3, t_prod * 1e3, t_ref / t_prod, ref_cost, prod_cost, same])
@@ -72,8 +79,8 @@ def run(args: argparse.Namespace) -> int:
     rows = []
     for n in [int(x) for x in args.sizes.split(",") if x]:
         notes = tiled(song.notes, n)
-        t_dp, _ = timed(lambda notes=notes: best_boundaries(notes, base), args.repeats)
-        t_all, _ = timed(lambda notes=notes: segment_notes(notes, base), args.repeats)
+        t_dp, _ = timed(partial(best_boundaries, notes, base), args.repeats)
+        t_all, _ = timed(partial(segment_notes, notes, base), args.repeats)
         rows.append([n, t_all * 1e3, n / t_all, t_dp * 1e3])
         doc["production"].append({"n": n, "seconds": t_all, "notes_per_s": n / t_all,
                                   "dp_only_s": t_dp})

@@ -7,9 +7,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 
-def summary(samples: Sequence[float]) -> dict[str, float]:
+def summary(samples: Sequence[float] | npt.NDArray[np.float64]) -> dict[str, float]:
     """Median, p99, max and mean of a list of samples (any unit)."""
     a = np.asarray(samples, dtype=float)
     if a.size == 0:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import struct
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -95,16 +96,16 @@ class Onset:
     final: float
 
 
-def melody_onsets(sent: Sequence[tuple[float, object]], channel: int,
+def melody_onsets(sent: Sequence[tuple[float, Any]], channel: int,
                   chord_window_s: float = 0.02, final_wait_s: float = 0.04) -> list[Onset]:
     """The melody notes of ``(send time, mido message)`` pairs on ``channel``,
     grouped as ``live.midi.notes.NoteTracker`` groups them (skyline chords; a note
     ends at its note-off or at the next onset)."""
     out: list[Onset] = []
-    cur: list | None = None        # [onset, pitch]
+    cur: tuple[float, int] | None = None        # (onset, pitch)
 
-    def close(ended: float) -> None:
-        out.append(Onset(cur[0], cur[1], max(ended, cur[0] + final_wait_s)))
+    def close(note: tuple[float, int], ended: float) -> None:
+        out.append(Onset(note[0], note[1], max(ended, note[0] + final_wait_s)))
 
     for t, msg in sent:
         kind = getattr(msg, "type", "")
@@ -113,12 +114,12 @@ def melody_onsets(sent: Sequence[tuple[float, object]], channel: int,
         if kind == "note_on" and msg.velocity > 0:
             if cur is not None:
                 if t - cur[0] <= chord_window_s:
-                    cur[1] = max(cur[1], msg.note)
+                    cur = (cur[0], max(cur[1], msg.note))
                     continue
-                close(t)
-            cur = [t, msg.note]
+                close(cur, t)
+            cur = (t, msg.note)
         elif cur is not None and msg.note == cur[1]:
-            close(t)
+            close(cur, t)
             cur = None
     return out
 
@@ -165,7 +166,7 @@ def match_notes(onsets: Sequence[Onset], events: Sequence[tuple[float, int]],
     return out, unmatched
 
 
-def latency_figures(sent: Sequence[tuple[float, object]], osc: Iterable[tuple[float, bytes]],
+def latency_figures(sent: Sequence[tuple[float, Any]], osc: Iterable[tuple[float, bytes]],
                     channel: int, lookahead_s: float, fps: float, origin: float,
                     margin_s: float) -> dict:
     """Added latency of the melody notes ``sent`` whose ``/live/note`` came

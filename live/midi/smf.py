@@ -20,6 +20,7 @@ from __future__ import annotations
 import logging
 import os
 from bisect import bisect_right
+from collections.abc import Callable
 from dataclasses import dataclass
 from operator import itemgetter
 
@@ -42,6 +43,8 @@ SMPTE_FPS = {24: 24.0, 25: 25.0, 29: 29.97, 30: 30.0}  # 29 is 29.97 drop-frame
 # before it is struck again), End-of-Track last, the rest in file order.
 _OFF, _OTHER, _EOT = 0, 1, 2
 _FIRST = itemgetter(0)
+# (sort key, tick, message): what a track reader yields, merged and sorted on the key
+_Keyed = tuple[int, int, "mido.Message | mido.MetaMessage"]
 
 # Channel voice messages by high nibble: mido type and the names of the data bytes.
 _VOICE = {0x80: ("note_off", ("note", "velocity")), 0x90: ("note_on", ("note", "velocity")),
@@ -66,7 +69,7 @@ _KEYS = (("Cb", "Gb", "Db", "Ab", "Eb", "Bb", "F", "C", "G", "D", "A", "E", "B",
           "D#m", "A#m"))  # by sharps - flats, -7..7; major then minor
 
 
-def _text(kind: str, attr: str):
+def _text(kind: str, attr: str) -> Callable[[bytes], mido.MetaMessage]:
     # latin-1 maps every byte, so no text meta can fail to decode (mido's choice too)
     return lambda b: mido.MetaMessage(kind, **{attr: b.decode("latin-1")})
 
@@ -88,7 +91,7 @@ def _smpte_offset(b: bytes) -> mido.MetaMessage | None:
 
 # Meta type -> (minimum data length, builder returning None when malformed).
 # Other types are legal but of no use here and are dropped without a warning.
-_META = {
+_META: dict[int, tuple[int, Callable[[bytes], mido.MetaMessage | None]]] = {
     0x00: (0, lambda b: mido.MetaMessage("sequence_number",
                                          number=(b[0] << 8 | b[1]) if len(b) >= 2 else 0)),
     **{byte: (0, _text(kind, "name" if kind.endswith("name") else "text")) for byte, kind in (
@@ -225,7 +228,7 @@ class _Reader:
         elif fmt == 2:
             self.warn(f"format 2 (independent sequences): {len(tracks)} tracks merged like format 1")
 
-        merged: list[tuple[int, int, mido.Message | mido.MetaMessage]] = []
+        merged: list[_Keyed] = []
         for index, (start, end, clipped) in enumerate(tracks):
             merged += self._track(index, start, end, clipped)
         if not merged:
@@ -295,11 +298,11 @@ class _Reader:
                 raise self.fail(f"track {track}: variable-length number longer than 4 bytes "
                                 f"at offset {first}")
 
-    def _track(self, index: int, pos: int, end: int, clipped: bool) -> list:
+    def _track(self, index: int, pos: int, end: int, clipped: bool) -> list[_Keyed]:
         """The (sort key, tick, message) of one track, its faults noted as warnings."""
         data, cache, vlq = self.data, self.cache, self._vlq
         budget = MAX_EVENTS - self.count
-        out: list = []
+        out: list[_Keyed] = []
         faults: dict[str, list[int]] = {}  # kind -> [count, first offset]
         tick = 0
         status = 0       # running status: the last channel status byte, 0 = none
@@ -428,14 +431,14 @@ class _Reader:
 
     # --- time ----------------------------------------------------------------
 
-    def _timing(self, merged: list, tpb: int, ticks_per_s: float | None
+    def _timing(self, merged: list[_Keyed], tpb: int, ticks_per_s: float | None
                 ) -> tuple[tuple[TimedMessage, ...], tuple[tuple[int, float, float], ...]]:
         """Seconds for every event; set_tempo from any track applies to all (format 1)."""
         smpte = ticks_per_s is not None
-        per_tick = 1.0 / ticks_per_s if smpte else DEFAULT_TEMPO / 1e6 / tpb
+        per_tick = 1.0 / ticks_per_s if ticks_per_s is not None else DEFAULT_TEMPO / 1e6 / tpb
         seg_tick, seg_s = 0, 0.0
         tempo_map = [(0, 0.0, per_tick)]
-        events = []
+        events: list[TimedMessage] = []
         append = events.append
         for _, tick, message in merged:
             t = seg_s + (tick - seg_tick) * per_tick

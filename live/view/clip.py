@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Iterator, Mapping, Sequence
 
 import numpy as np
+import numpy.typing as npt
 
 from live.body.rig import Pose, Rig, forward_kinematics
 from live.view.state import Param, ViewState
@@ -21,7 +22,8 @@ def wrist_track(rig: Rig, poses: Pose) -> np.ndarray:
 
 
 def clip_states(rig: Rig, poses: Pose, fps: float, *, start_s: float = 0.0,
-                boundaries_s: Sequence[float] = (), beats_s: Sequence[float] = (),
+                boundaries_s: Sequence[float] | npt.NDArray[np.float64] = (),
+                beats_s: Sequence[float] | npt.NDArray[np.float64] = (),
                 trail_s: float = 1.5, tempo_bpm: float | None = None,
                 params: Sequence[Param] = (), hud: Mapping[str, str] | None = None
                 ) -> Iterator[ViewState]:
@@ -45,11 +47,11 @@ def clip_states(rig: Rig, poses: Pose, fps: float, *, start_s: float = 0.0,
             k = int(np.searchsorted(bounds, t, side="right"))   # bounds[k] is the next start
             path_end = frame_at(bounds[k + 1]) if k + 1 < len(bounds) else frames - 1
             ahead = bounds[k:k + 2]
-            marks = track[[frame_at(b) for b in ahead]] if len(ahead) else None
+            marks = track[[frame_at(b) for b in ahead]]   # (0, 3) when none is ahead
             segment = k if k > 0 else None
         else:
             path_end = min(frames - 1, i + trail_n)
-            marks, segment = None, None
+            marks, segment = track[:0], None
             k = 0
         b = int(np.searchsorted(beats, t, side="right"))
         yield ViewState(
