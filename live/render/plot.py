@@ -43,7 +43,9 @@ def plot_trajectories(plan: MotionPlan, notes: tuple[Note, ...], path: str | Pat
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.collections import LineCollection
+    from matplotlib.colors import Normalize
     from matplotlib.lines import Line2D
+    from matplotlib.patches import Circle
 
     plans = plan.plans[:count]
     if not plans:
@@ -58,16 +60,16 @@ def plot_trajectories(plan: MotionPlan, notes: tuple[Note, ...], path: str | Pat
                              axis=1) for p, xy in zip(plans, paths, strict=True)]
     vmax = max(float(np.percentile(np.concatenate(speeds), 98)), 1e-6)
     sx, sy = frame.shoulder[0], frame.shoulder[1]
-    line = None
+    line: LineCollection | None = None
     for k, (p, xy, speed) in enumerate(zip(plans, paths, speeds, strict=True)):
         ax = axes[k // cols][k % cols]
-        ax.add_patch(plt.Circle((sx, sy), frame.plane_radius, color="#3498db", alpha=0.07,
-                                zorder=0))
-        ax.add_patch(plt.Circle((sx, sy), frame.plane_radius, fill=False, ls="--", lw=0.8,
-                                color="#3498db", zorder=0))
+        ax.add_patch(Circle((sx, sy), frame.plane_radius, color="#3498db", alpha=0.07,
+                            zorder=0))
+        ax.add_patch(Circle((sx, sy), frame.plane_radius, fill=False, ls="--", lw=0.8,
+                            color="#3498db", zorder=0))
         ax.plot([sx], [sy], marker="+", color="#3498db", ms=9)
         seg = np.stack([xy[:-1, :2], xy[1:, :2]], axis=1)
-        line = LineCollection(seg, cmap="viridis", norm=plt.Normalize(0.0, vmax), lw=2.2)
+        line = LineCollection(list(seg), cmap="viridis", norm=Normalize(0.0, vmax), lw=2.2)
         line.set_array(speed[:-1])
         ax.add_collection(line)
         kf = p.keyframes
@@ -101,6 +103,7 @@ def plot_trajectories(plan: MotionPlan, notes: tuple[Note, ...], path: str | Pat
     handles.append(Line2D([], [], ls="--", color="#3498db", label="reach in the hand's plane"))
     fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), frameon=False,
                fontsize=9)
+    assert line is not None  # plans is not empty
     cbar = fig.colorbar(line, ax=axes, shrink=0.9, aspect=30)
     cbar.set_label("wrist speed (m/s)")
     fig.suptitle(title, fontsize=11)

@@ -165,7 +165,7 @@ def export_video(args: argparse.Namespace, song: Any, rig: Rig, poses: Pose, fps
             wav = render_audio(*audio_src, Path(tmp) / "audio.wav")
         encoder = (Encoder(ffmpeg, Path(args.video), width, height, fps,
                            crf=int(view_cfg.get("video_crf", 20)), audio=wav, audio_start_s=start_s)
-                   if args.video else None)
+                   if ffmpeg is not None else None)
         try:
             count = _draw_frames(song, rig, poses, fps, width, height, config, segments, start_s,
                                  params, bool(hud), int(view_cfg.get("video_samples", 4)),
@@ -257,12 +257,14 @@ class Encoder:
                                          stderr=subprocess.PIPE)
         except OSError as err:
             raise VideoError(f"cannot start ffmpeg for {out}: {err.strerror or err}") from None
+        assert self.proc.stdin is not None and self.proc.stderr is not None  # both PIPE
+        self.stdin, self.stderr = self.proc.stdin, self.proc.stderr
 
     def write(self, rgb: Any) -> None:
         if rgb.shape != self.shape:
             raise VideoError(f"frame of shape {rgb.shape}, expected {self.shape}")
         try:
-            self.proc.stdin.write(rgb.tobytes())
+            self.stdin.write(rgb.tobytes())
         except BrokenPipeError:
             raise VideoError(f"ffmpeg stopped writing {self.out}: {self._error()}") from None
 
@@ -271,13 +273,13 @@ class Encoder:
             self.proc.wait(timeout=10)
         except subprocess.TimeoutExpired:
             self.proc.kill()
-        return _last_line(self.proc.stderr.read().decode("utf-8", "replace"))
+        return _last_line(self.stderr.read().decode("utf-8", "replace"))
 
     def finish(self) -> None:
         with contextlib.suppress(BrokenPipeError):   # ffmpeg's own error is read below
-            self.proc.stdin.close()
+            self.stdin.close()
         code = self.proc.wait()
-        err = self.proc.stderr.read().decode("utf-8", "replace")
+        err = self.stderr.read().decode("utf-8", "replace")
         if code != 0:
             raise VideoError(f"ffmpeg failed writing {self.out}: {_last_line(err)}")
 

@@ -93,7 +93,7 @@ class Hud:
         self.resize(width, height)
 
     def _label(self, text: str, colour: tuple[int, int, int, int]) -> pyglet.text.Label:
-        return pyglet.text.Label(text, font_name=FONTS, font_size=self.font_size, color=colour,
+        return pyglet.text.Label(text, font_name=list(FONTS), font_size=self.font_size, color=colour,
                                  anchor_y="top", batch=self.batch)
 
     def resize(self, width: int, height: int) -> None:

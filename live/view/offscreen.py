@@ -15,7 +15,7 @@ from __future__ import annotations
 import ctypes
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -23,6 +23,9 @@ from live.view.camera import OrbitCamera
 from live.view.display import ViewUnavailable, prepare, require
 from live.view.state import ViewState
 from live.view.theme import Theme
+
+if TYPE_CHECKING:  # pyglet is imported only once the GL platform is chosen (prepare)
+    from pyglet.image.buffer import Renderbuffer
 
 
 def read_pixels(width: int, height: int) -> np.ndarray:
@@ -71,7 +74,7 @@ class Offscreen:
         max_samples = gl.GLint()
         gl.glGetIntegerv(gl.GL_MAX_SAMPLES, ctypes.byref(max_samples))
         self.samples = max(0, min(samples, max_samples.value))
-        self._buffers = []
+        self._buffers: list[Renderbuffer] = []
         self.draw_fbo = self._fbo(Framebuffer, Renderbuffer, gl, self.samples, depth=True)
         self.read_fbo = (self._fbo(Framebuffer, Renderbuffer, gl, 0, depth=False)
                          if self.samples > 1 else self.draw_fbo)

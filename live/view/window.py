@@ -44,12 +44,15 @@ def is_software_renderer() -> bool:
     return any(name in renderer for name in SOFTWARE_RENDERERS)
 
 
-def _gl_configs(samples: int) -> list[Any]:
+def _gl_configs(samples: int) -> list[gl.Config | None]:
     """Configs to try, best first: multisampled, then plain, then anything."""
-    out = []
+    # pyglet's stubs see its abstract base Config; at run time gl.Config is the
+    # platform's concrete class (XlibConfig, HeadlessConfig ...)
+    out: list[gl.Config | None] = []
     if samples > 1:
-        out.append(gl.Config(double_buffer=True, depth_size=24, sample_buffers=1, samples=samples))
-    out.append(gl.Config(double_buffer=True, depth_size=24))
+        out.append(gl.Config(double_buffer=True, depth_size=24, sample_buffers=1,  # type: ignore[abstract]  # see above
+                             samples=samples))
+    out.append(gl.Config(double_buffer=True, depth_size=24))  # type: ignore[abstract]  # see above
     out.append(None)
     return out
 
