@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, field
+from typing import Any
 
 MAX_DURATION = 64.0     # sixteenths (paper IV.A)
 MAX_INTENSITY = 120     # paper IV.A
@@ -42,7 +43,7 @@ class Note:
     def end_s(self) -> float:
         return self.onset_s + self.duration_s
 
-    def as_json(self) -> dict:
+    def as_json(self) -> dict[str, Any]:
         return {
             "onset_s": round(self.onset_s, 6),
             "pitch": self.pitch,
@@ -95,14 +96,14 @@ class NoteTracker:
     stats: TrackerStats = field(default_factory=TrackerStats)
 
     _sounding: _Sounding | None = None
-    _closed: deque = field(default_factory=deque)  # Notes waiting for their beat window
-    _rhythm_onsets: deque = field(default_factory=lambda: deque(maxlen=_MAX_RHYTHM_ONSETS))
+    _closed: deque[Note] = field(default_factory=deque)  # Notes waiting for their beat window
+    _rhythm_onsets: deque[float] = field(default_factory=lambda: deque(maxlen=_MAX_RHYTHM_ONSETS))
     _last_end_s: float | None = None
     _last_sixteenth_s: float = 0.125
     _tempo_from_meta: bool = False
     _clock_count: int = 0
     _clock_running: bool = True
-    _clock_times: deque = field(default_factory=lambda: deque(maxlen=CLOCKS_PER_QUARTER + 1))
+    _clock_times: deque[float] = field(default_factory=lambda: deque(maxlen=CLOCKS_PER_QUARTER + 1))
     _clocks_per_beat: int = CLOCKS_PER_QUARTER
 
     # --- input ---------------------------------------------------------------
@@ -116,7 +117,7 @@ class NoteTracker:
     def sixteenth_s(self) -> float:
         return sixteenth_seconds(self.tempo_bpm)
 
-    def feed(self, t: float, msg) -> None:
+    def feed(self, t: float, msg: Any) -> None:
         """Take one mido message (or meta message) stamped at ``t`` seconds."""
         self.stats.messages += 1
         kind = msg.type
@@ -211,8 +212,8 @@ class NoteTracker:
             self.stats.stuck_closed += 1
             self._close(cur, cur.onset_s + self.max_note_s)
         last = self._last_end_s
-        silent = self._sounding is None and last is not None
-        if silent and now - last >= MAX_DURATION * self._last_sixteenth_s:
+        if (self._sounding is None and last is not None
+                and now - last >= MAX_DURATION * self._last_sixteenth_s):
             self._rest_before(now)  # a long silence: the rest is as long as it can be
         wait = max(self.beat_window_s, self.chord_window_s)
         out: list[Note] = []

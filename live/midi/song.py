@@ -126,7 +126,7 @@ def initial_tempo(data: MidiData, default_bpm: float) -> float:
         if event.tick > 0:
             break
         if event.message.type == "set_tempo":
-            return mido.tempo2bpm(event.message.tempo)
+            return float(mido.tempo2bpm(event.message.tempo))  # mido is untyped
     return default_bpm
 
 

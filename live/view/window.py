@@ -50,9 +50,9 @@ def _gl_configs(samples: int) -> list[gl.Config | None]:
     # platform's concrete class (XlibConfig, HeadlessConfig ...)
     out: list[gl.Config | None] = []
     if samples > 1:
-        out.append(gl.Config(double_buffer=True, depth_size=24, sample_buffers=1,  # type: ignore[abstract]  # see above
+        out.append(gl.Config(double_buffer=True, depth_size=24, sample_buffers=1,  # type: ignore[abstract]  # concrete at run time
                              samples=samples))
-    out.append(gl.Config(double_buffer=True, depth_size=24))  # type: ignore[abstract]  # see above
+    out.append(gl.Config(double_buffer=True, depth_size=24))  # type: ignore[abstract]  # concrete at run time
     out.append(None)
     return out
 
