@@ -226,15 +226,24 @@ def test_duration_matches_manifest(name):
         float(MANIFEST[name]["duration_s"]), abs=0.05)
 
 
-def test_big_file_parses_fast():
+def test_big_file_parses_about_as_fast_as_mido():
+    """Speed as a ratio within one run (machines here are shared): our tolerant
+    reader against mido's own parser of the same 20 000-event file."""
     path = DATA / "permissive/rock_multitrack_with_drums_magenta.mid"
-    best = float("inf")
-    for _ in range(3):
-        start = time.perf_counter()
-        data = read_midi(path)
-        best = min(best, time.perf_counter() - start)
+
+    def best_of(read) -> float:
+        best = float("inf")
+        for _ in range(3):
+            start = time.perf_counter()
+            read()
+            best = min(best, time.perf_counter() - start)
+        return best
+
+    data = read_midi(path)
     assert len(data.events) > 20_000 and data.format == 1
-    assert best < 0.3, f"{best:.3f} s"
+    ours = best_of(lambda: read_midi(path))
+    theirs = best_of(lambda: mido.MidiFile(path))
+    assert ours < 3.0 * theirs, f"{ours:.3f} s against mido's {theirs:.3f} s"
 
 
 def test_tempo_change_in_the_big_file():
