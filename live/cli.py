@@ -1,14 +1,16 @@
 """live-motion: make a character move to music, live.
 
 Each sub-command lives in ``live/commands/<name>.py`` with ``add_arguments(parser)``
-and ``run(args) -> int``; this module only dispatches. Errors of the package
-(``LiveMotionError``) become one line on stderr and exit code 2.
+and ``run(args) -> int``; this module only dispatches. A refused argument and
+an error of the package (``LiveMotionError``) are one line on stderr; the exit
+code is 2 (or the error's ``exit_code``).
 """
 from __future__ import annotations
 
 import argparse
 import importlib
 import sys
+from typing import NoReturn
 
 from live.errors import LiveMotionError
 
@@ -23,10 +25,18 @@ COMMANDS: dict[str, str] = {
 }
 
 
+class Parser(argparse.ArgumentParser):
+    """argparse, its refusals on one line (the usage is in ``--help``)."""
+
+    def error(self, message: str) -> NoReturn:
+        message = " ".join(message.split())
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     """The parser; only the command named in ``argv`` is imported (scipy, pyglet
     and the daemon cost half a second to import, ``segment`` needs none of them)."""
-    parser = argparse.ArgumentParser(prog="live-motion", description=__doc__.splitlines()[0])
+    parser = Parser(prog="live-motion", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     words = [a for a in (argv if argv is not None else sys.argv[1:]) if not a.startswith("-")]
     chosen = words[0] if words and words[0] in COMMANDS else None
@@ -48,7 +58,10 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser(argv)
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as done:     # a refused argument (its one line is out) or --help
+        return done.code if isinstance(done.code, int) else 2
     if not getattr(args, "_run", None):
         parser.print_help(sys.stderr)
         return 2
@@ -56,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
         return int(args._run(args) or 0)
     except LiveMotionError as err:
         print(f"live-motion: error: {err}", file=sys.stderr)
-        return 2
+        return err.exit_code
     except KeyboardInterrupt:
         return 130
     except BrokenPipeError:

@@ -6,8 +6,11 @@ from __future__ import annotations
 class LiveMotionError(Exception):
     """Base of every error this package raises on purpose.
 
-    ``str(err)`` is a complete one-line message fit to show a user as is.
+    ``str(err)`` is a complete one-line message fit to show a user as is;
+    the CLI exits with ``exit_code``.
     """
+
+    exit_code = 2
 
 
 class MidiFileError(LiveMotionError, ValueError):
@@ -29,3 +32,14 @@ class RigError(LiveMotionError, ValueError):
 
 class PortError(LiveMotionError, OSError):
     """A MIDI or network port that cannot be opened."""
+
+
+class UsageError(LiveMotionError, ValueError):
+    """A value or path given to a command that it refuses before doing any work."""
+
+
+class OutputError(LiveMotionError, OSError):
+    """An output that could not be written when the work was done; the message
+    says where its data was kept instead."""
+
+    exit_code = 1      # the work ran: not a usage error

@@ -80,7 +80,8 @@ def test_table_output_is_readable():
 
 
 def test_online_with_a_long_lookahead_matches_offline(demo_doc):
-    doc = json.loads(cli("segment", "demo", "--online", "--lookahead", "1000", "--json").stdout)
+    # 60 s, the most live.lookahead_s allows, is longer than any segment of the demo
+    doc = json.loads(cli("segment", "demo", "--online", "--lookahead", "60", "--json").stdout)
     assert doc["online"]["forced_commits"] == 0
     assert doc["total_cost"] == pytest.approx(demo_doc["total_cost"], abs=1e-6)
     assert doc["online"]["gap"] == pytest.approx(0.0, abs=1e-6)

@@ -35,6 +35,7 @@ import yaml
 from live.bench import timing
 from live.bench.harness import BenchError, JackDummy, UdpCapture, cpu_seconds, log_tail, spawn, stop
 from live.bench.stats import summary, table, write_json
+from live.commands.checks import Bounded, MidiFile, Numbers, OutputFolder, Setting, start_work
 from live.midi.file_player import play, schedule
 from live.midi.ports import list_ports, open_output
 from live.midi.smf import read_midi
@@ -47,29 +48,27 @@ WARM_S = 1.0          # after the avatar starts moving, before the window opens
 LEAD_S = 0.2          # before the first message of the file
 MAX_ATTEMPTS = 2      # of a daemon case, when the daemon dropped its input
 RIGS = ("adult", "child", "tall", "adult")
+MAX_AVATARS = 16      # per daemon: past that, one core is the bound, not the scheduling
 # The OSC sink is there only for the /live/note probe: quaternions, bundled,
 # so its frames cost as little as they can; the figures include its cost.
 OSC_CONFIG = {"rotation": "quat", "bundle": True}
 
 
-def _floats(text: str) -> list[float]:
-    try:
-        return [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"a comma-separated list of numbers, not {text!r}") from None
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--seconds", type=float, default=20.0,
+    parser.add_argument("--seconds", type=Bounded(1.0, 3600.0), default=20.0,
                         help="measured window per case (default: %(default)s)")
-    parser.add_argument("--file", default="demo", help="MIDI file to replay (default: demo)")
-    parser.add_argument("--fps", type=_floats, default=[60.0, 120.0], metavar="LIST",
+    parser.add_argument("--file", type=MidiFile(), default="demo",
+                        help="MIDI file to replay (default: demo)")
+    parser.add_argument("--fps", type=Numbers(Setting("live.fps")), default=[60.0, 120.0],
+                        metavar="LIST",
                         help="frame rates (default: 60,120)")
-    parser.add_argument("--avatars", type=_floats, default=[1.0, 4.0], metavar="LIST",
+    parser.add_argument("--avatars", type=Numbers(Bounded(1, MAX_AVATARS, integer=True)),
+                        default=[1, 4], metavar="LIST",
                         help="avatars per daemon (default: 1,4)")
-    parser.add_argument("--lookahead", type=float, default=1.0, metavar="SECONDS",
+    parser.add_argument("--lookahead", type=Setting("live.lookahead_s"), default=1.0,
+                        metavar="SECONDS",
                         help="the daemon's look-ahead (default: %(default)s)")
-    parser.add_argument("--logs", metavar="DIR", help="keep the children's logs and stats here")
+    parser.add_argument("--logs", type=OutputFolder(), metavar="DIR", help="keep the children's logs and stats here")
 
 
 class _Context:
@@ -299,11 +298,9 @@ def _verdict(ok: bool | None) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    fpss, avatars = args.fps, [int(a) for a in args.avatars]
-    if not 1.0 <= args.seconds <= 3600 or not all(1.0 <= f <= 240.0 for f in fpss) \
-            or not all(1 <= a <= 16 for a in avatars) or not 0.0 < args.lookahead <= 60.0:
-        raise BenchError("--seconds 1-3600, --fps 1-240, --avatars 1-16, --lookahead (0, 60]")
+    fpss, avatars = args.fps, args.avatars
     data = read_midi(resolve_path(args.file))       # a bad file fails before anything starts
+    start_work()
     main = threading.current_thread() is threading.main_thread()
     # SIGTERM unwinds like Ctrl-C, so every child is stopped and JACK shut down
     previous = signal.signal(signal.SIGTERM, _interrupt) if main else None

@@ -15,6 +15,8 @@ import numpy as np
 from live.bench.stats import summary, table, write_json
 from live.body.ik import solve_pose
 from live.body.rig import forward_kinematics, load_rig
+from live.commands.checks import Bounded, MidiFile, Name, RigArg, start_work
+from live.commands.render import FPS
 from live.config.loader import load_config
 from live.midi.notes import Note
 from live.midi.song import load_song
@@ -30,13 +32,15 @@ GOAL_P99_MS = 0.5
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--file", default="demo", help="the music to loop (default: demo)")
-    parser.add_argument("--minutes", type=float, default=5.0, help="length to loop it to")
-    parser.add_argument("--fps", type=float, default=60.0)
-    parser.add_argument("--rig", default="adult")
-    parser.add_argument("--preset", default=None)
-    parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--frames", type=int, default=5000,
+    parser.add_argument("--file", type=MidiFile(), default="demo",
+                        help="the music to loop (default: demo)")
+    parser.add_argument("--minutes", type=Bounded(0.01, 600.0), default=5.0,
+                        help="length to loop it to")
+    parser.add_argument("--fps", type=FPS, default=60.0)
+    parser.add_argument("--rig", type=RigArg(), default="adult")
+    parser.add_argument("--preset", type=Name("motion.preset"), default=None)
+    parser.add_argument("--repeats", type=Bounded(1, 1000, integer=True), default=3)
+    parser.add_argument("--frames", type=Bounded(1, 10_000_000, integer=True), default=5000,
                         help="live frames to time one by one (default: 5000)")
 
 
@@ -85,6 +89,7 @@ def run(args: argparse.Namespace) -> int:
     params = MotionParams.from_config(config, args.preset)
     rig = load_rig(args.rig)
     song = load_song(args.file, config=config)
+    start_work()
     notes, duration = looped(song.notes, args.minutes * 60.0)
     seg_params = SegmentParams.from_config(config).for_notes(notes)
     times = frame_times(duration, args.fps)

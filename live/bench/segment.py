@@ -9,6 +9,7 @@ import time
 from dataclasses import replace
 
 from live.bench.stats import summary, table, write_json
+from live.commands.checks import Bounded, MidiFile, Numbers, start_work
 from live.config.loader import load_config
 from live.midi.notes import Note
 from live.midi.song import load_song
@@ -17,13 +18,19 @@ from live.segmentation.objective import SegmentParams
 from live.segmentation.online import OnlineSegmenter
 from live.segmentation.reference import interval_dp
 
+NOTES = Bounded(1, 10_000_000, integer=True)
+REPEATS = Bounded(1, 1000, integer=True)
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--file", default="demo", help="the music to tile (default: demo)")
-    parser.add_argument("--reference-sizes", default="100,200,400")
-    parser.add_argument("--sizes", default="1000,10000,100000")
-    parser.add_argument("--online-notes", type=int, default=20000)
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--file", type=MidiFile(), default="demo",
+                        help="the music to tile (default: demo)")
+    # the reference DP is O(n^3): a few thousand notes already take minutes
+    parser.add_argument("--reference-sizes", type=Numbers(Bounded(1, 2000, integer=True)),
+                        default="100,200,400")
+    parser.add_argument("--sizes", type=Numbers(NOTES), default="1000,10000,100000")
+    parser.add_argument("--online-notes", type=NOTES, default=20000)
+    parser.add_argument("--repeats", type=REPEATS, default=5)
 
 
 def tiled(notes: tuple[Note, ...], n: int) -> list[Note]:
@@ -51,11 +58,12 @@ def timed(fn, repeats: int) -> tuple[float, object]:
 def run(args: argparse.Namespace) -> int:
     config = load_config()
     song = load_song(args.file, config=config)
+    start_work()
     base = SegmentParams.from_config(config).for_notes(song.notes)
     doc: dict = {"file": args.file, "params": base.as_json(), "reference": [], "production": []}
 
     rows = []
-    for n in [int(x) for x in args.reference_sizes.split(",") if x]:
+    for n in args.reference_sizes:
         notes = tiled(song.notes, n)
         t_ref, (_, ref_cost) = timed(lambda notes=notes: interval_dp(notes, base), 1)
         t_prod, segs = timed(lambda notes=notes: segment_notes(notes, base), args.repeats)
@@ -70,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
     print(table(["n", "ref ms", "prod ms", "speedup", "ref cost", "prod cost", "same"], rows))
 
     rows = []
-    for n in [int(x) for x in args.sizes.split(",") if x]:
+    for n in args.sizes:
         notes = tiled(song.notes, n)
         t_dp, _ = timed(lambda notes=notes: best_boundaries(notes, base), args.repeats)
         t_all, _ = timed(lambda notes=notes: segment_notes(notes, base), args.repeats)

@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from live.commands.outputs import save
+
 
 def summary(samples: Sequence[float]) -> dict[str, float]:
     """Median, p99, max and mean of a list of samples (any unit)."""
@@ -36,4 +38,5 @@ def _fmt(value: Any) -> str:
 
 
 def write_json(path: str | Path, doc: dict[str, Any]) -> None:
-    Path(path).write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+    """The figures to ``--out``; kept aside, and one line, if that fails at the end."""
+    save("--out", path, json.dumps(doc, indent=1) + "\n")

@@ -13,27 +13,26 @@ import time
 import numpy as np
 
 from live.bench.stats import summary, table, write_json
+from live.commands.checks import Bounded, RigArg, Size, start_work
 
 GOAL_MS = 8.0
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--frames", type=int, default=300, help="frames timed per case (default: %(default)s)")
-    parser.add_argument("--warmup", type=int, default=20, help="untimed frames first (default: %(default)s)")
-    parser.add_argument("--size", default="1280x720", help="WxH (default: %(default)s)")
-    parser.add_argument("--rig", default="adult", help="rig name or file (default: %(default)s)")
-
-
-def _size(text: str) -> tuple[int, int]:
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise SystemExit(f"live-motion: error: --size wants WxH, like 1280x720, not {text!r}") from None
-    return w, h
+    parser.add_argument("--frames", type=Bounded(1, 100_000, integer=True), default=300,
+                        help="frames timed per case (default: %(default)s)")
+    parser.add_argument("--warmup", type=Bounded(0, 100_000, integer=True), default=20,
+                        help="untimed frames first (default: %(default)s)")
+    parser.add_argument("--size", type=Size("view.width", "view.height"), default="1280x720",
+                        help="WxH (default: %(default)s)")
+    parser.add_argument("--rig", type=RigArg(), default="adult",
+                        help="rig name or file (default: %(default)s)")
 
 
 def run(args: argparse.Namespace) -> int:
     from live.body.rig import load_rig
+    rig = load_rig(args.rig)
+    start_work()
     from live.view.display import prepare, require
     prepare(headless=True)
     require(headless=True)
@@ -44,8 +43,7 @@ def run(args: argparse.Namespace) -> int:
     from live.view.offscreen import Offscreen
     from live.view.state import Param
 
-    width, height = _size(args.size)
-    rig = load_rig(args.rig)
+    width, height = args.size
     fps = 60.0
     n = args.frames + args.warmup
     duration = n / fps

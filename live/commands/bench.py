@@ -4,6 +4,8 @@ from __future__ import annotations
 import argparse
 import importlib
 
+from live.commands.checks import OutputFile
+
 BENCHMARKS = {
     "segment": "reference vs production DP, offline throughput, online per-note cost",
     "render": "offline render speed and per-frame sample + IK cost",
@@ -22,7 +24,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                 raise
             continue
         bench = sub.add_parser(name, help=help_text, description=module.__doc__)
-        bench.add_argument("--out", metavar="FILE.json", default=f"bench-{name}.json",
+        bench.add_argument("--out", type=OutputFile(), metavar="FILE.json", default=f"bench-{name}.json",
                            help="where to write the figures (default: %(default)s)")
         module.add_arguments(bench)
         bench.set_defaults(_bench=module.run)

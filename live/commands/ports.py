@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 
+from live.commands.checks import start_work
 from live.midi import ports
 
 
@@ -17,6 +18,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    start_work()
     api = ports.resolve_api(args.api)
     inputs, outputs = ports.list_ports(api)
     print(f"MIDI API: {api.upper()}")

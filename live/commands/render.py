@@ -7,17 +7,30 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import TextIO
 
 from live.body.rig import load_rig
+from live.commands.checks import (
+    Bounded,
+    Name,
+    OutputFile,
+    OutputFolder,
+    RigArg,
+    output_file_problem,
+    refuse_output,
+    start_work,
+)
+from live.commands.outputs import save_all
 from live.commands.segment import add_song_arguments
 from live.config.loader import load_config
+from live.errors import OutputError, UsageError
 from live.midi.song import load_song
 from live.motion.params import MotionParams
 from live.motion.planner import plan_song
-from live.render.bvh import write_bvh
+from live.render.bvh import bvh_text
 from live.render.offline import frame_times, render_plan, trace
 from live.render.video import add_video_arguments, check_video, export_video, wants_video
 from live.segmentation.dp import segment_notes
@@ -25,31 +38,23 @@ from live.segmentation.objective import SegmentParams
 from live.segmentation.report import segment_report
 
 PROGRESS_MIN_FRAMES = 3000     # shorter renders finish before a bar is worth drawing
-
-
-def positive_fps(text: str) -> float:
-    try:
-        fps = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError("a number of frames per second") from None
-    if not 1.0 <= fps <= 1000.0:
-        raise argparse.ArgumentTypeError("frames per second in [1, 1000]")
-    return fps
+FPS = Bounded(1.0, 1000.0)     # an offline frame rate (the live one is live.fps)
+PLOT_SEGMENTS = Bounded(1, 64, integer=True)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_song_arguments(parser)
-    parser.add_argument("-o", "--output", metavar="OUT.bvh",
+    parser.add_argument("-o", "--output", type=OutputFile(), metavar="OUT.bvh",
                         help="the BVH to write (default: the input's name with .bvh)")
-    parser.add_argument("--fps", type=positive_fps, default=60.0, help="frame rate (default: 60)")
-    parser.add_argument("--rig", default="adult", metavar="NAME|PATH",
+    parser.add_argument("--fps", type=FPS, default=60.0, help="frame rate (default: 60)")
+    parser.add_argument("--rig", type=RigArg(), default="adult", metavar="NAME|PATH",
                         help="adult, child, tall, or a rig YAML file (default: adult)")
-    parser.add_argument("--preset", metavar="NAME", help="a motion preset from the config")
-    parser.add_argument("--plot", metavar="OUT.png", help="draw the first segments' trajectories")
-    parser.add_argument("--plot-segments", type=int, default=6, metavar="N",
+    parser.add_argument("--preset", type=Name("motion.preset"), metavar="NAME", help="a motion preset from the config")
+    parser.add_argument("--plot", type=OutputFile(), metavar="OUT.png", help="draw the first segments' trajectories")
+    parser.add_argument("--plot-segments", type=PLOT_SEGMENTS, default=6, metavar="N",
                         help="how many segments the plot shows (default: 6)")
-    parser.add_argument("--json", metavar="OUT.json", help="write the JSON trace")
-    add_video_arguments(parser)
+    parser.add_argument("--json", type=OutputFile(), metavar="OUT.json", help="write the JSON trace")
+    add_video_arguments(parser, output_file=OutputFile(), output_folder=OutputFolder())
 
 
 class Progress:
@@ -74,14 +79,31 @@ def default_output(file: str) -> Path:
     return Path(Path(file).stem + ".bvh")
 
 
+def check_plot_format(path: str) -> None:
+    """A plot's name must end in a format matplotlib writes (or in none: PNG)."""
+    suffix = Path(path).suffix.lower().lstrip(".")
+    if not suffix:
+        return
+    from matplotlib.backend_bases import FigureCanvasBase
+    formats = FigureCanvasBase.get_supported_filetypes()
+    if suffix not in formats:
+        raise UsageError(f"--plot {path}: matplotlib writes no .{suffix} "
+                         f"(it writes {', '.join(sorted(formats))})")
+
+
 def run(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     config = load_config(args.config)
     params = MotionParams.from_config(config, args.preset)
     rig = load_rig(args.rig)
     song = load_song(args.file, args.melody, args.rhythm, config)
-    if wants_video(args):
-        check_video(args, song, config)   # a missing ffmpeg fails before any rendering
+    out = Path(args.output) if args.output else default_output(args.file)
+    if not args.output:
+        refuse_output("-o/--output (by default)", out, output_file_problem(out))
+    if args.plot:
+        check_plot_format(args.plot)
+    check_video(args, song, config)   # a bad size or a missing ffmpeg fails before any rendering
+    start_work()
     seg_params = SegmentParams.from_config(config).for_notes(song.notes)
     segments = segment_notes(song.notes, seg_params)
     plan = plan_song(segments, rig, params)
@@ -89,10 +111,8 @@ def run(args: argparse.Namespace) -> int:
     stderr_tty = hasattr(sys.stderr, "isatty") and sys.stderr.isatty()
     progress = Progress(sys.stderr, "rendering", stderr_tty and len(times) >= PROGRESS_MIN_FRAMES)
     rendered = render_plan(plan, rig, times, progress)
-    out = Path(args.output) if args.output else default_output(args.file)
-    write_bvh(out, rig, rendered.pose, args.fps)
-    wrote = [str(out)]
-    if args.json:
+
+    def json_trace() -> str:
         doc = segment_report(song, segments, seg_params)
         doc.update({
             "fps": args.fps,
@@ -106,16 +126,25 @@ def run(args: argparse.Namespace) -> int:
             "keyframes": plan.keyframes(),
         })
         doc.update(trace(rendered, rig))
-        with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump(doc, fh, separators=(",", ":"))
-            fh.write("\n")
-        wrote.append(args.json)
-    if args.plot:
+        return json.dumps(doc, separators=(",", ":")) + "\n"
+
+    def plot_image() -> bytes:
         from live.render.plot import plot_trajectories
         title = (f"{Path(song.path).name}: right hand, first segments "
                  f"(rig {rig.name}, preset {params.preset})")
-        plot_trajectories(plan, song.notes, args.plot, title, count=max(1, args.plot_segments))
-        wrote.append(args.plot)
+        with tempfile.TemporaryDirectory(prefix="live-motion-plot-") as tmp:
+            drawn = Path(tmp) / f"plot{Path(args.plot).suffix}"
+            plot_trajectories(plan, song.notes, drawn, title, count=args.plot_segments)
+            return drawn.read_bytes()
+
+    # each output is made and written in turn; one that cannot be written is
+    # kept aside and reported, and the others are still written
+    writes = [("-o/--output", out, lambda: bvh_text(rig, rendered.pose, args.fps))]
+    if args.json:
+        writes.append(("--json", args.json, json_trace))
+    if args.plot:
+        writes.append(("--plot", args.plot, plot_image))
+    wrote, failed = save_all(writes)
     if wants_video(args):
         from live.view.params import gui_params
         video_lines = export_video(args, song, rig, rendered.pose, args.fps, config=config,
@@ -125,5 +154,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"{song.path}: melody ch {song.melody_channel}, rhythm ch {song.rhythm_channel} "
           f"({song.rhythm_source}), {len(segments)} segments, {len(times)} frames at "
           f"{args.fps:g} fps ({song.duration_s:.1f} s), rig {rig.name}, preset {params.preset}")
-    print(f"wrote {', '.join(wrote)} in {elapsed:.2f} s")
+    if wrote:
+        print(f"wrote {', '.join(wrote)} in {elapsed:.2f} s")
+    if failed:
+        raise OutputError("; ".join(failed))
     return 0

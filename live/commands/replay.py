@@ -18,7 +18,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from live.errors import LiveMotionError
+from live.commands.checks import Bounded, MidiFile, Name, start_work
 from live.midi import file_player as player
 from live.midi import ports
 
@@ -29,29 +29,22 @@ def resolve_file(name: str) -> Path:
     return DEMO if name == "demo" else Path(name)
 
 
-def _speed(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not player.MIN_SPEED <= value <= player.MAX_SPEED:
-        raise argparse.ArgumentTypeError(f"must be in [{player.MIN_SPEED}, {player.MAX_SPEED}]")
-    return value
+LEAD = Bounded(0.0, 600.0)      # seconds before the first message: time to connect by hand
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("file", metavar="FILE", help="a .mid file, or 'demo'")
-    parser.add_argument("--to", metavar="PORT", default=None,
+    parser.add_argument("file", type=MidiFile(), metavar="FILE", help="a .mid file, or 'demo'")
+    parser.add_argument("--to", type=Name("thru.port"), metavar="PORT", default=None,
                         help="output port (unique part of its name); unmatched: a new virtual output")
     parser.add_argument("--virtual", action="store_true",
                         help="always create a virtual output named by --to")
     parser.add_argument("--api", choices=ports.API_CHOICES, default="auto",
                         help="MIDI API (default auto: JACK if a server is running, else ALSA)")
-    parser.add_argument("--speed", type=_speed, default=1.0, metavar="X",
+    parser.add_argument("--speed", type=Bounded(player.MIN_SPEED, player.MAX_SPEED), default=1.0, metavar="X",
                         help="tempo factor (default 1.0; 2 plays twice as fast)")
     parser.add_argument("--no-clock", action="store_true",
                         help="send no MIDI Start/Clock/Stop")
-    parser.add_argument("--lead", type=float, default=None, metavar="S",
+    parser.add_argument("--lead", type=LEAD, default=None, metavar="S",
                         help="seconds before the first message (default 0, or 2 for a virtual output)")
 
 
@@ -63,12 +56,11 @@ def run(args: argparse.Namespace) -> int:
     for warning in data.warnings:
         print(f"live-motion: {path}: warning: {warning}", file=sys.stderr)
     events = player.schedule(data, speed=args.speed, clock=not args.no_clock)
+    start_work()
     target = args.to if args.to is not None else "replay"
     virtual = True if (args.virtual or args.to is None) else None
     with ports.open_output(target, args.api, virtual=virtual) as port:
         lead = args.lead if args.lead is not None else (2.0 if port.virtual else 0.0)
-        if lead < 0:
-            raise LiveMotionError("--lead must not be negative")
         kind = "virtual output" if port.virtual else "output"
         length = events[-1][0] if events else 0.0
         print(f"playing {path.name} ({length:.1f} s, {len(events)} messages) "

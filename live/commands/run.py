@@ -10,17 +10,29 @@ import argparse
 import logging
 import signal
 import sys
+from pathlib import Path
 
-from live.commands.segment import channel_arg
+from live.body.rig import load_rig
+from live.commands.checks import (
+    Bounded,
+    InputFile,
+    MidiFile,
+    Name,
+    OutputFile,
+    RigArg,
+    Setting,
+    output_folder_problem,
+    refuse_output,
+    start_work,
+)
+from live.commands.outputs import save_or_print
 from live.config.loader import load_config
 from live.errors import ConfigError
+from live.midi.file_player import MAX_SPEED, MIN_SPEED
+from live.motion.params import MotionParams
 from live.runtime.band import PerformerSetup, parse_endpoint
 from live.runtime.daemon import Daemon, RunOptions
 from live.runtime.run_stats import write_stats
-
-
-def rhythm_arg(text: str) -> int | str:
-    return "clock" if text == "clock" else channel_arg(text)
 
 
 def endpoint_arg(text: str) -> tuple[str, int]:
@@ -31,21 +43,24 @@ def endpoint_arg(text: str) -> tuple[str, int]:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("file", nargs="?", metavar="FILE",
+    parser.add_argument("file", nargs="?", type=MidiFile(), metavar="FILE",
                         help="a MIDI file to play through the pipeline, or 'demo' (the default)")
     src = parser.add_mutually_exclusive_group()
-    src.add_argument("--port", metavar="NAME", help="follow an input port (any unique part of its name)")
-    src.add_argument("--virtual", metavar="NAME", nargs="?", const="in",
+    src.add_argument("--port", type=Name("live.input"), metavar="NAME", help="follow an input port (any unique part of its name)")
+    src.add_argument("--virtual", type=Name("live.virtual_input"), metavar="NAME", nargs="?",
+                     const="in",
                      help="open a virtual input live-motion:NAME for a DAW to connect to")
     parser.add_argument("--api", choices=("auto", "jack", "alsa"))
-    parser.add_argument("--fps", type=float, help="frames per second (default: live.fps)")
-    parser.add_argument("--lookahead", type=float, metavar="SECONDS",
+    parser.add_argument("--fps", type=Setting("live.fps"), help="frames per second (default: live.fps)")
+    parser.add_argument("--lookahead", type=Setting("live.lookahead_s"), metavar="SECONDS",
                         help="planning look-ahead: the avatar runs this far behind (default: live.lookahead_s)")
-    parser.add_argument("--bpm", type=float, help="fix the tempo (else MIDI clock, the file, or midi.tempo_bpm)")
-    parser.add_argument("--melody", type=channel_arg, default="auto", metavar="CH|auto")
-    parser.add_argument("--rhythm", type=rhythm_arg, default="auto", metavar="CH|auto|clock")
-    parser.add_argument("--rig", default="adult", metavar="NAME|PATH")
-    parser.add_argument("--preset", metavar="NAME")
+    parser.add_argument("--bpm", type=Setting("midi.tempo_bpm"), help="fix the tempo (else MIDI clock, the file, or midi.tempo_bpm)")
+    parser.add_argument("--melody", type=Setting("midi.melody_channel"), default="auto",
+                        metavar="CH|auto")
+    parser.add_argument("--rhythm", type=Setting("midi.rhythm_channel", ("clock",)), default="auto",
+                        metavar="CH|auto|clock")
+    parser.add_argument("--rig", type=RigArg(), default="adult", metavar="NAME|PATH")
+    parser.add_argument("--preset", type=Name("motion.preset"), metavar="NAME")
     parser.add_argument("--vmc", type=endpoint_arg, metavar="HOST:PORT",
                         help="VMC receiver (default: vmc.host:vmc.port, 127.0.0.1:39539)")
     parser.add_argument("--no-vmc", action="store_true", help="send no VMC")
@@ -53,16 +68,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="send VMC as plain messages, for receivers that reject bundles")
     parser.add_argument("--osc", type=endpoint_arg, metavar="HOST:PORT",
                         help="send the plain OSC scheme (joints and musical events) here")
-    parser.add_argument("--midi-out", metavar="NAME",
+    parser.add_argument("--midi-out", type=Name("thru.port"), metavar="NAME",
                         help="MIDI thru: forward the input to this port, delayed by the look-ahead")
     parser.add_argument("--control", type=endpoint_arg, metavar="HOST:PORT",
                         help="OSC control listener (default: live.control, 127.0.0.1:9000)")
     parser.add_argument("--no-control", action="store_true", help="no OSC control listener")
-    parser.add_argument("--config", metavar="PATH", help="a config file over the defaults (reloaded on change)")
+    parser.add_argument("--config", type=InputFile("config file", text=True), metavar="PATH", help="a config file over the defaults (reloaded on change)")
     parser.add_argument("--loop", action="store_true", help="play FILE over and over")
-    parser.add_argument("--speed", type=float, default=1.0, help="play FILE faster or slower")
+    parser.add_argument("--speed", type=Bounded(MIN_SPEED, MAX_SPEED), default=1.0, help="play FILE faster or slower")
     parser.add_argument("--headless", action="store_true", help="no window, even with a display")
-    parser.add_argument("--stats-json", metavar="FILE", help="write the run's figures here at exit")
+    parser.add_argument("--stats-json", type=OutputFile(), metavar="FILE", help="write the run's figures here at exit")
     parser.add_argument("-v", "--verbose", action="store_true", help="log every change")
 
 
@@ -86,14 +101,8 @@ def options_from(args: argparse.Namespace, config: dict) -> RunOptions:
     else:
         control = args.control or parse_endpoint(live.get("control", "127.0.0.1:9000"), "live.control")
     midi_out = args.midi_out or (thru.get("port") if thru.get("enabled") else None)
-    lookahead = args.lookahead if args.lookahead is not None else live.get("lookahead_s", 4.0)
-    fps = args.fps if args.fps is not None else live.get("fps", 60.0)
-    for value, low, high, what in ((lookahead, 0.0, 60.0, "--lookahead"), (fps, 1.0, 240.0, "--fps"),
-                                   (args.speed, 0.05, 20.0, "--speed")):
-        if not low <= value <= high:
-            raise ConfigError(f"{what} {value}: must be in [{low}, {high}]")
-    if args.bpm is not None and not 20 <= args.bpm <= 400:
-        raise ConfigError(f"--bpm {args.bpm}: must be in [20, 400]")
+    lookahead = args.lookahead if args.lookahead is not None else live["lookahead_s"]
+    fps = args.fps if args.fps is not None else live["fps"]
     return RunOptions(
         source=args.file, port=port, virtual=virtual,
         api=args.api or live.get("api", "auto"), fps=fps, lookahead_s=lookahead,
@@ -112,6 +121,12 @@ def run(args: argparse.Namespace) -> int:
                         format="live-motion: %(message)s", stream=sys.stderr)
     config = load_config(args.config)
     options = options_from(args, config)
+    MotionParams.from_config(config, args.preset)      # an unknown preset, before anything opens
+    load_rig(args.rig)
+    if not args.headless:
+        folder = config["view"]["screenshot_dir"]
+        refuse_output("view.screenshot_dir", folder, output_folder_problem(Path(folder)))
+    start_work()
     windowed = not args.headless and window_possible()
     daemon = Daemon(options, config)
     daemon.start()
@@ -127,7 +142,7 @@ def run(args: argparse.Namespace) -> int:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     if args.stats_json:
-        write_stats(args.stats_json, daemon.stats.summary)
+        save_or_print("--stats-json", args.stats_json, write_stats, daemon.stats.summary)
     return 1 if daemon.stats.thread_failures else 0
 
 

@@ -5,7 +5,8 @@ import argparse
 import json
 import sys
 
-from live.config.loader import check_value, load_config
+from live.commands.checks import InputFile, MidiFile, Setting, start_work
+from live.config.loader import load_config
 from live.midi.song import load_song
 from live.segmentation.dp import segment_notes, total_cost
 from live.segmentation.objective import SegmentParams
@@ -13,27 +14,22 @@ from live.segmentation.online import simulate_online
 from live.segmentation.report import segment_report, segment_table
 
 
-def channel_arg(text: str) -> int | str:
-    value = text if text == "auto" else (int(text) if text.isdigit() else text)
-    try:
-        return check_value("midi.melody_channel", value)
-    except Exception:
-        raise argparse.ArgumentTypeError("a channel 1-16 or auto") from None
-
-
 def add_song_arguments(parser: argparse.ArgumentParser) -> None:
     """FILE, --melody, --rhythm, --config: shared by segment and render."""
-    parser.add_argument("file", metavar="FILE", help="a MIDI file, or 'demo'")
-    parser.add_argument("--melody", type=channel_arg, default="auto", metavar="CH|auto")
-    parser.add_argument("--rhythm", type=channel_arg, default="auto", metavar="CH|auto")
-    parser.add_argument("--config", metavar="PATH", help="a config file over the defaults")
+    parser.add_argument("file", type=MidiFile(), metavar="FILE", help="a MIDI file, or 'demo'")
+    parser.add_argument("--melody", type=Setting("midi.melody_channel"), default="auto",
+                        metavar="CH|auto")
+    parser.add_argument("--rhythm", type=Setting("midi.rhythm_channel"), default="auto",
+                        metavar="CH|auto")
+    parser.add_argument("--config", type=InputFile("config file", text=True), metavar="PATH",
+                        help="a config file over the defaults")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_song_arguments(parser)
     parser.add_argument("--online", action="store_true",
                         help="segment as the live daemon would, notes arriving in time")
-    parser.add_argument("--lookahead", type=float, metavar="SECONDS",
+    parser.add_argument("--lookahead", type=Setting("live.lookahead_s"), metavar="SECONDS",
                         help="look-ahead for --online (default: live.lookahead_s)")
     parser.add_argument("--json", action="store_true", help="one JSON document on stdout")
 
@@ -41,16 +37,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     config = load_config(args.config)
     song = load_song(args.file, args.melody, args.rhythm, config)
+    start_work()
     params = SegmentParams.from_config(config).for_notes(song.notes)
     offline = segment_notes(song.notes, params)
     segments = offline
     online_info = None
     if args.online:
-        lookahead = args.lookahead
-        if lookahead is None:
-            lookahead = config.get("live", {}).get("lookahead_s", 4.0)
-        if lookahead < 0:
-            raise SystemExit("live-motion segment: error: --lookahead must be >= 0")
+        lookahead = args.lookahead if args.lookahead is not None else config["live"]["lookahead_s"]
         beat_window = config["midi"]["beat_window_s"]
         segments, stats = simulate_online(song.notes, params, lookahead, beat_window)
         online_info = {

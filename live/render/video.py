@@ -25,12 +25,13 @@ import logging
 import shutil
 import subprocess
 import tempfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from live.body.rig import Pose, Rig
-from live.errors import LiveMotionError
+from live.config.loader import check_value
+from live.errors import ConfigError, LiveMotionError
 
 log = logging.getLogger(__name__)
 
@@ -48,11 +49,15 @@ class VideoError(LiveMotionError, RuntimeError):
     """Video export cannot run or failed; the message says why in one line."""
 
 
-def add_video_arguments(parser: argparse.ArgumentParser) -> None:
+def add_video_arguments(parser: argparse.ArgumentParser, *,
+                        output_file: Callable[[str], str] = str,
+                        output_folder: Callable[[str], str] = str) -> None:
+    """The video flags; a command passes its checks of output paths as
+    ``output_file`` (for --video) and ``output_folder`` (for --frames)."""
     g = parser.add_argument_group("video (drawn offscreen with EGL; no display needed)")
-    g.add_argument("--video", metavar="OUT.mp4",
+    g.add_argument("--video", type=output_file, metavar="OUT.mp4",
                    help="write an H.264 video of the avatar view (needs ffmpeg)")
-    g.add_argument("--frames", metavar="DIR",
+    g.add_argument("--frames", type=output_folder, metavar="DIR",
                    help="write one PNG per frame into DIR (frame-000000.png, ...)")
     g.add_argument("--audio", action="store_true",
                    help="with --video: render the MIDI with fluidsynth and mux it in sync")
@@ -80,8 +85,11 @@ def parse_size(text: str) -> tuple[int, int]:
 
 
 def check_size(width: int, height: int) -> None:
-    if width < 16 or height < 16 or width > 7680 or height > 4320:
-        raise VideoError(f"video size {width}x{height} is out of range (16x16 to 7680x4320)")
+    try:
+        check_value("view.video_width", width)
+        check_value("view.video_height", height)
+    except ConfigError as err:
+        raise VideoError(f"video size {width}x{height}: out of range ({err})") from None
     if width % 2 or height % 2:
         # H.264 in yuv420p halves the chroma planes: odd sizes cannot be encoded
         raise VideoError(f"video size {width}x{height}: width and height must be even")
