@@ -35,7 +35,8 @@ import yaml
 from live.bench import timing
 from live.bench.harness import BenchError, JackDummy, UdpCapture, cpu_seconds, log_tail, spawn, stop
 from live.bench.stats import summary, table, write_json
-from live.commands.checks import Bounded, MidiFile, Numbers, OutputFolder, Setting, start_work
+from live.commands import checks
+from live.commands.checks import Bounded, MidiFile, Numbers, OutputFolder, Setting
 from live.midi.file_player import play, schedule
 from live.midi.ports import list_ports, open_output
 from live.midi.smf import read_midi
@@ -300,7 +301,7 @@ def _verdict(ok: bool | None) -> str:
 def run(args: argparse.Namespace) -> int:
     fpss, avatars = args.fps, args.avatars
     data = read_midi(resolve_path(args.file))       # a bad file fails before anything starts
-    start_work()
+    checks.start_work()
     main = threading.current_thread() is threading.main_thread()
     # SIGTERM unwinds like Ctrl-C, so every child is stopped and JACK shut down
     previous = signal.signal(signal.SIGTERM, _interrupt) if main else None

@@ -15,7 +15,8 @@ import numpy as np
 from live.bench.stats import summary, table, write_json
 from live.body.ik import solve_pose
 from live.body.rig import forward_kinematics, load_rig
-from live.commands.checks import Bounded, MidiFile, Name, RigArg, start_work
+from live.commands import checks
+from live.commands.checks import Bounded, MidiFile, Name, RigArg
 from live.commands.render import FPS
 from live.config.loader import load_config
 from live.midi.notes import Note
@@ -89,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
     params = MotionParams.from_config(config, args.preset)
     rig = load_rig(args.rig)
     song = load_song(args.file, config=config)
-    start_work()
+    checks.start_work()
     notes, duration = looped(song.notes, args.minutes * 60.0)
     seg_params = SegmentParams.from_config(config).for_notes(notes)
     times = frame_times(duration, args.fps)

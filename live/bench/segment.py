@@ -9,7 +9,8 @@ import time
 from dataclasses import replace
 
 from live.bench.stats import summary, table, write_json
-from live.commands.checks import Bounded, MidiFile, Numbers, start_work
+from live.commands import checks
+from live.commands.checks import Bounded, MidiFile, Numbers
 from live.config.loader import load_config
 from live.midi.notes import Note
 from live.midi.song import load_song
@@ -58,7 +59,7 @@ def timed(fn, repeats: int) -> tuple[float, object]:
 def run(args: argparse.Namespace) -> int:
     config = load_config()
     song = load_song(args.file, config=config)
-    start_work()
+    checks.start_work()
     base = SegmentParams.from_config(config).for_notes(song.notes)
     doc: dict = {"file": args.file, "params": base.as_json(), "reference": [], "production": []}
 

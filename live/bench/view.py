@@ -13,7 +13,8 @@ import time
 import numpy as np
 
 from live.bench.stats import summary, table, write_json
-from live.commands.checks import Bounded, RigArg, Size, start_work
+from live.commands import checks
+from live.commands.checks import Bounded, RigArg, Size
 
 GOAL_MS = 8.0
 
@@ -32,7 +33,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from live.body.rig import load_rig
     rig = load_rig(args.rig)
-    start_work()
+    checks.start_work()
     from live.view.display import prepare, require
     prepare(headless=True)
     require(headless=True)

@@ -11,6 +11,7 @@ value and the cause:
 - ``Numbers(item)``: a comma-separated list, each item checked by ``item``;
 - ``Name(key)``: a non-empty name (a port, a preset), as long as ``key`` allows;
 - ``Size(width_key, height_key)``: ``WxH``, each side bounded by its setting;
+- ``Endpoint()``: ``HOST:PORT``;
 - ``OutputFile`` and ``OutputFolder``: where a command will write: the folder
   exists and is writable, and it is not a folder where a file is expected, or
   the reverse;
@@ -143,6 +144,18 @@ class Size:
             raise argparse.ArgumentTypeError(f"{shown(text)}: must be WxH, like 1280x720") from None
         try:
             return check_value(self.width_key, w), check_value(self.height_key, h)
+        except ConfigError as err:
+            raise argparse.ArgumentTypeError(str(err)) from None
+
+
+@dataclass(frozen=True, slots=True)
+class Endpoint:
+    """``HOST:PORT``, as the config's endpoints are read."""
+
+    def __call__(self, text: str) -> tuple[str, int]:
+        from live.runtime.band import parse_endpoint  # not imported by commands without endpoints
+        try:
+            return parse_endpoint(text)
         except ConfigError as err:
             raise argparse.ArgumentTypeError(str(err)) from None
 

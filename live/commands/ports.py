@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 
-from live.commands.checks import start_work
+from live.commands import checks
 from live.midi import ports
 
 
@@ -18,7 +18,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    start_work()
+    checks.start_work()
     api = ports.resolve_api(args.api)
     inputs, outputs = ports.list_ports(api)
     print(f"MIDI API: {api.upper()}")

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import TextIO
 
 from live.body.rig import load_rig
+from live.commands import checks
 from live.commands.checks import (
     Bounded,
     Name,
@@ -21,7 +22,6 @@ from live.commands.checks import (
     RigArg,
     output_file_problem,
     refuse_output,
-    start_work,
 )
 from live.commands.outputs import save_all
 from live.commands.segment import add_song_arguments
@@ -103,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         check_plot_format(args.plot)
     check_video(args, song, config)   # a bad size or a missing ffmpeg fails before any rendering
-    start_work()
+    checks.start_work()
     seg_params = SegmentParams.from_config(config).for_notes(song.notes)
     segments = segment_notes(song.notes, seg_params)
     plan = plan_song(segments, rig, params)

@@ -18,7 +18,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from live.commands.checks import Bounded, MidiFile, Name, start_work
+from live.commands import checks
+from live.commands.checks import Bounded, MidiFile, Name
 from live.midi import file_player as player
 from live.midi import ports
 
@@ -56,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
     for warning in data.warnings:
         print(f"live-motion: {path}: warning: {warning}", file=sys.stderr)
     events = player.schedule(data, speed=args.speed, clock=not args.no_clock)
-    start_work()
+    checks.start_work()
     target = args.to if args.to is not None else "replay"
     virtual = True if (args.virtual or args.to is None) else None
     with ports.open_output(target, args.api, virtual=virtual) as port:

@@ -13,8 +13,10 @@ import sys
 from pathlib import Path
 
 from live.body.rig import load_rig
+from live.commands import checks
 from live.commands.checks import (
     Bounded,
+    Endpoint,
     InputFile,
     MidiFile,
     Name,
@@ -23,23 +25,14 @@ from live.commands.checks import (
     Setting,
     output_folder_problem,
     refuse_output,
-    start_work,
 )
 from live.commands.outputs import save_or_print
 from live.config.loader import load_config
-from live.errors import ConfigError
 from live.midi.file_player import MAX_SPEED, MIN_SPEED
 from live.motion.params import MotionParams
 from live.runtime.band import PerformerSetup, parse_endpoint
 from live.runtime.daemon import Daemon, RunOptions
 from live.runtime.run_stats import write_stats
-
-
-def endpoint_arg(text: str) -> tuple[str, int]:
-    try:
-        return parse_endpoint(text)
-    except ConfigError as err:
-        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -61,16 +54,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         metavar="CH|auto|clock")
     parser.add_argument("--rig", type=RigArg(), default="adult", metavar="NAME|PATH")
     parser.add_argument("--preset", type=Name("motion.preset"), metavar="NAME")
-    parser.add_argument("--vmc", type=endpoint_arg, metavar="HOST:PORT",
+    parser.add_argument("--vmc", type=Endpoint(), metavar="HOST:PORT",
                         help="VMC receiver (default: vmc.host:vmc.port, 127.0.0.1:39539)")
     parser.add_argument("--no-vmc", action="store_true", help="send no VMC")
     parser.add_argument("--vmc-unbundled", action="store_true",
                         help="send VMC as plain messages, for receivers that reject bundles")
-    parser.add_argument("--osc", type=endpoint_arg, metavar="HOST:PORT",
+    parser.add_argument("--osc", type=Endpoint(), metavar="HOST:PORT",
                         help="send the plain OSC scheme (joints and musical events) here")
     parser.add_argument("--midi-out", type=Name("thru.port"), metavar="NAME",
                         help="MIDI thru: forward the input to this port, delayed by the look-ahead")
-    parser.add_argument("--control", type=endpoint_arg, metavar="HOST:PORT",
+    parser.add_argument("--control", type=Endpoint(), metavar="HOST:PORT",
                         help="OSC control listener (default: live.control, 127.0.0.1:9000)")
     parser.add_argument("--no-control", action="store_true", help="no OSC control listener")
     parser.add_argument("--config", type=InputFile("config file", text=True), metavar="PATH", help="a config file over the defaults (reloaded on change)")
@@ -126,7 +119,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.headless:
         folder = config["view"]["screenshot_dir"]
         refuse_output("view.screenshot_dir", folder, output_folder_problem(Path(folder)))
-    start_work()
+    checks.start_work()
     windowed = not args.headless and window_possible()
     daemon = Daemon(options, config)
     daemon.start()

@@ -5,7 +5,8 @@ import argparse
 import json
 import sys
 
-from live.commands.checks import InputFile, MidiFile, Setting, start_work
+from live.commands import checks
+from live.commands.checks import InputFile, MidiFile, Setting
 from live.config.loader import load_config
 from live.midi.song import load_song
 from live.segmentation.dp import segment_notes, total_cost
@@ -37,7 +38,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     config = load_config(args.config)
     song = load_song(args.file, args.melody, args.rhythm, config)
-    start_work()
+    checks.start_work()
     params = SegmentParams.from_config(config).for_notes(song.notes)
     offline = segment_notes(song.notes, params)
     segments = offline

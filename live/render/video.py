@@ -142,6 +142,8 @@ def check_video(args: argparse.Namespace, song: Any, config: Mapping[str, Any] |
     if args.audio:
         fluidsynth = find_tool("fluidsynth", "apt-get install fluidsynth timgm6mb-soundfont")
         audio_src = (fluidsynth, find_soundfont(args.soundfont), midi_file_of(song))
+    elif args.soundfont:
+        find_soundfont(args.soundfont)     # given for nothing, but wrong all the same
     return width, height, ffmpeg, audio_src
 
 
