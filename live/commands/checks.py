@@ -24,7 +24,10 @@ the work.
 from __future__ import annotations
 
 import argparse
+import functools
+import math
 import os
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -50,13 +53,18 @@ def shown(text: str) -> str:
 
 
 def _literal(text: str) -> Any:
-    """A number if the text is one (an int before a float), else the text."""
-    for convert in (int, float):
-        try:
-            return convert(text)
-        except ValueError:
-            pass
-    return text
+    """A number if the text is one (an int before a float), else the text.
+    An integer past any float is infinite, so every bound refuses it."""
+    try:
+        number = int(text)
+    except ValueError:
+        pass
+    else:
+        return number if abs(number) <= sys.float_info.max else (math.inf if number > 0 else -math.inf)
+    try:
+        return float(text)
+    except ValueError:
+        return text
 
 
 @dataclass(frozen=True, slots=True)
@@ -176,6 +184,18 @@ def _folder_problem(folder: Path) -> str | None:
     return None
 
 
+def _unusable(problem: Callable[..., str | None]) -> Callable[..., str | None]:
+    """A path the system refuses outright (a name too long) is a problem too."""
+    @functools.wraps(problem)
+    def checked(path: Path, *args: Any) -> str | None:
+        try:
+            return problem(path, *args)
+        except OSError as err:
+            return f"unusable path ({_cause(err)})"
+    return checked
+
+
+@_unusable
 def output_file_problem(path: Path) -> str | None:
     """Why a file cannot be written at ``path``, or None."""
     if path.is_dir():
@@ -185,6 +205,7 @@ def output_file_problem(path: Path) -> str | None:
     return _folder_problem(path.parent)
 
 
+@_unusable
 def output_folder_problem(path: Path) -> str | None:
     """Why files cannot be written into the folder ``path`` (made if it is
     missing and its parent is there), or None."""
@@ -193,6 +214,7 @@ def output_folder_problem(path: Path) -> str | None:
     return _folder_problem(path.parent)
 
 
+@_unusable
 def input_file_problem(path: Path, what: str = "file", text: bool = False) -> str | None:
     """Why ``path`` cannot be read as a ``what`` (for ``text``: a UTF-8 text), or None."""
     if not path.exists():
@@ -275,15 +297,16 @@ class RigArg:
 
     def __call__(self, text: str) -> str:
         from live.body.rig import list_rigs
-        if not text.strip():
-            raise argparse.ArgumentTypeError("an empty rig name")
-        path = Path(text)
-        if path.is_file() or "/" in text or "\\" in text or path.suffix in (".yaml", ".yml"):
-            return InputFile("rig file", text=True)(text)
-        if text not in list_rigs():
+        if text in list_rigs():
+            return text
+        problem = input_file_problem(Path(text), "rig file", True)
+        named = not ("/" in text or "\\" in text or Path(text).suffix in (".yaml", ".yml"))
+        if problem == "no such rig file" and named:
             raise argparse.ArgumentTypeError(
                 f"unknown rig {shown(text)}: choose one of {', '.join(list_rigs())} "
                 f"or give a path to a rig YAML file")
+        if problem:
+            raise argparse.ArgumentTypeError(f"{text}: {problem}")
         return text
 
 

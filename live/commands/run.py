@@ -29,6 +29,8 @@ from live.commands.checks import (
 from live.commands.outputs import save_or_print
 from live.config.loader import load_config
 from live.midi.file_player import MAX_SPEED, MIN_SPEED
+from live.midi.smf import read_midi
+from live.midi.song import resolve_path
 from live.motion.params import MotionParams
 from live.runtime.band import PerformerSetup, parse_endpoint
 from live.runtime.daemon import Daemon, RunOptions
@@ -114,8 +116,11 @@ def run(args: argparse.Namespace) -> int:
                         format="live-motion: %(message)s", stream=sys.stderr)
     config = load_config(args.config)
     options = options_from(args, config)
-    MotionParams.from_config(config, args.preset)      # an unknown preset, before anything opens
+    # what the daemon would refuse once started, refused before anything opens
+    MotionParams.from_config(config, args.preset)
     load_rig(args.rig)
+    if args.file:
+        read_midi(resolve_path(args.file))
     if not args.headless:
         folder = config["view"]["screenshot_dir"]
         refuse_output("view.screenshot_dir", folder, output_folder_problem(Path(folder)))

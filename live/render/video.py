@@ -105,9 +105,12 @@ def find_tool(name: str, install: str) -> str:
 def find_soundfont(explicit: str | None) -> Path:
     if explicit:
         path = Path(explicit)
-        if not path.is_file():
-            raise VideoError(f"{path}: no such SoundFont file")
-        return path
+        try:
+            if path.is_file():
+                return path
+        except OSError as err:       # a name too long, say
+            raise VideoError(f"--soundfont {path}: {err.strerror or err}") from None
+        raise VideoError(f"{path}: no such SoundFont file")
     for candidate in (*SOUNDFONTS, *sorted(glob.glob("/usr/share/sounds/sf2/*.sf2"))):
         if Path(candidate).is_file():
             return Path(candidate)
