@@ -197,6 +197,7 @@ def test_one_value_has_the_same_bounds_in_every_command(argv, capsys, stopped):
     (["segment", "demo", "--config", "{blob}"], "blob.bin: not a config file (binary)"),
     (["render", "demo", "--rig", "{vrm}"], "avatar.vrm: not a rig file (binary)"),
     (["render", "demo", "--rig", "avatar.vrm"], "avatar.vrm: not a rig file (binary)"),
+    (["run", "--config", "{shots}"], "view.screenshot_dir /nonexistent/shots: no folder"),
 ])
 def test_named_refusals_name_the_flag_the_path_and_the_cause(argv, needle, tmp_path, monkeypatch,
                                                              capsys, stopped):
@@ -204,8 +205,9 @@ def test_named_refusals_name_the_flag_the_path_and_the_cause(argv, needle, tmp_p
     (tmp_path / "a-folder").mkdir()
     (tmp_path / "blob.bin").write_bytes(b"\x00\xff" * 100)
     shutil.copy(tmp_path / "blob.bin", tmp_path / "avatar.vrm")
+    (tmp_path / "shots.yaml").write_text("view:\n  screenshot_dir: /nonexistent/shots\n")
     paths = {"folder": tmp_path / "a-folder", "blob": tmp_path / "blob.bin",
-             "vrm": tmp_path / "avatar.vrm"}
+             "vrm": tmp_path / "avatar.vrm", "shots": tmp_path / "shots.yaml"}
     code, err = ask([a.format(**paths) for a in argv], capsys)
     assert code == 2 and len(err.strip().splitlines()) == 1
     assert needle in err and "Traceback" not in err

@@ -175,6 +175,7 @@ def _cause(err: OSError) -> str:
 
 
 def _folder_problem(folder: Path) -> str | None:
+    """Why files cannot be written into the existing folder ``folder``, or None."""
     if not folder.exists():
         return f"no folder {folder}"
     if not folder.is_dir():
@@ -212,6 +213,12 @@ def output_folder_problem(path: Path) -> str | None:
     if path.exists():
         return "is a file, not a folder" if not path.is_dir() else _folder_problem(path)
     return _folder_problem(path.parent)
+
+
+@_unusable
+def folder_problem(path: Path) -> str | None:
+    """Why files cannot be written into ``path``, a folder that must be there, or None."""
+    return _folder_problem(path)
 
 
 @_unusable

@@ -32,7 +32,13 @@ from live.motion.params import MotionParams
 from live.motion.planner import plan_song
 from live.render.bvh import bvh_text
 from live.render.offline import frame_times, render_plan, trace
-from live.render.video import add_video_arguments, check_video, export_video, wants_video
+from live.render.video import (
+    VideoError,
+    add_video_arguments,
+    check_video,
+    export_video,
+    wants_video,
+)
 from live.segmentation.dp import segment_notes
 from live.segmentation.objective import SegmentParams
 from live.segmentation.report import segment_report
@@ -147,9 +153,12 @@ def run(args: argparse.Namespace) -> int:
     wrote, failed = save_all(writes)
     if wants_video(args):
         from live.view.params import gui_params
-        video_lines = export_video(args, song, rig, rendered.pose, args.fps, config=config,
-                                   segments=segments, params=gui_params(config))
-        wrote += [line.removeprefix("wrote ") for line in video_lines]
+        try:
+            video_lines = export_video(args, song, rig, rendered.pose, args.fps, config=config,
+                                       segments=segments, params=gui_params(config))
+            wrote += [line.removeprefix("wrote ") for line in video_lines]
+        except VideoError as err:   # checked up front: what fails now failed while writing
+            failed.append(str(err))
     elapsed = time.perf_counter() - started
     print(f"{song.path}: melody ch {song.melody_channel}, rhythm ch {song.rhythm_channel} "
           f"({song.rhythm_source}), {len(segments)} segments, {len(times)} frames at "

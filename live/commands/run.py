@@ -23,7 +23,7 @@ from live.commands.checks import (
     OutputFile,
     RigArg,
     Setting,
-    output_folder_problem,
+    folder_problem,
     refuse_output,
 )
 from live.commands.outputs import save_or_print
@@ -123,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
         read_midi(resolve_path(args.file))
     if not args.headless:
         folder = config["view"]["screenshot_dir"]
-        refuse_output("view.screenshot_dir", folder, output_folder_problem(Path(folder)))
+        refuse_output("view.screenshot_dir", folder, folder_problem(Path(folder)))
     checks.start_work()
     windowed = not args.headless and window_possible()
     daemon = Daemon(options, config)
