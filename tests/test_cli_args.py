@@ -178,6 +178,17 @@ def test_the_walk_finds_every_command_and_their_flags():
             "--out", "--config", "--rig"} <= flags
 
 
+def test_every_flag_that_takes_a_value_declares_its_check():
+    """So that the walk above knows what each must refuse: a choice, or a
+    check from live.commands.checks (a bare type=float would let NaN in)."""
+    unchecked = [(words, a.option_strings or a.dest)
+                 for words, parser in leaves(cli.build_parser([])) for a in parser._actions
+                 if a.nargs != 0 and a.choices is None
+                 and not isinstance(a, argparse._HelpAction | argparse._SubParsersAction)
+                 and type(a.type).__module__ != checks.__name__]
+    assert not unchecked
+
+
 @pytest.mark.parametrize("argv", [["run", "--lookahead", "nan"],
                                   ["segment", "demo", "--online", "--lookahead", "nan"],
                                   ["bench", "live", "--lookahead", "nan"]])

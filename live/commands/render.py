@@ -16,10 +16,12 @@ from live.body.rig import load_rig
 from live.commands import checks
 from live.commands.checks import (
     Bounded,
+    InputFile,
     Name,
     OutputFile,
     OutputFolder,
     RigArg,
+    Size,
     output_file_problem,
     refuse_output,
 )
@@ -60,7 +62,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--plot-segments", type=PLOT_SEGMENTS, default=6, metavar="N",
                         help="how many segments the plot shows (default: 6)")
     parser.add_argument("--json", type=OutputFile(), metavar="OUT.json", help="write the JSON trace")
-    add_video_arguments(parser, output_file=OutputFile(), output_folder=OutputFolder())
+    add_video_arguments(parser, output_file=OutputFile(), output_folder=OutputFolder(),
+                        input_file=InputFile("SoundFont file"),
+                        size=Size("view.video_width", "view.video_height"))
 
 
 class Progress:

@@ -51,9 +51,12 @@ class VideoError(LiveMotionError, RuntimeError):
 
 def add_video_arguments(parser: argparse.ArgumentParser, *,
                         output_file: Callable[[str], str] = str,
-                        output_folder: Callable[[str], str] = str) -> None:
-    """The video flags; a command passes its checks of output paths as
-    ``output_file`` (for --video) and ``output_folder`` (for --frames)."""
+                        output_folder: Callable[[str], str] = str,
+                        input_file: Callable[[str], str] = str,
+                        size: Callable[[str], Any] = str) -> None:
+    """The video flags; a command passes its argparse checks of paths and of
+    a size (``WxH`` text or a (width, height) pair), else they are read as text
+    and checked by ``check_video``."""
     g = parser.add_argument_group("video (drawn offscreen with EGL; no display needed)")
     g.add_argument("--video", type=output_file, metavar="OUT.mp4",
                    help="write an H.264 video of the avatar view (needs ffmpeg)")
@@ -61,9 +64,9 @@ def add_video_arguments(parser: argparse.ArgumentParser, *,
                    help="write one PNG per frame into DIR (frame-000000.png, ...)")
     g.add_argument("--audio", action="store_true",
                    help="with --video: render the MIDI with fluidsynth and mux it in sync")
-    g.add_argument("--video-size", metavar="WxH",
+    g.add_argument("--video-size", type=size, metavar="WxH",
                    help="frame size, even numbers (default: view.video_width x video_height)")
-    g.add_argument("--soundfont", metavar="FILE.sf2",
+    g.add_argument("--soundfont", type=input_file, metavar="FILE.sf2",
                    help=f"SoundFont for --audio (default: {SOUNDFONTS[0]} if installed)")
     g.add_argument("--video-hud", action=argparse.BooleanOptionalAction, default=None,
                    help="draw the HUD into the frames (default: view.video_hud)")
@@ -135,8 +138,11 @@ def check_video(args: argparse.Namespace, song: Any, config: Mapping[str, Any] |
     view_cfg = (config or {}).get("view", {}) or {}
     if args.audio and not args.video:
         raise VideoError("--audio needs --video OUT.mp4 (a PNG sequence has no sound track)")
-    if args.video_size:
+    if isinstance(args.video_size, str):
         width, height = parse_size(args.video_size)
+    elif args.video_size:
+        width, height = args.video_size
+        check_size(width, height)
     else:
         width, height = int(view_cfg.get("video_width", 1280)), int(view_cfg.get("video_height", 720))
         check_size(width, height)
