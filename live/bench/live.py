@@ -262,10 +262,14 @@ def floor_case(ctx: _Context, fps: float, n: int) -> dict:
 def _keep(ctx: _Context, *paths: Path) -> None:
     if ctx.args.logs:
         target = Path(ctx.args.logs)
-        target.mkdir(parents=True, exist_ok=True)
-        for p in paths:
-            if p.exists():
-                (target / p.name).write_bytes(p.read_bytes())
+        try:
+            target.mkdir(parents=True, exist_ok=True)
+            for p in paths:
+                if p.exists():
+                    (target / p.name).write_bytes(p.read_bytes())
+        except OSError as err:     # the logs are a by-product: the benchmark goes on
+            print(f"live-motion: warning: --logs {target}: cannot write "
+                  f"({err.strerror or err})", file=sys.stderr)
 
 
 def _rows(cases: list[dict]) -> list[list]:
