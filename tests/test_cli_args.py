@@ -121,6 +121,21 @@ def stopped(monkeypatch):
 
 
 @pytest.fixture
+def parser_once(monkeypatch):
+    """One parser per command for all the probes (argparse keeps no state
+    between parses), as building one costs more than most probes."""
+    built: dict[str, argparse.ArgumentParser] = {}
+    build = cli.build_parser
+
+    def build_parser(argv=None):
+        word = argv[0] if argv else ""
+        if word not in built:
+            built[word] = build(argv)
+        return built[word]
+    monkeypatch.setattr(cli, "build_parser", build_parser)
+
+
+@pytest.fixture
 def yaml_once(monkeypatch):
     """The same few YAML files (config.yaml, the rigs) are read by hundreds of
     probes: each text is parsed once (pure-Python PyYAML takes 50 ms a file),
@@ -147,7 +162,7 @@ def ask(argv: list[str], capsys) -> tuple[int | None, str]:
 
 
 def test_every_flag_of_every_command_refuses_bad_values_in_one_line(
-        tmp_path, monkeypatch, capsys, stopped, yaml_once):
+        tmp_path, monkeypatch, capsys, stopped, yaml_once, parser_once):
     monkeypatch.chdir(tmp_path)      # default outputs (bench-*.json) land here, if anywhere
     accepted_wrongly, answered_badly = [], []
     count = 0
