@@ -18,8 +18,11 @@ value and the cause:
 - ``InputFile``: a file to read (a text one must not be binary), ``MidiFile``
   (one, or ``demo``) and ``RigArg`` (a bundled rig's name, or a rig file).
 
-``start_work()`` marks, in every command, the line between these checks and
-the work.
+The same path checks as functions (``output_file_problem`` and the like)
+serve paths that come from elsewhere, a default or a setting
+(``refuse_output``). ``start_work()`` marks, in every command, the line
+between the checks and the work; live.commands.outputs writes what the work
+made.
 """
 from __future__ import annotations
 
@@ -170,7 +173,8 @@ class Endpoint:
 
 # --- paths ----------------------------------------------------------------------
 
-def _cause(err: OSError) -> str:
+def cause(err: OSError) -> str:
+    """What the system said, without the errno and the path."""
     return err.strerror or str(err)
 
 
@@ -192,7 +196,7 @@ def _unusable(problem: Callable[..., str | None]) -> Callable[..., str | None]:
         try:
             return problem(path, *args)
         except OSError as err:
-            return f"unusable path ({_cause(err)})"
+            return f"unusable path ({cause(err)})"
     return checked
 
 
@@ -232,18 +236,16 @@ def input_file_problem(path: Path, what: str = "file", text: bool = False) -> st
         with path.open("rb") as fh:
             data = fh.read(MAX_TEXT_BYTES + 1) if text else fh.read(1)
     except OSError as err:
-        return f"cannot read ({_cause(err)})"
+        return f"cannot read ({cause(err)})"
     if not text:
         return None
     if len(data) > MAX_TEXT_BYTES:
         return f"not a {what} (over {MAX_TEXT_BYTES // 2**20} MB)"
     try:
-        if b"\0" in data:
-            raise UnicodeDecodeError("utf-8", data, 0, 1, "NUL byte")
         data.decode("utf-8")
     except UnicodeDecodeError:
         return f"not a {what} (binary)"
-    return None
+    return f"not a {what} (binary)" if b"\0" in data else None
 
 
 def _path(text: str) -> Path:

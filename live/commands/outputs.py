@@ -13,11 +13,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from live.commands.checks import cause
 from live.errors import OutputError
-
-
-def _cause(err: OSError) -> str:
-    return err.strerror or str(err)
 
 
 def keep_aside(data: bytes, suffix: str) -> str:
@@ -27,7 +24,7 @@ def keep_aside(data: bytes, suffix: str) -> str:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
     except OSError as err:
-        return f"it could not be kept either ({_cause(err)})"
+        return f"it could not be kept either ({cause(err)})"
     return f"kept in {kept}"
 
 
@@ -40,7 +37,7 @@ def save(flag: str, path: str | Path, data: str | bytes) -> None:
         Path(path).write_bytes(raw)
     except OSError as err:
         kept = keep_aside(raw, Path(path).suffix)
-        raise OutputError(f"{flag} {path}: cannot write ({_cause(err)}); {kept}") from None
+        raise OutputError(f"{flag} {path}: cannot write ({cause(err)}); {kept}") from None
 
 
 def save_or_print(flag: str, path: str | Path, write: Callable[[str | Path, Any], None],
@@ -52,7 +49,7 @@ def save_or_print(flag: str, path: str | Path, write: Callable[[str | Path, Any]
         write(path, doc)
     except OSError as err:
         print(json.dumps(doc, default=str), file=sys.stderr, flush=True)
-        raise OutputError(f"{flag} {path}: cannot write ({_cause(err)}); "
+        raise OutputError(f"{flag} {path}: cannot write ({cause(err)}); "
                           "the figures are the JSON line above") from None
 
 
