@@ -25,12 +25,13 @@ import logging
 import shutil
 import subprocess
 import tempfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from live.body.rig import Pose, Rig
-from live.errors import LiveMotionError
+from live.config.loader import check_value
+from live.errors import ConfigError, LiveMotionError
 
 log = logging.getLogger(__name__)
 
@@ -48,17 +49,24 @@ class VideoError(LiveMotionError, RuntimeError):
     """Video export cannot run or failed; the message says why in one line."""
 
 
-def add_video_arguments(parser: argparse.ArgumentParser) -> None:
+def add_video_arguments(parser: argparse.ArgumentParser, *,
+                        output_file: Callable[[str], str] = str,
+                        output_folder: Callable[[str], str] = str,
+                        input_file: Callable[[str], str] = str,
+                        size: Callable[[str], Any] = str) -> None:
+    """The video flags; a command passes its argparse checks of paths and of
+    a size (``WxH`` text or a (width, height) pair), else they are read as text
+    and checked by ``check_video``."""
     g = parser.add_argument_group("video (drawn offscreen with EGL; no display needed)")
-    g.add_argument("--video", metavar="OUT.mp4",
+    g.add_argument("--video", type=output_file, metavar="OUT.mp4",
                    help="write an H.264 video of the avatar view (needs ffmpeg)")
-    g.add_argument("--frames", metavar="DIR",
+    g.add_argument("--frames", type=output_folder, metavar="DIR",
                    help="write one PNG per frame into DIR (frame-000000.png, ...)")
     g.add_argument("--audio", action="store_true",
                    help="with --video: render the MIDI with fluidsynth and mux it in sync")
-    g.add_argument("--video-size", metavar="WxH",
+    g.add_argument("--video-size", type=size, metavar="WxH",
                    help="frame size, even numbers (default: view.video_width x video_height)")
-    g.add_argument("--soundfont", metavar="FILE.sf2",
+    g.add_argument("--soundfont", type=input_file, metavar="FILE.sf2",
                    help=f"SoundFont for --audio (default: {SOUNDFONTS[0]} if installed)")
     g.add_argument("--video-hud", action=argparse.BooleanOptionalAction, default=None,
                    help="draw the HUD into the frames (default: view.video_hud)")
@@ -80,8 +88,11 @@ def parse_size(text: str) -> tuple[int, int]:
 
 
 def check_size(width: int, height: int) -> None:
-    if width < 16 or height < 16 or width > 7680 or height > 4320:
-        raise VideoError(f"video size {width}x{height} is out of range (16x16 to 7680x4320)")
+    try:
+        check_value("view.video_width", width)
+        check_value("view.video_height", height)
+    except ConfigError as err:
+        raise VideoError(f"video size {width}x{height}: out of range ({err})") from None
     if width % 2 or height % 2:
         # H.264 in yuv420p halves the chroma planes: odd sizes cannot be encoded
         raise VideoError(f"video size {width}x{height}: width and height must be even")
@@ -97,9 +108,12 @@ def find_tool(name: str, install: str) -> str:
 def find_soundfont(explicit: str | None) -> Path:
     if explicit:
         path = Path(explicit)
-        if not path.is_file():
-            raise VideoError(f"{path}: no such SoundFont file")
-        return path
+        try:
+            if path.is_file():
+                return path
+        except OSError as err:       # a name too long, say
+            raise VideoError(f"--soundfont {path}: {err.strerror or err}") from None
+        raise VideoError(f"{path}: no such SoundFont file")
     for candidate in (*SOUNDFONTS, *sorted(glob.glob("/usr/share/sounds/sf2/*.sf2"))):
         if Path(candidate).is_file():
             return Path(candidate)
@@ -124,8 +138,11 @@ def check_video(args: argparse.Namespace, song: Any, config: Mapping[str, Any] |
     view_cfg = (config or {}).get("view", {}) or {}
     if args.audio and not args.video:
         raise VideoError("--audio needs --video OUT.mp4 (a PNG sequence has no sound track)")
-    if args.video_size:
+    if isinstance(args.video_size, str):
         width, height = parse_size(args.video_size)
+    elif args.video_size:
+        width, height = args.video_size
+        check_size(width, height)
     else:
         width, height = int(view_cfg.get("video_width", 1280)), int(view_cfg.get("video_height", 720))
         check_size(width, height)
@@ -134,6 +151,8 @@ def check_video(args: argparse.Namespace, song: Any, config: Mapping[str, Any] |
     if args.audio:
         fluidsynth = find_tool("fluidsynth", "apt-get install fluidsynth timgm6mb-soundfont")
         audio_src = (fluidsynth, find_soundfont(args.soundfont), midi_file_of(song))
+    elif args.soundfont:
+        find_soundfont(args.soundfont)     # given for nothing, but wrong all the same
     return width, height, ffmpeg, audio_src
 
 
