@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -176,3 +178,17 @@ def test_render_writes_a_video_with_sound_of_the_right_length(tmp_path):
     assert streams["video"]["codec_name"] == "h264"
     assert int(streams["video"]["nb_frames"]) == frames
     assert float(streams["audio"]["duration"]) == pytest.approx(frames / 12, abs=0.15)
+
+
+def test_plot_without_matplotlib_is_one_line(tmp_path):
+    """matplotlib is an optional extra: without it --plot is refused in one
+    line naming the install command, before any rendering."""
+    code = ("import sys; sys.modules['matplotlib'] = None\n"
+            "from live.cli import main\n"
+            f"sys.exit(main(['render', 'demo', '-o', {str(tmp_path / 'x.bvh')!r}, "
+            f"'--plot', {str(tmp_path / 'x.png')!r}]))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "live-motion[plot]" in lines[0], done.stderr
+    assert not (tmp_path / "x.bvh").exists()

@@ -34,6 +34,7 @@ from live.motion.params import MotionParams
 from live.motion.planner import plan_song
 from live.render.bvh import bvh_text
 from live.render.offline import frame_times, render_plan, trace
+from live.render.plot import require_matplotlib
 from live.render.video import (
     VideoError,
     add_video_arguments,
@@ -91,6 +92,7 @@ def default_output(file: str) -> Path:
 
 def check_plot_format(path: str) -> None:
     """A plot's name must end in a format matplotlib writes (or in none: PNG)."""
+    require_matplotlib()
     suffix = Path(path).suffix.lower().lstrip(".")
     if not suffix:
         return

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from live.errors import LiveMotionError
+from live.errors import UsageError
 from live.midi.notes import Note
 from live.motion.keyframes import Kind
 from live.motion.planner import MotionPlan
@@ -34,7 +34,7 @@ def note_name(pitch: int | None) -> str:
 def require_matplotlib() -> None:
     """Refuse ``--plot`` in one line, before any work, when matplotlib is missing."""
     if importlib.util.find_spec("matplotlib") is None:
-        raise LiveMotionError("--plot needs matplotlib: pip install 'live-motion[plot]'")
+        raise UsageError("--plot needs matplotlib: pip install 'live-motion[plot]'")
 
 
 def plot_trajectories(plan: MotionPlan, notes: tuple[Note, ...], path: str | Path,
