@@ -1,0 +1,254 @@
+"""VRM avatars (VRM 0.x and 1.0, glTF binary ``.vrm``/``.glb``) as planning rigs.
+
+The humanoid bone map names the nodes of the avatar's skeleton; their world
+positions in the rest pose (a T-pose, which VRM requires), from the node
+hierarchy's TRS or matrices, give the LOA1 rig's offsets, so reach, sweep and
+clearance are the avatar's own and VMC rest positions are the avatar's bones.
+
+Axes. The rig frame is H-Anim's (+Y up, +Z the character's front, +X its
+left). A VRM 1.0 avatar faces +Z in glTF, so its positions are taken as they
+are; a VRM 0.x avatar faces -Z (UniVRM 0.x exports Unity's +Z front by
+negating X), so its positions are turned half a turn about Y: (-x, y, -z).
+
+LOA1 joints and the VRM bones they stand for: sacroiliac hips, vl5 spine,
+skullbase head, shoulder/elbow/wrist upperArm/lowerArm/hand, hip/knee/ankle
+upperLeg/lowerLeg/foot, midtarsal toes. HumanoidRoot sits at the hips (the
+rig's root is no Unity bone: live/output/vmc.py folds it into Hips). The
+spine's upper bones (chest, upperChest, neck) and the shoulders (clavicles)
+are spanned by one offset each (spine -> head, spine -> upper arm): the LOA1
+rig has no joint for them.
+
+End sites (leaves' tips, drawn and written to BVH) come from the avatar too:
+the head's from the top of its meshes, the hand's from the middle finger, the
+toe's from the sole (the meshes' lowest point).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from live.body.rig import HUMAN_BODY_BONES, LOA1_JOINTS, LOA1_PARENT_INDEX, Rig
+from live.errors import RigError
+
+GLB_MAGIC = b"glTF"
+# LOA1 joint -> the VRM humanoid bone it stands for (VRM names are Unity's
+# HumanBodyBones with a lower-case first letter, in both versions).
+LOA1_VRM_BONES: dict[str, str] = {
+    "sacroiliac": "hips", "vl5": "spine", "skullbase": "head",
+    "l_hip": "leftUpperLeg", "l_knee": "leftLowerLeg", "l_ankle": "leftFoot",
+    "l_midtarsal": "leftToes",
+    "r_hip": "rightUpperLeg", "r_knee": "rightLowerLeg", "r_ankle": "rightFoot",
+    "r_midtarsal": "rightToes",
+    "l_shoulder": "leftUpperArm", "l_elbow": "leftLowerArm", "l_wrist": "leftHand",
+    "r_shoulder": "rightUpperArm", "r_elbow": "rightLowerArm", "r_wrist": "rightHand",
+}
+OPTIONAL_BONES = frozenset({"leftToes", "rightToes"})
+REQUIRED_BONES: tuple[str, ...] = tuple(
+    b for b in LOA1_VRM_BONES.values() if b not in OPTIONAL_BONES)
+# From glTF to the H-Anim frame, by the way each version's avatar faces.
+_TO_HANIM = {"0.x": np.array([-1.0, 1.0, -1.0]), "1.0": np.array([1.0, 1.0, 1.0])}
+_MIN_BONE = 0.01           # metres; the arm IK divides by arm bone lengths
+# Proportions for tips a file does not give (the bundled adult rig's ratios):
+_HAND_PER_FOREARM = 0.68   # wrist to fingertip, per forearm length
+_HEAD_PER_HIPS = 0.15      # head joint to head top, per hips height above the sole
+_TOE_TIP_PER_TOE = 0.5     # toe joint to toe tip, per foot-to-toe horizontal length
+
+
+def load_vrm_rig(path: str | Path) -> Rig:
+    """The LOA1 planning rig of the VRM avatar in ``path``.
+
+    Raises RigError with one line naming the file and what is wrong or missing."""
+    path = Path(path)
+    gltf = _read_glb(path)
+    version, bones = _humanoid(gltf, path)
+    missing = [b for b in REQUIRED_BONES if b not in bones]
+    if missing:
+        raise RigError(f"{path}: the VRM {version} humanoid lacks the bone"
+                       f"{'s' if len(missing) > 1 else ''} {', '.join(missing)}")
+    matrices = _world_matrices(gltf, path)
+    world = matrices[:, :3, 3] * _TO_HANIM[version]
+    floor, top = _mesh_bounds_y(gltf, matrices)
+    return _build(path, {b: world[n] for b, n in bones.items()}, floor, top)
+
+
+def _read_glb(path: Path) -> Any:
+    from pygltflib import GLTF2  # here: the YAML rigs never need it
+
+    try:
+        with open(path, "rb") as fh:
+            magic = fh.read(4)
+    except OSError as err:
+        raise RigError(f"{path}: cannot read: {err.strerror or err}") from None
+    if magic != GLB_MAGIC:
+        raise RigError(f"{path}: not a VRM: a VRM is a binary glTF, which starts with 'glTF'")
+    try:
+        return GLTF2().load_binary(str(path))
+    except Exception as err:  # pygltflib raises what its parsers raise
+        first = str(err).splitlines()[0] if str(err) else type(err).__name__
+        raise RigError(f"{path}: not a readable glTF binary: {first}") from None
+
+
+def _humanoid(gltf: Any, path: Path) -> tuple[str, dict[str, int]]:
+    """The VRM version ('0.x' or '1.0') and its humanoid bone -> node index map."""
+    ext = gltf.extensions or {}
+    count = len(gltf.nodes)
+    if isinstance(ext.get("VRMC_vrm"), dict):
+        version, human = "1.0", ext["VRMC_vrm"].get("humanoid")
+        raw = human.get("humanBones") if isinstance(human, dict) else None
+        pairs = list(raw.items()) if isinstance(raw, dict) else None
+        pairs = None if pairs is None else [
+            (b, v.get("node") if isinstance(v, dict) else None) for b, v in pairs]
+    elif isinstance(ext.get("VRM"), dict):
+        version, human = "0.x", ext["VRM"].get("humanoid")
+        raw = human.get("humanBones") if isinstance(human, dict) else None
+        pairs = None if not isinstance(raw, list) else [
+            (v.get("bone"), v.get("node")) if isinstance(v, dict) else (None, None)
+            for v in raw]
+    else:
+        raise RigError(f"{path}: not a VRM: the glTF has neither a VRMC_vrm (VRM 1.0) "
+                       f"nor a VRM (VRM 0.x) extension")
+    if pairs is None:
+        raise RigError(f"{path}: the VRM {version} extension has no humanoid.humanBones")
+    bones: dict[str, int] = {}
+    for bone, node in pairs:
+        if not isinstance(bone, str) or isinstance(node, bool) or not isinstance(node, int) \
+                or not 0 <= node < count:
+            raise RigError(f"{path}: VRM {version} humanoid bone {bone!r} names node {node!r}, "
+                           f"not one of the file's {count} nodes")
+        bones[bone] = node
+    return version, bones
+
+
+def _local_matrix(node: Any) -> np.ndarray:
+    if node.matrix is not None:
+        return np.asarray(node.matrix, dtype=float).reshape(4, 4).T  # glTF is column-major
+    m = np.eye(4)
+    scale = np.asarray(node.scale if node.scale is not None else (1.0, 1.0, 1.0), dtype=float)
+    rotation = node.rotation if node.rotation is not None else (0.0, 0.0, 0.0, 1.0)
+    m[:3, :3] = Rotation.from_quat(rotation).as_matrix() * scale
+    if node.translation is not None:
+        m[:3, 3] = node.translation
+    return m
+
+
+def _world_matrices(gltf: Any, path: Path) -> np.ndarray:
+    """Every node's world matrix (n, 4, 4) in the rest pose, down from the roots."""
+    count = len(gltf.nodes)
+    parent = [-1] * count
+    for i, node in enumerate(gltf.nodes):
+        for c in node.children or ():
+            if not 0 <= c < count or parent[c] >= 0 or c == i:
+                raise RigError(f"{path}: node {i} has a bad child {c} (not a tree)")
+            parent[c] = i
+    world = np.full((count, 4, 4), np.nan)
+    stack = [i for i in range(count) if parent[i] < 0]
+    while stack:
+        i = stack.pop()
+        local = _local_matrix(gltf.nodes[i])
+        world[i] = local if parent[i] < 0 else world[parent[i]] @ local
+        stack.extend(gltf.nodes[i].children or ())
+    if np.isnan(world).any():
+        raise RigError(f"{path}: the node hierarchy has a cycle")
+    return world
+
+
+def _mesh_bounds_y(gltf: Any, world: np.ndarray) -> tuple[float | None, float | None]:
+    """Lowest and highest point of the meshes (from POSITION accessors' bounds),
+    None when the file gives none. Skinned meshes are in the skeleton's bind
+    space, which is the scene's in a VRM; y does not depend on the facing."""
+    lo: list[float] = []
+    hi: list[float] = []
+    for node_index, node in enumerate(gltf.nodes):
+        if node.mesh is None or not 0 <= node.mesh < len(gltf.meshes):
+            continue
+        for prim in gltf.meshes[node.mesh].primitives:
+            acc_index = getattr(prim.attributes, "POSITION", None)
+            if acc_index is None or not 0 <= acc_index < len(gltf.accessors):
+                continue
+            acc = gltf.accessors[acc_index]
+            if not acc.min or not acc.max or len(acc.min) != 3 or len(acc.max) != 3:
+                continue
+            corners = np.array([[x, y, z, 1.0] for x in (acc.min[0], acc.max[0])
+                                for y in (acc.min[1], acc.max[1])
+                                for z in (acc.min[2], acc.max[2])])
+            if node.skin is None:
+                corners = corners @ world[node_index].T
+            lo.append(float(corners[:, 1].min()))
+            hi.append(float(corners[:, 1].max()))
+    return (min(lo), max(hi)) if lo else (None, None)
+
+
+def _build(path: Path, at: dict[str, np.ndarray], floor: float | None,
+           top: float | None) -> Rig:
+    """Offsets from parent joints, unity names and end sites, from bone positions."""
+    pos = {j: at[b] for j, b in LOA1_VRM_BONES.items() if b in at}
+    hips = pos["sacroiliac"]
+    sole = floor if floor is not None else 0.0
+    for side, sign in (("l", 1.0), ("r", -1.0)):
+        if (pos[f"{side}_elbow"][0] - pos[f"{side}_shoulder"][0]) * sign <= 0.0:
+            raise RigError(f"{path}: the rest pose is not a T-pose facing the VRM's front: the "
+                           f"{'left' if side == 'l' else 'right'} upper arm does not point to "
+                           f"the avatar's {'left' if side == 'l' else 'right'}")
+        if f"{side}_midtarsal" not in pos:  # no toes bone: a toe joint in front of the ankle
+            ankle_height = max(pos[f"{side}_ankle"][1] - sole, _MIN_BONE)
+            pos[f"{side}_midtarsal"] = pos[f"{side}_ankle"] + [0.0, -0.6 * ankle_height,
+                                                               1.2 * ankle_height]
+    pos["HumanoidRoot"] = hips
+    offsets = np.array([pos[j] - (pos[LOA1_JOINTS[p]] if p >= 0 else 0.0)
+                        for j, p in zip(LOA1_JOINTS, LOA1_PARENT_INDEX, strict=True)])
+    for j in ("l_elbow", "l_wrist", "r_elbow", "r_wrist", "skullbase"):
+        length = float(np.linalg.norm(offsets[LOA1_JOINTS.index(j)]))
+        if length < _MIN_BONE:
+            raise RigError(f"{path}: the VRM bone {LOA1_VRM_BONES[j]} is {length * 100:.1f} cm "
+                           f"from its parent, under 1 cm")
+    unity = []
+    for j in LOA1_JOINTS:
+        bone = LOA1_VRM_BONES.get(j)
+        name = None if bone is None or bone not in at else bone[0].upper() + bone[1:]
+        if name is not None and name not in HUMAN_BODY_BONES:
+            raise RigError(f"{path}: VRM bone {bone} has no Unity HumanBodyBones name")
+        unity.append(name)
+    ends = {
+        "skullbase": _head_tip(pos, top),
+        "l_wrist": _hand_tip(pos, at, "l", "left"),
+        "r_wrist": _hand_tip(pos, at, "r", "right"),
+        "l_midtarsal": _toe_tip(pos, "l", sole),
+        "r_midtarsal": _toe_tip(pos, "r", sole),
+    }
+    return Rig(name=path.stem, joints=LOA1_JOINTS, parents=LOA1_PARENT_INDEX,
+               offsets=offsets, unity_bones=tuple(unity),
+               end_sites=tuple(None if j not in ends else tuple(float(c) for c in ends[j])
+                               for j in LOA1_JOINTS),
+               source=str(path))
+
+
+def _head_tip(pos: dict[str, np.ndarray], top: float | None) -> np.ndarray:
+    head = pos["skullbase"]
+    fallback = _HEAD_PER_HIPS * (pos["sacroiliac"][1] - min(pos["l_midtarsal"][1],
+                                                            pos["r_midtarsal"][1]))
+    rise = top - head[1] if top is not None and top - head[1] > _MIN_BONE else fallback
+    return np.array([0.0, max(rise, _MIN_BONE), 0.0])
+
+
+def _hand_tip(pos: dict[str, np.ndarray], at: dict[str, np.ndarray], s: str,
+              side: str) -> np.ndarray:
+    """The middle fingertip, one distal bone past the distal joint; else a hand
+    of the usual proportion along the forearm."""
+    distal, middle = at.get(f"{side}MiddleDistal"), at.get(f"{side}MiddleIntermediate")
+    wrist = pos[f"{s}_wrist"]
+    if distal is not None and middle is not None:
+        tip = distal + (distal - middle)
+        if np.linalg.norm(tip - wrist) > _MIN_BONE:
+            return tip - wrist
+    forearm = wrist - pos[f"{s}_elbow"]
+    return _HAND_PER_FOREARM * forearm
+
+
+def _toe_tip(pos: dict[str, np.ndarray], s: str, sole: float) -> np.ndarray:
+    toe, ankle = pos[f"{s}_midtarsal"], pos[f"{s}_ankle"]
+    ahead = math.hypot(*(toe - ankle)[[0, 2]])
+    return np.array([0.0, min(sole - toe[1], 0.0), max(_TOE_TIP_PER_TOE * ahead, _MIN_BONE)])

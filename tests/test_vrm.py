@@ -1,0 +1,287 @@
+"""live.body.vrm: VRM 0.x and 1.0 avatars as planning rigs, read with their own
+proportions; broken files get one line. The expectations are computed here
+from the file's JSON chunk directly (struct + json, no pygltflib)."""
+from __future__ import annotations
+
+import copy
+import json
+import struct
+from pathlib import Path
+
+import numpy as np
+import pytest
+from bvh import Bvh
+from scipy.spatial.transform import Rotation
+
+from live.body.rig import LOA1_JOINTS, forward_kinematics, load_rig, rest_pose
+from live.cli import main
+from live.errors import LiveMotionError, RigError
+from live.output.vmc import VmcLayout
+
+AVATAR = Path(__file__).parent / "data" / "vrm" / "cryptovoxels.vrm"
+# Node indices of the cryptovoxels humanoid (from its humanBones list).
+HIPS, SPINE, HEAD = 1, 12, 42
+L_UPPER_ARM, L_LOWER_ARM, L_HAND = 15, 16, 17
+R_UPPER_ARM, R_LOWER_ARM, R_HAND = 47, 48, 49
+L_FOOT, L_TOES = 4, 5
+
+
+# --- a GLB reader and writer of its own ------------------------------------------
+
+def read_glb(path: Path) -> tuple[dict, bytes]:
+    data = path.read_bytes()
+    magic, version, length = struct.unpack_from("<4sII", data, 0)
+    assert magic == b"glTF" and version == 2 and length == len(data)
+    doc, blob, at = None, b"", 12
+    while at < length:
+        size, kind = struct.unpack_from("<I4s", data, at)
+        chunk = data[at + 8:at + 8 + size]
+        if kind == b"JSON":
+            doc = json.loads(chunk)
+        elif kind == b"BIN\x00":
+            blob = chunk
+        at += 8 + size
+    assert doc is not None
+    return doc, blob
+
+
+def write_glb(path: Path, doc: dict, blob: bytes) -> Path:
+    text = json.dumps(doc).encode()
+    text += b" " * (-len(text) % 4)
+    blob += b"\x00" * (-len(blob) % 4)
+    chunks = struct.pack("<I4s", len(text), b"JSON") + text
+    chunks += struct.pack("<I4s", len(blob), b"BIN\x00") + blob
+    path.write_bytes(struct.pack("<4sII", b"glTF", 2, 12 + len(chunks)) + chunks)
+    return path
+
+
+def world_positions(doc: dict) -> np.ndarray:
+    """Node world positions, walking each node's parent chain with scipy (TRS only)."""
+    nodes = doc["nodes"]
+    parent = {c: i for i, n in enumerate(nodes) for c in n.get("children", [])}
+    out = np.zeros((len(nodes), 3))
+    for i in range(len(nodes)):
+        chain = [i]
+        while chain[-1] in parent:
+            chain.append(parent[chain[-1]])
+        p = np.zeros(3)
+        for j in chain:  # from the node up: p <- T_j R_j S_j p
+            n = nodes[j]
+            assert "matrix" not in n
+            p = Rotation.from_quat(n.get("rotation", [0, 0, 0, 1])).apply(
+                p * np.asarray(n.get("scale", [1, 1, 1]))) + np.asarray(n.get("translation", [0, 0, 0]))
+        out[i] = p
+    return out
+
+
+def vrm1_copy(tmp_path: Path, turn: bool = True, name: str = "avatar1.vrm") -> Path:
+    """The test avatar as VRM 1.0: the humanoid under VRMC_vrm and, since a VRM
+    1.0 avatar faces +Z where a 0.x one faces -Z, the scene turned half a turn
+    about Y (on its root nodes: their children follow)."""
+    doc, blob = read_glb(AVATAR)
+    vrm0 = doc["extensions"].pop("VRM")
+    doc["extensionsUsed"] = [e for e in doc["extensionsUsed"] if e != "VRM"] + ["VRMC_vrm"]
+    doc["extensions"]["VRMC_vrm"] = {
+        "specVersion": "1.0",
+        "meta": {"name": vrm0["meta"]["title"], "authors": [vrm0["meta"]["author"]],
+                 "licenseUrl": "https://vrm.dev/licenses/1.0/"},
+        "humanoid": {"humanBones": {b["bone"]: {"node": b["node"]}
+                                    for b in vrm0["humanoid"]["humanBones"]}},
+    }
+    if turn:
+        half = Rotation.from_euler("y", 180, degrees=True)
+        for root in doc["scenes"][doc.get("scene", 0)]["nodes"]:
+            n = doc["nodes"][root]
+            n["translation"] = list(half.apply(n.get("translation", [0.0, 0.0, 0.0])))
+            n["rotation"] = list((half * Rotation.from_quat(n.get("rotation", [0, 0, 0, 1]))).as_quat())
+    return write_glb(tmp_path / name, doc, blob)
+
+
+# --- the avatar's own proportions -------------------------------------------------
+
+@pytest.fixture(scope="module")
+def avatar():
+    doc, _ = read_glb(AVATAR)
+    return load_rig(AVATAR), doc, world_positions(doc)
+
+
+def test_vrm0_becomes_an_loa1_rig_with_the_avatars_bone_names(avatar) -> None:
+    rig, doc, _ = avatar
+    assert rig.joints == LOA1_JOINTS and rig.name == "cryptovoxels"
+    human = {b["bone"]: b["node"] for b in doc["extensions"]["VRM"]["humanoid"]["humanBones"]}
+    assert {"leftToes", "rightToes", "chest", "neck"} <= set(human)
+    bones = dict(zip(rig.joints, rig.unity_bones, strict=True))
+    assert bones["HumanoidRoot"] is None
+    assert bones["l_shoulder"] == "LeftUpperArm" and bones["r_wrist"] == "RightHand"
+    assert bones["l_midtarsal"] == "LeftToes" and bones["vl5"] == "Spine"
+    assert sum(b is not None for b in bones.values()) == 17
+
+
+def test_segment_lengths_and_widths_are_the_node_distances(avatar) -> None:
+    rig, _, world = avatar
+    dist = lambda a, b: float(np.linalg.norm(world[a] - world[b]))  # noqa: E731
+    assert rig.upper_arm_length("left") == pytest.approx(dist(L_UPPER_ARM, L_LOWER_ARM), abs=1e-6)
+    assert rig.upper_arm_length("right") == pytest.approx(dist(R_UPPER_ARM, R_LOWER_ARM), abs=1e-6)
+    assert rig.forearm_length("left") == pytest.approx(dist(L_LOWER_ARM, L_HAND), abs=1e-6)
+    assert rig.forearm_length("right") == pytest.approx(dist(R_LOWER_ARM, R_HAND), abs=1e-6)
+    width = np.linalg.norm(rig.shoulder("left") - rig.shoulder("right"))
+    assert width == pytest.approx(dist(L_UPPER_ARM, R_UPPER_ARM), abs=1e-6)
+    rest = rig.rest_positions
+    assert rest[rig.index("skullbase")][1] == pytest.approx(world[HEAD][1], abs=1e-6)
+    assert rest[rig.index("sacroiliac")][1] == pytest.approx(world[HIPS][1], abs=1e-6)
+    # Not the bundled adult's: this avatar is about 1.5 m with shorter arms.
+    adult = load_rig("adult")
+    assert rig.upper_arm_length("left") < adult.upper_arm_length("left") - 0.02
+
+
+def test_height_is_the_meshes_extent(avatar) -> None:
+    rig, doc, _ = avatar
+    accessors = [doc["accessors"][p["attributes"]["POSITION"]]
+                 for m in doc["meshes"] for p in m["primitives"]]
+    top = max(a["max"][1] for a in accessors)
+    bottom = min(a["min"][1] for a in accessors)
+    assert rig.height == pytest.approx(top - bottom, abs=1e-6)
+    head_top = rig.end_site_positions[rig.index("skullbase")]
+    assert head_top[1] == pytest.approx(top, abs=1e-6)
+
+
+def test_vrm0_avatar_faces_the_rigs_front(avatar) -> None:
+    """H-Anim axes: +X the avatar's left, +Z its front, whatever glTF said."""
+    rig, _, world = avatar
+    assert world[L_UPPER_ARM][0] < 0 and world[L_TOES][2] < world[L_FOOT][2]  # 0.x faces -Z
+    rest = rig.rest_positions
+    assert rest[rig.index("l_shoulder")][0] > 0.1 > -0.1 > rest[rig.index("r_shoulder")][0]
+    for side in ("l", "r"):
+        assert rest[rig.index(f"{side}_midtarsal")][2] > rest[rig.index(f"{side}_ankle")][2] + 0.03
+        tip = rig.end_site_positions[rig.index(f"{side}_wrist")]
+        assert abs(tip[0]) > abs(rest[rig.index(f"{side}_wrist")][0]) + 0.05  # fingers outward
+    pos, _ = forward_kinematics(rig, rest_pose(rig))
+    assert np.allclose(pos, rest)
+
+
+def test_vmc_rest_positions_are_the_avatars_bones_in_unity_axes(avatar) -> None:
+    """UniVRM 0.x writes Unity's (x, y, z) as glTF (x, y, -z): the stream's
+    rest offsets are the avatar's own bones, read back in Unity's axes."""
+    rig, _, world = avatar
+    layout = VmcLayout.for_rig(rig)
+    rest = dict(zip(layout.bone_names, layout.rest * [-1.0, 1.0, 1.0], strict=True))  # to Unity
+    to_unity = np.array([1.0, 1.0, -1.0])
+    for bone, child, parent in (("LeftLowerArm", L_LOWER_ARM, L_UPPER_ARM),
+                                ("RightHand", R_HAND, R_LOWER_ARM),
+                                ("LeftToes", L_TOES, L_FOOT)):
+        assert np.allclose(rest[bone], (world[child] - world[parent]) * to_unity, atol=1e-6)
+    assert np.allclose(rest["Hips"], world[HIPS] * to_unity, atol=1e-6)
+    assert np.allclose(rest["Spine"], (world[SPINE] - world[HIPS]) * to_unity, atol=1e-6)
+
+
+# --- VRM 1.0 -------------------------------------------------------------------
+
+def test_vrm1_copy_gives_the_same_rig(tmp_path: Path, avatar) -> None:
+    rig0 = avatar[0]
+    path = vrm1_copy(tmp_path)
+    assert "VRMC_vrm" in read_glb(path)[0]["extensions"]
+    rig1 = load_rig(path)
+    assert rig1.name == "avatar1" and rig1.unity_bones == rig0.unity_bones
+    assert np.allclose(rig1.offsets, rig0.offsets, atol=1e-6)
+    for a, b in zip(rig1.end_sites, rig0.end_sites, strict=True):
+        assert (a is None) == (b is None) and (a is None or np.allclose(a, b, atol=1e-6))
+    glb = tmp_path / "avatar1.glb"
+    glb.write_bytes(path.read_bytes())
+    assert np.allclose(load_rig(str(glb)).offsets, rig0.offsets, atol=1e-6)
+
+
+def test_vrm1_facing_the_wrong_way_is_one_line(tmp_path: Path) -> None:
+    """A 1.0 extension on an avatar still facing -Z: its left arm points to -X."""
+    path = vrm1_copy(tmp_path, turn=False)
+    message = one_line_error(path)
+    assert "T-pose" in message and "left upper arm" in message
+
+
+# --- one line for a bad file ---------------------------------------------------
+
+def one_line_error(path: Path | str) -> str:
+    with pytest.raises(RigError) as info:
+        load_rig(path)
+    message = str(info.value)
+    assert "\n" not in message and message.startswith(f"{path}: ")
+    assert isinstance(info.value, LiveMotionError)
+    return message
+
+
+def edited(tmp_path: Path, change, name: str = "broken.vrm") -> Path:
+    doc, blob = read_glb(AVATAR)
+    doc = copy.deepcopy(doc)
+    change(doc)
+    return write_glb(tmp_path / name, doc, blob)
+
+
+def _drop_bones(doc: dict, *names: str) -> None:
+    human = doc["extensions"]["VRM"]["humanoid"]
+    human["humanBones"] = [b for b in human["humanBones"] if b["bone"] not in names]
+
+
+def test_missing_bone_vrm0(tmp_path: Path) -> None:
+    message = one_line_error(edited(tmp_path, lambda d: _drop_bones(d, "leftLowerArm")))
+    assert "VRM 0.x" in message and "lacks the bone leftLowerArm" in message
+    message = one_line_error(edited(tmp_path, lambda d: _drop_bones(d, "head", "rightFoot")))
+    assert "bones head, rightFoot" in message
+
+
+def test_missing_bone_vrm1(tmp_path: Path) -> None:
+    path = vrm1_copy(tmp_path)
+    doc, blob = read_glb(path)
+    del doc["extensions"]["VRMC_vrm"]["humanoid"]["humanBones"]["spine"]
+    message = one_line_error(write_glb(path, doc, blob))
+    assert "VRM 1.0" in message and "lacks the bone spine" in message
+
+
+def test_optional_toes_are_made_up_in_front_of_the_ankle(tmp_path: Path) -> None:
+    rig = load_rig(edited(tmp_path, lambda d: _drop_bones(d, "leftToes", "rightToes")))
+    bones = dict(zip(rig.joints, rig.unity_bones, strict=True))
+    assert bones["l_midtarsal"] is None and bones["r_midtarsal"] is None
+    rest = rig.rest_positions
+    assert rest[rig.index("l_midtarsal")][2] > rest[rig.index("l_ankle")][2]
+    assert "LeftToes" not in VmcLayout.for_rig(rig).bone_names
+
+
+@pytest.mark.parametrize(("change", "words"), [
+    (lambda d: d["extensions"].pop("VRM"), ["not a VRM", "VRMC_vrm"]),
+    (lambda d: d["extensions"]["VRM"].pop("humanoid"), ["no humanoid.humanBones"]),
+    (lambda d: d["extensions"]["VRM"]["humanoid"]["humanBones"][0].update(node=999),
+     ["'hips'", "node 999"]),
+])
+def test_bad_vrm_documents(tmp_path: Path, change, words: list[str]) -> None:
+    message = one_line_error(edited(tmp_path, change))
+    for word in words:
+        assert word in message, message
+
+
+def test_files_that_are_not_glb(tmp_path: Path) -> None:
+    text = tmp_path / "avatar.vrm"
+    text.write_text("name: adult\njoints: []\n")
+    assert "not a VRM" in one_line_error(text)
+    cut = tmp_path / "cut.glb"
+    cut.write_bytes(AVATAR.read_bytes()[:5000])
+    assert "not a readable glTF binary" in one_line_error(cut)
+    assert "cannot read" in one_line_error(tmp_path / "absent.vrm")
+
+
+# --- end to end -----------------------------------------------------------------
+
+def test_render_demo_with_the_avatar(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "demo.bvh"
+    assert main(["render", "demo", "--rig", str(AVATAR), "-o", str(out), "--fps", "30"]) == 0
+    assert "rig cryptovoxels" in capsys.readouterr().out
+    doc = Bvh(out.read_text())
+    rig = load_rig(AVATAR)
+    assert set(doc.get_joints_names()) == set(rig.joints)
+    for j in rig.joints[1:]:
+        assert np.allclose(doc.joint_offset(j), rig.offsets[rig.index(j)], atol=1e-6), j
+    assert doc.nframes > 100
+
+
+def test_render_with_a_broken_avatar_is_one_line(tmp_path: Path, capsys) -> None:
+    path = edited(tmp_path, lambda d: _drop_bones(d, "rightHand"))
+    assert main(["render", "demo", "--rig", str(path), "-o", str(tmp_path / "x.bvh")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and str(path) in err and "rightHand" in err
