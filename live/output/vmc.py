@@ -3,7 +3,7 @@
 We are a Performer sending to a Marionette (DESIGN §6). One frame is::
 
     /VMC/Ext/OK 1             (i)      loaded; in the first frame, then every status_interval_s
-    /VMC/Ext/T  time          (f)      the performer's time, with OK
+    /VMC/Ext/T  time          (f)      seconds since the stream started (>= 0), with OK
     /VMC/Ext/Root/Pos "root" px py pz qx qy qz qw          (s + 7 f)
     /VMC/Ext/Bone/Pos NAME   px py pz qx qy qz qw          (s + 7 f) per mapped joint
     /VMC/Ext/Blend/Apply      ()       ends the frame (VMCLiveLink pushes on it)
@@ -257,7 +257,8 @@ def encode_frame(
     messages: list[bytes] = []
     if status:
         messages.append(_MSG_OK)
-        messages.append(_TIME_PREFIX + struct.pack(">f", t if math.isfinite(t) else 0.0))
+        # T counts from the start of the stream: never negative, whatever the caller's clock
+        messages.append(_TIME_PREFIX + struct.pack(">f", max(t, 0.0) if math.isfinite(t) else 0.0))
     messages.append(layout.root_prefix + raw[:28])
     for i, prefix in enumerate(layout.bone_prefixes, start=1):
         messages.append(prefix + raw[28 * i:28 * i + 28])

@@ -362,7 +362,8 @@ class Daemon:
         if station is self.stations[0]:
             self._shown = pose          # what the window draws
         if station.vmc is not None:
-            station.vmc.submit(pose, render - self._t_start, at=deadline)   # /VMC/Ext/T: seconds of this run
+            # /VMC/Ext/T: seconds since the stream started, at the frame's deadline
+            station.vmc.submit(pose, deadline - self._t_start, at=deadline)
         if station.osc is not None:
             station.osc.submit(pose, at=deadline)
 
