@@ -13,10 +13,11 @@ import pytest
 from bvh import Bvh
 from scipy.spatial.transform import Rotation
 
-from live.body.rig import LOA1_JOINTS, forward_kinematics, load_rig, rest_pose
+from live.body.rig import LOA1_JOINTS, Pose, forward_kinematics, load_rig, rest_pose
 from live.cli import main
 from live.errors import LiveMotionError, RigError
-from live.output.vmc import VmcLayout
+from live.output.vmc import VmcEncoder, VmcLayout
+from tests.oscwire import decode
 
 AVATAR = Path(__file__).parent / "data" / "vrm" / "cryptovoxels.vrm"
 # Node indices of the cryptovoxels humanoid (from its humanBones list).
@@ -195,6 +196,92 @@ def test_vrm1_facing_the_wrong_way_is_one_line(tmp_path: Path) -> None:
     path = vrm1_copy(tmp_path, turn=False)
     message = one_line_error(path)
     assert "T-pose" in message and "left upper arm" in message
+
+
+# --- the receivers' conventions (docs/RECEIVERS.md) ---------------------------------
+
+# VMC (Unity axes) -> the VRM's own glTF axes, as sign flips of (x, y, z, w) and (x, y, z).
+RECEIVER_CONVERSIONS = {
+    "0.x": (np.array([-1.0, -1.0, 1.0, 1.0]), np.array([1.0, 1.0, -1.0])),
+    "1.0": (np.array([1.0, -1.0, -1.0, 1.0]), np.array([-1.0, 1.0, 1.0])),
+}
+TO_GLTF = {"0.x": np.array([-1.0, 1.0, -1.0]), "1.0": np.array([1.0, 1.0, 1.0])}
+
+
+def receiver_fk(doc: dict, bones: dict, root: np.ndarray, version: str) -> np.ndarray:
+    """What a three-vrm-like receiver shows: the stream's rotations, converted as
+    docs/RECEIVERS.md says, set on the normalized bones (rest rotation identity,
+    rest offsets the file's node positions); the bones the stream does not
+    send stay at rest; the root moves by Root/Pos and the hips sit at Bone/Pos."""
+    q_sign, p_sign = RECEIVER_CONVERSIONS[version]
+    ext = doc["extensions"]
+    human = ({b["bone"]: b["node"] for b in ext["VRM"]["humanoid"]["humanBones"]}
+             if version == "0.x" else
+             {b: v["node"] for b, v in ext["VRMC_vrm"]["humanoid"]["humanBones"].items()})
+    by_node = {n: b[0].upper() + b[1:] for b, n in human.items()}
+    rest = world_positions(doc)
+    parent = {c: i for i, n in enumerate(doc["nodes"]) for c in n.get("children", [])}
+    world_rot: dict[int, Rotation] = {}
+    pos = np.zeros_like(rest)
+
+    def visit(i: int) -> None:
+        bone = by_node.get(i)
+        local = Rotation.from_quat(np.asarray(bones[bone][3:]) * q_sign) \
+            if bone in bones else Rotation.identity()
+        p = parent.get(i)
+        if bone == "Hips":
+            pos[i] = np.asarray(root) * p_sign + np.asarray(bones["Hips"][:3]) * p_sign
+        elif p is None:
+            pos[i] = rest[i]
+        else:
+            pos[i] = pos[p] + world_rot[p].apply(rest[i] - rest[p])
+        world_rot[i] = local if p is None else world_rot[p] * local
+        for c in doc["nodes"][i].get("children", []):
+            visit(c)
+
+    for i in range(len(doc["nodes"])):
+        if i not in parent:
+            visit(i)
+    return np.array([pos[human[b[0].lower() + b[1:]]] for b in bones if b != "root"])
+
+
+def shown_and_wanted(doc: dict, rig, encoder: VmcEncoder, pose: Pose,
+                     version: str) -> tuple[np.ndarray, np.ndarray]:
+    """(the receiver's bone positions, the rig's FK of the same joints), in glTF axes."""
+    messages = [m for d in encoder.encode(pose, 0.0) for m in decode(d)]
+    sent = {args[0]: args[1:] for address, _, args in messages
+            if address in ("/VMC/Ext/Bone/Pos", "/VMC/Ext/Root/Pos")}
+    root = np.asarray(sent.pop("root")[:3])
+    fk = forward_kinematics(rig, pose).positions * TO_GLTF[version]
+    return receiver_fk(doc, sent, root, version), np.array(
+        [fk[rig.unity_bones.index(b)] for b in sent])
+
+
+@pytest.mark.parametrize("version", ["0.x", "1.0"])
+def test_documented_conversions_put_the_avatar_where_the_rig_is(tmp_path: Path, version) -> None:
+    """Random poses, through the VMC encoder and the receiver conversions the
+    docs give, land every sent bone of the avatar where the rig's forward
+    kinematics puts it: no mirror, no turn, in either VRM version."""
+    path = AVATAR if version == "0.x" else vrm1_copy(tmp_path)
+    doc, _ = read_glb(path)
+    rig = load_rig(path)
+    encoder = VmcEncoder(rig)
+    rng = np.random.default_rng(7)
+    for k in range(5):
+        rot = Rotation.random(len(rig), random_state=k).as_quat()
+        pose = Pose(rig.offsets[0] + rng.normal(scale=0.1, size=3), rot)
+        shown, want = shown_and_wanted(doc, rig, encoder, pose, version)
+        assert np.allclose(shown, want, atol=2e-5), (version, k)
+
+
+def test_mirroring_x_is_wrong_for_a_vrm0_avatar(monkeypatch) -> None:
+    """The obvious guess, VRM 1.0's X mirror on a 0.x model, misplaces its bones."""
+    doc, _ = read_glb(AVATAR)
+    rig = load_rig(AVATAR)
+    monkeypatch.setitem(RECEIVER_CONVERSIONS, "0.x", RECEIVER_CONVERSIONS["1.0"])
+    pose = Pose(rig.offsets[0], Rotation.random(len(rig), random_state=3).as_quat())
+    shown, want = shown_and_wanted(doc, rig, VmcEncoder(rig), pose, "0.x")
+    assert np.abs(shown - want).max() > 0.1
 
 
 # --- one line for a bad file ---------------------------------------------------
