@@ -4,6 +4,7 @@ from the file's JSON chunk directly (struct + json, no pygltflib)."""
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import struct
 from pathlib import Path
@@ -16,7 +17,7 @@ from scipy.spatial.transform import Rotation
 from live.body.rig import LOA1_JOINTS, Pose, forward_kinematics, load_rig, rest_pose
 from live.cli import main
 from live.errors import LiveMotionError, RigError
-from live.output.vmc import VmcEncoder, VmcLayout
+from live.output.vmc import VmcEncoder
 from tests.oscwire import decode
 
 AVATAR = Path(__file__).parent / "data" / "vrm" / "cryptovoxels.vrm"
@@ -160,19 +161,51 @@ def test_vrm0_avatar_faces_the_rigs_front(avatar) -> None:
     assert np.allclose(pos, rest)
 
 
-def test_vmc_rest_positions_are_the_avatars_bones_in_unity_axes(avatar) -> None:
-    """UniVRM 0.x writes Unity's (x, y, z) as glTF (x, y, -z): the stream's
-    rest offsets are the avatar's own bones, read back in Unity's axes."""
-    rig, _, world = avatar
-    layout = VmcLayout.for_rig(rig)
-    rest = dict(zip(layout.bone_names, layout.rest * [-1.0, 1.0, 1.0], strict=True))  # to Unity
+def sent_bones(rig, pose: Pose | None = None) -> dict[str, tuple]:
+    """Bone/Pos and Root/Pos arguments of one encoded frame, by name."""
+    pose = rest_pose(rig) if pose is None else pose
+    messages = [m for d in VmcEncoder(rig).encode(pose, 0.0) for m in decode(d)]
+    return {args[0]: args[1:] for address, _, args in messages
+            if address in ("/VMC/Ext/Bone/Pos", "/VMC/Ext/Root/Pos")}
+
+
+def humanoid_nodes(doc: dict) -> dict[str, int]:
+    """Unity bone name -> node, from either version's humanBones."""
+    ext = doc["extensions"]
+    human = ({b["bone"]: b["node"] for b in ext["VRM"]["humanoid"]["humanBones"]}
+             if "VRM" in ext else
+             {b: v["node"] for b, v in ext["VRMC_vrm"]["humanoid"]["humanBones"].items()})
+    return {b[0].upper() + b[1:]: n for b, n in human.items()}
+
+
+def test_vmc_sends_the_avatars_own_skeleton_in_unity_axes(avatar) -> None:
+    """Every Bone/Pos position is the avatar's bone offset from the nearest
+    bone the stream sends above it, in Unity's axes (UniVRM 0.x wrote Unity's
+    (x, y, z) as glTF (x, y, -z)); Chest, Neck and Shoulders are sent too, at rest."""
+    rig, doc, world = avatar
+    sent = sent_bones(rig)
+    sent.pop("root")
+    nodes = humanoid_nodes(doc)
+    extra = {"Chest", "Neck", "LeftShoulder", "RightShoulder"}   # no UpperChest in this file
+    assert set(sent) == {b for b in rig.unity_bones if b} | extra
+    parent = {c: i for i, n in enumerate(doc["nodes"]) for c in n.get("children", [])}
+    by_node = {nodes[b]: b for b in sent}
     to_unity = np.array([1.0, 1.0, -1.0])
-    for bone, child, parent in (("LeftLowerArm", L_LOWER_ARM, L_UPPER_ARM),
-                                ("RightHand", R_HAND, R_LOWER_ARM),
-                                ("LeftToes", L_TOES, L_FOOT)):
-        assert np.allclose(rest[bone], (world[child] - world[parent]) * to_unity, atol=1e-6)
-    assert np.allclose(rest["Hips"], world[HIPS] * to_unity, atol=1e-6)
-    assert np.allclose(rest["Spine"], (world[SPINE] - world[HIPS]) * to_unity, atol=1e-6)
+    for bone, args in sent.items():
+        up = parent.get(nodes[bone])
+        while up is not None and up not in by_node:
+            up = parent.get(up)
+        base = world[up] if up is not None else np.zeros(3)
+        assert np.allclose(args[:3], (world[nodes[bone]] - base) * to_unity, atol=1e-6), bone
+        if bone in extra:
+            assert args[3:] == (0.0, 0.0, 0.0, 1.0)
+    assert np.allclose(sent["Head"][:3], (world[HEAD] - world[nodes["Neck"]]) * to_unity, atol=1e-6)
+    assert np.allclose(sent["Hips"][:3], world[HIPS] * to_unity, atol=1e-6)
+
+
+def test_a_bundled_rig_sends_no_extra_bones() -> None:
+    sent = sent_bones(load_rig("adult"))
+    assert len(sent) == 1 + 17 and "Neck" not in sent
 
 
 # --- VRM 1.0 -------------------------------------------------------------------
@@ -208,17 +241,17 @@ RECEIVER_CONVERSIONS = {
 TO_GLTF = {"0.x": np.array([-1.0, 1.0, -1.0]), "1.0": np.array([1.0, 1.0, 1.0])}
 
 
-def receiver_fk(doc: dict, bones: dict, root: np.ndarray, version: str) -> np.ndarray:
-    """What a three-vrm-like receiver shows: the stream's rotations, converted as
-    docs/RECEIVERS.md says, set on the normalized bones (rest rotation identity,
-    rest offsets the file's node positions); the bones the stream does not
-    send stay at rest; the root moves by Root/Pos and the hips sit at Bone/Pos."""
+def receiver_fk(doc: dict, bones: dict, root: np.ndarray, version: str,
+                positions: bool = False) -> dict[str, np.ndarray]:
+    """What a three-vrm-like receiver shows, by bone: the stream's rotations,
+    converted as docs/RECEIVERS.md says, set on the normalized bones (rest
+    rotation identity, rest offsets the file's node positions); the bones the
+    stream does not send stay at rest; the root moves by Root/Pos and the hips
+    sit at Bone/Pos. With ``positions`` every sent bone sits at its Bone/Pos
+    (EVMC4U's BonePositionSynchronize) instead of the file's rest offset."""
     q_sign, p_sign = RECEIVER_CONVERSIONS[version]
-    ext = doc["extensions"]
-    human = ({b["bone"]: b["node"] for b in ext["VRM"]["humanoid"]["humanBones"]}
-             if version == "0.x" else
-             {b: v["node"] for b, v in ext["VRMC_vrm"]["humanoid"]["humanBones"].items()})
-    by_node = {n: b[0].upper() + b[1:] for b, n in human.items()}
+    human = humanoid_nodes(doc)
+    by_node = {n: b for b, n in human.items()}
     rest = world_positions(doc)
     parent = {c: i for i, n in enumerate(doc["nodes"]) for c in n.get("children", [])}
     world_rot: dict[int, Rotation] = {}
@@ -233,6 +266,8 @@ def receiver_fk(doc: dict, bones: dict, root: np.ndarray, version: str) -> np.nd
             pos[i] = np.asarray(root) * p_sign + np.asarray(bones["Hips"][:3]) * p_sign
         elif p is None:
             pos[i] = rest[i]
+        elif positions and bone in bones:   # the local position, under its parent node
+            pos[i] = pos[p] + world_rot[p].apply(np.asarray(bones[bone][:3]) * p_sign)
         else:
             pos[i] = pos[p] + world_rot[p].apply(rest[i] - rest[p])
         world_rot[i] = local if p is None else world_rot[p] * local
@@ -242,19 +277,20 @@ def receiver_fk(doc: dict, bones: dict, root: np.ndarray, version: str) -> np.nd
     for i in range(len(doc["nodes"])):
         if i not in parent:
             visit(i)
-    return np.array([pos[human[b[0].lower() + b[1:]]] for b in bones if b != "root"])
+    return {b: pos[human[b]] for b in bones}
 
 
-def shown_and_wanted(doc: dict, rig, encoder: VmcEncoder, pose: Pose,
-                     version: str) -> tuple[np.ndarray, np.ndarray]:
-    """(the receiver's bone positions, the rig's FK of the same joints), in glTF axes."""
-    messages = [m for d in encoder.encode(pose, 0.0) for m in decode(d)]
-    sent = {args[0]: args[1:] for address, _, args in messages
-            if address in ("/VMC/Ext/Bone/Pos", "/VMC/Ext/Root/Pos")}
+def shown_and_wanted(doc: dict, rig, pose: Pose, version: str,
+                     positions: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """(the receiver's positions of the rig's mapped bones, the rig's FK of
+    them), in the file's glTF axes."""
+    sent = sent_bones(rig, pose)
     root = np.asarray(sent.pop("root")[:3])
+    shown = receiver_fk(doc, sent, root, version, positions)
     fk = forward_kinematics(rig, pose).positions * TO_GLTF[version]
-    return receiver_fk(doc, sent, root, version), np.array(
-        [fk[rig.unity_bones.index(b)] for b in sent])
+    mapped = [b for b in rig.unity_bones if b]
+    return (np.array([shown[b] for b in mapped]),
+            np.array([fk[rig.unity_bones.index(b)] for b in mapped]))
 
 
 @pytest.mark.parametrize("version", ["0.x", "1.0"])
@@ -265,13 +301,28 @@ def test_documented_conversions_put_the_avatar_where_the_rig_is(tmp_path: Path, 
     path = AVATAR if version == "0.x" else vrm1_copy(tmp_path)
     doc, _ = read_glb(path)
     rig = load_rig(path)
-    encoder = VmcEncoder(rig)
     rng = np.random.default_rng(7)
     for k in range(5):
         rot = Rotation.random(len(rig), random_state=k).as_quat()
         pose = Pose(rig.offsets[0] + rng.normal(scale=0.1, size=3), rot)
-        shown, want = shown_and_wanted(doc, rig, encoder, pose, version)
-        assert np.allclose(shown, want, atol=2e-5), (version, k)
+        for positions in (False, True):   # bone positions ignored, or applied
+            shown, want = shown_and_wanted(doc, rig, pose, version, positions)
+            assert np.allclose(shown, want, atol=2e-5), (version, k, positions)
+
+
+def test_without_the_avatars_extra_bones_bone_positions_misplace_it() -> None:
+    """The reason Chest, Neck and Shoulders are sent: a stream of the LOA1
+    bones alone (Head measured from Spine) misplaces the head of a receiver
+    that applies bone positions under the avatar's Neck."""
+    doc, _ = read_glb(AVATAR)
+    rig = load_rig(AVATAR)
+    bare = dataclasses.replace(rig, vmc_rest=(), vmc_extra_bones=())
+    pose = Pose(rig.offsets[0], Rotation.random(len(rig), random_state=3).as_quat())
+    head = [b for b in rig.unity_bones if b].index("Head")
+    shown, want = shown_and_wanted(doc, bare, pose, "0.x", positions=True)
+    assert np.linalg.norm(shown[head] - want[head]) > 0.1
+    shown, want = shown_and_wanted(doc, rig, pose, "0.x", positions=True)
+    assert np.allclose(shown, want, atol=2e-5)
 
 
 def test_mirroring_x_is_wrong_for_a_vrm0_avatar(monkeypatch) -> None:
@@ -280,7 +331,7 @@ def test_mirroring_x_is_wrong_for_a_vrm0_avatar(monkeypatch) -> None:
     rig = load_rig(AVATAR)
     monkeypatch.setitem(RECEIVER_CONVERSIONS, "0.x", RECEIVER_CONVERSIONS["1.0"])
     pose = Pose(rig.offsets[0], Rotation.random(len(rig), random_state=3).as_quat())
-    shown, want = shown_and_wanted(doc, rig, VmcEncoder(rig), pose, "0.x")
+    shown, want = shown_and_wanted(doc, rig, pose, "0.x")
     assert np.abs(shown - want).max() > 0.1
 
 
@@ -328,7 +379,7 @@ def test_optional_toes_are_made_up_in_front_of_the_ankle(tmp_path: Path) -> None
     assert bones["l_midtarsal"] is None and bones["r_midtarsal"] is None
     rest = rig.rest_positions
     assert rest[rig.index("l_midtarsal")][2] > rest[rig.index("l_ankle")][2]
-    assert "LeftToes" not in VmcLayout.for_rig(rig).bone_names
+    assert "LeftToes" not in sent_bones(rig)
 
 
 @pytest.mark.parametrize(("change", "words"), [

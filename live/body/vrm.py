@@ -16,7 +16,9 @@ upperLeg/lowerLeg/foot, midtarsal toes. HumanoidRoot sits at the hips (the
 rig's root is no Unity bone: live/output/vmc.py folds it into Hips). The
 spine's upper bones (chest, upperChest, neck) and the shoulders (clavicles)
 are spanned by one offset each (spine -> head, spine -> upper arm): the LOA1
-rig has no joint for them.
+rig has no joint for them. The VMC stream still sends them, at rest
+(``AvatarRig``), so a receiver that applies bone positions gets the avatar's
+own skeleton.
 
 End sites (leaves' tips, drawn and written to BVH) come from the avatar too:
 the head's from the top of its meshes, the hand's from the middle finger, the
@@ -25,6 +27,7 @@ toe's from the sole (the meshes' lowest point).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -58,7 +61,35 @@ _HEAD_PER_HIPS = 0.15      # head joint to head top, per hips height above the s
 _TOE_TIP_PER_TOE = 0.5     # toe joint to toe tip, per foot-to-toe horizontal length
 
 
-def load_vrm_rig(path: str | Path) -> Rig:
+# The avatar's bones between Spine and the Head or an UpperArm that LOA1 has no
+# joint for; the VMC stream sends them at rest, in parent-first order.
+BETWEEN_BONES: tuple[str, ...] = ("chest", "upperChest", "neck", "leftShoulder", "rightShoulder")
+
+
+def _unity(bone: str) -> str:
+    return bone[0].upper() + bone[1:]
+
+
+@dataclass(frozen=True, eq=False)
+class AvatarRig(Rig):
+    """The LOA1 rig of a VRM avatar, with what the VMC stream needs to send
+    the avatar's own skeleton (live/output/vmc.py reads both fields):
+
+    ``vmc_extra_bones``: (Unity bone, rest offset from its humanoid parent) of
+    the bones in ``BETWEEN_BONES`` the avatar has, sent with the identity
+    rotation. That keeps every bone where the rig's forward kinematics puts it
+    (the rig's Spine rotation carries Head and UpperArms already); spreading
+    the bend over them would move the shoulders off the rig's, so the hands
+    off their planned path.
+    ``vmc_rest``: (Unity bone, rest offset from its humanoid parent) of each
+    mapped bone, which differs from the LOA1 offset for Head and the UpperArms
+    when extra bones sit between them and Spine. Offsets in H-Anim axes."""
+
+    vmc_extra_bones: tuple[tuple[str, tuple[float, float, float]], ...] = ()
+    vmc_rest: tuple[tuple[str, tuple[float, float, float]], ...] = ()
+
+
+def load_vrm_rig(path: str | Path) -> AvatarRig:
     """The LOA1 planning rig of the VRM avatar in ``path``.
 
     Raises RigError with one line naming the file and what is wrong or missing."""
@@ -69,10 +100,16 @@ def load_vrm_rig(path: str | Path) -> Rig:
     if missing:
         raise RigError(f"{path}: the VRM {version} humanoid lacks the bone"
                        f"{'s' if len(missing) > 1 else ''} {', '.join(missing)}")
-    matrices = _world_matrices(gltf, path)
+    parent = _parents(gltf, path)
+    matrices = _world_matrices(gltf, parent)
+    if np.isnan(matrices).any():
+        raise RigError(f"{path}: the node hierarchy has a cycle")
     world = matrices[:, :3, 3] * _TO_HANIM[version]
     floor, top = _mesh_bounds_y(gltf, matrices)
-    return _build(path, {b: world[n] for b, n in bones.items()}, floor, top)
+    rig = _build(path, {b: world[n] for b, n in bones.items()}, floor, top)
+    extra, rest = _stream_skeleton(bones, parent, world)
+    return AvatarRig(**{f.name: getattr(rig, f.name) for f in fields(Rig)},
+                     vmc_extra_bones=extra, vmc_rest=rest)
 
 
 def _read_glb(path: Path) -> Any:
@@ -135,8 +172,8 @@ def _local_matrix(node: Any) -> np.ndarray:
     return m
 
 
-def _world_matrices(gltf: Any, path: Path) -> np.ndarray:
-    """Every node's world matrix (n, 4, 4) in the rest pose, down from the roots."""
+def _parents(gltf: Any, path: Path) -> list[int]:
+    """Every node's parent index, -1 for a root."""
     count = len(gltf.nodes)
     parent = [-1] * count
     for i, node in enumerate(gltf.nodes):
@@ -144,6 +181,12 @@ def _world_matrices(gltf: Any, path: Path) -> np.ndarray:
             if not 0 <= c < count or parent[c] >= 0 or c == i:
                 raise RigError(f"{path}: node {i} has a bad child {c} (not a tree)")
             parent[c] = i
+    return parent
+
+
+def _world_matrices(gltf: Any, parent: list[int]) -> np.ndarray:
+    """Every node's world matrix (n, 4, 4) in the rest pose, down from the roots."""
+    count = len(gltf.nodes)
     world = np.full((count, 4, 4), np.nan)
     stack = [i for i in range(count) if parent[i] < 0]
     while stack:
@@ -151,8 +194,6 @@ def _world_matrices(gltf: Any, path: Path) -> np.ndarray:
         local = _local_matrix(gltf.nodes[i])
         world[i] = local if parent[i] < 0 else world[parent[i]] @ local
         stack.extend(gltf.nodes[i].children or ())
-    if np.isnan(world).any():
-        raise RigError(f"{path}: the node hierarchy has a cycle")
     return world
 
 
@@ -182,6 +223,36 @@ def _mesh_bounds_y(gltf: Any, world: np.ndarray) -> tuple[float | None, float | 
     return (min(lo), max(hi)) if lo else (None, None)
 
 
+def _stream_skeleton(bones: dict[str, int], parent: list[int], world: np.ndarray):
+    """(extra bones, rest offsets of the mapped ones), each as (Unity bone,
+    offset from the nearest ancestor the stream sends), for AvatarRig."""
+    def path_up(node: int) -> list[int]:
+        chain = []
+        while node >= 0:
+            chain.append(node)
+            node = parent[node]
+        return chain
+
+    spine = bones["spine"]
+    inner: set[int] = set()
+    for top in ("head", "leftUpperArm", "rightUpperArm"):
+        chain = path_up(bones[top])
+        if spine in chain:
+            inner.update(chain[1:chain.index(spine)])
+    extra = [b for b in BETWEEN_BONES if b in bones and bones[b] in inner]
+    sent = {bones[b]: b for b in (*LOA1_VRM_BONES.values(), *extra) if b in bones}
+
+    def offset(bone: str) -> tuple[float, float, float]:
+        node = bones[bone]
+        up = next((n for n in path_up(node)[1:] if n in sent), None)
+        base = world[up] if up is not None else np.zeros(3)
+        return tuple(float(c) for c in world[node] - base)
+
+    mapped = [b for b in LOA1_VRM_BONES.values() if b in bones and b != "hips"]
+    return (tuple((_unity(b), offset(b)) for b in extra),
+            tuple((_unity(b), offset(b)) for b in mapped))
+
+
 def _build(path: Path, at: dict[str, np.ndarray], floor: float | None,
            top: float | None) -> Rig:
     """Offsets from parent joints, unity names and end sites, from bone positions."""
@@ -208,7 +279,7 @@ def _build(path: Path, at: dict[str, np.ndarray], floor: float | None,
     unity = []
     for j in LOA1_JOINTS:
         bone = LOA1_VRM_BONES.get(j)
-        name = None if bone is None or bone not in at else bone[0].upper() + bone[1:]
+        name = None if bone is None or bone not in at else _unity(bone)
         if name is not None and name not in HUMAN_BODY_BONES:
             raise RigError(f"{path}: VRM bone {bone} has no Unity HumanBodyBones name")
         unity.append(name)

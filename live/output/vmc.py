@@ -10,7 +10,8 @@ We are a Performer sending to a Marionette (DESIGN §6). One frame is::
 
 Bone positions are the rig's rest-pose offsets from the parent joint (bone
 local, never zeros: receivers collapse a skeleton of zeros); rotations are the
-pose's local T-pose-relative rotations. Every float is float32 (type tag
+pose's local T-pose-relative rotations. A VRM avatar's rig also sends the
+avatar's Chest/UpperChest/Neck/Shoulder bones at rest (docs/RECEIVERS.md). Every float is float32 (type tag
 ``f``; EVMC4U drops doubles). Unity is left-handed: from H-Anim a position
 becomes ``(-x, y, z)`` and a rotation ``(qx, -qy, -qz, qw)``.
 
@@ -169,6 +170,7 @@ class VmcLayout:
     root_mapped: bool              # HumanoidRoot itself is a Unity bone
     folded: tuple[int, ...]        # rows (into joint_index) whose parent is the unmapped root
     folded_offsets: tuple[tuple[float, float, float], ...]  # their rest offsets from the root
+    extra: int = 0                 # trailing rows sent at rest with no rotation (below)
 
     @classmethod
     def for_rig(cls, rig: Any) -> VmcLayout:
@@ -191,6 +193,16 @@ class VmcLayout:
                 continue
             raise ValueError(f"rig {name}: bone {bone} hangs from an unmapped joint other than the root")
         rest = offsets[index].copy()
+        # A VRM avatar's rig (live/body/vrm.py AvatarRig) gives its own bones'
+        # rest offsets, and the bones LOA1 lacks (Chest, Neck, Shoulders...),
+        # sent last with the identity rotation: every position is the avatar's.
+        own = dict(getattr(rig, "vmc_rest", ()))
+        for row, (_, bone) in enumerate(pairs):
+            if bone in own:
+                rest[row] = own[bone]
+        extra = tuple(getattr(rig, "vmc_extra_bones", ()))
+        pairs += [(-1, bone) for bone, _ in extra]
+        rest = np.vstack([rest, np.array([r for _, r in extra], dtype=float).reshape(-1, 3)])
         for row in folded:
             rest[row] = offsets[0] + offsets[index[row]]
         zero = [bone for (_, bone), r in zip(pairs, rest, strict=True) if not r.any()]
@@ -207,6 +219,7 @@ class VmcLayout:
             root_mapped=root_mapped,
             folded=tuple(folded),
             folded_offsets=tuple(tuple(float(c) for c in offsets[index[row]]) for row in folded),
+            extra=len(extra),
         )
 
 
@@ -222,10 +235,12 @@ def frame_values(layout: VmcLayout, root_position: Any, rotations: Any) -> np.nd
     root = np.asarray(root_position, dtype=float)
     if not np.isfinite(root).all():
         root = layout.root_rest
-    rows = np.empty((len(layout.joint_index) + 1, 7))
+    m = len(layout.joint_index)
+    rows = np.empty((m + 1 + layout.extra, 7))
     rows[0, 3:] = _IDENTITY
     rows[1:, :3] = layout.rest
-    rows[1:, 3:] = rot[layout.joint_index]
+    rows[1:m + 1, 3:] = rot[layout.joint_index]
+    rows[m + 1:, 3:] = _IDENTITY
     if not np.isfinite(rows[1:, 3:]).all():
         bad = ~np.isfinite(rows[1:, 3:]).all(axis=1)
         rows[1:][bad, 3:] = _IDENTITY
