@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Install everything the test suite needs on a fresh Debian/Ubuntu machine:
-# system packages (JACK, liblo's oscdump, Mesa EGL, Xvfb, ffmpeg, fluidsynth)
-# and the package itself with its test extras. Safe to run again.
+# system packages (JACK, liblo's oscdump, Mesa EGL, Xvfb, ffmpeg, fluidsynth,
+# Chromium), the package itself with its test extras, and the three-vrm test
+# peer's npm packages. Safe to run again.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -9,7 +10,9 @@ SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
 
 PACKAGES=(jackd2 liblo-tools libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1 xvfb xauth
-          ffmpeg fluidsynth timgm6mb-soundfont)
+          ffmpeg fluidsynth timgm6mb-soundfont chromium)
+# node and npm for the three-vrm test peer; Debian's unless the machine has them
+command -v npm >/dev/null || PACKAGES+=(nodejs npm)
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -22,3 +25,9 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 python3 -m pip install -q --disable-pip-version-check -e ".[test]"
+
+# The three-vrm test peer (tests/test_three_vrm.py): three.js and @pixiv/three-vrm
+# at the versions pinned in its package-lock.json.
+if [ ! -d tests/three_vrm/node_modules/@pixiv/three-vrm ]; then
+  (cd tests/three_vrm && npm ci --no-audit --no-fund --ignore-scripts --loglevel=error)
+fi
