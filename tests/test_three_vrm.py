@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from live.body.rig import Pose, forward_kinematics, load_rig, quat_from_rotvec, rest_pose
+from live.body.rig import Pose, forward_kinematics, load_rig, rest_pose
 from live.motion.params import MotionParams
 from live.motion.planner import plan_song
 from live.output.vmc import VmcLayout, encode_frame
@@ -51,7 +51,7 @@ def known_poses(rig) -> dict[str, Pose]:
     def posed(joint: str, rotvec) -> Pose:
         pose = rest_pose(rig)
         rot = pose.rotations.copy()
-        rot[rig.index(joint)] = quat_from_rotvec(np.asarray(rotvec, dtype=float))
+        rot[rig.index(joint)] = Rotation.from_rotvec(rotvec).as_quat()
         return Pose(pose.root_position, rot)
 
     # H-Anim: the right arm rests along -X; +90 deg about +Y turns it to +Z

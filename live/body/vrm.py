@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from pygltflib import GLTF2
 from scipy.spatial.transform import Rotation
 
 from live.body.rig import HUMAN_BODY_BONES, LOA1_JOINTS, LOA1_PARENT_INDEX, Rig
@@ -113,8 +114,6 @@ def load_vrm_rig(path: str | Path) -> AvatarRig:
 
 
 def _read_glb(path: Path) -> Any:
-    from pygltflib import GLTF2  # here: the YAML rigs never need it
-
     try:
         with open(path, "rb") as fh:
             magic = fh.read(4)
@@ -223,7 +222,11 @@ def _mesh_bounds_y(gltf: Any, world: np.ndarray) -> tuple[float | None, float | 
     return (min(lo), max(hi)) if lo else (None, None)
 
 
-def _stream_skeleton(bones: dict[str, int], parent: list[int], world: np.ndarray):
+_Offsets = tuple[tuple[str, tuple[float, float, float]], ...]
+
+
+def _stream_skeleton(bones: dict[str, int], parent: list[int],
+                     world: np.ndarray) -> tuple[_Offsets, _Offsets]:
     """(extra bones, rest offsets of the mapped ones), each as (Unity bone,
     offset from the nearest ancestor the stream sends), for AvatarRig."""
     def path_up(node: int) -> list[int]:
@@ -245,8 +248,8 @@ def _stream_skeleton(bones: dict[str, int], parent: list[int], world: np.ndarray
     def offset(bone: str) -> tuple[float, float, float]:
         node = bones[bone]
         up = next((n for n in path_up(node)[1:] if n in sent), None)
-        base = world[up] if up is not None else np.zeros(3)
-        return tuple(float(c) for c in world[node] - base)
+        x, y, z = world[node] - (world[up] if up is not None else 0.0)
+        return (float(x), float(y), float(z))
 
     mapped = [b for b in LOA1_VRM_BONES.values() if b in bones and b != "hips"]
     return (tuple((_unity(b), offset(b)) for b in extra),
