@@ -16,8 +16,10 @@ from scipy.spatial.transform import Rotation
 
 from live.body.rig import LOA1_JOINTS, Pose, forward_kinematics, load_rig, rest_pose
 from live.cli import main
+from live.config.loader import load_config
 from live.errors import LiveMotionError, RigError
 from live.output.vmc import VmcEncoder
+from live.runtime.band import PerformerSetup, build_performers
 from tests.oscwire import decode
 
 AVATAR = Path(__file__).parent / "data" / "vrm" / "cryptovoxels.vrm"
@@ -423,3 +425,18 @@ def test_render_with_a_broken_avatar_is_one_line(tmp_path: Path, capsys) -> None
     assert main(["render", "demo", "--rig", str(path), "-o", str(tmp_path / "x.bvh")]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and str(path) in err and "rightHand" in err
+
+
+def test_a_performers_entry_takes_a_vrm(tmp_path: Path) -> None:
+    config = load_config(None)
+    config["performers"] = [{"name": "me", "melody_channel": 1, "rhythm_channel": "clock",
+                             "rig": str(AVATAR)},
+                            {"name": "adult", "melody_channel": 2, "rhythm_channel": "clock"}]
+    me, adult = build_performers(config, PerformerSetup(), None, 1.0, 120.0)
+    assert me.rig.name == "cryptovoxels" and adult.rig.name == "adult"
+    assert me.rig.arm_length("right") == pytest.approx(load_rig(AVATAR).arm_length("right"))
+    broken = edited(tmp_path, lambda d: _drop_bones(d, "spine"))
+    config["performers"][0]["rig"] = str(broken)
+    with pytest.raises(RigError, match="lacks the bone spine") as info:
+        build_performers(config, PerformerSetup(), None, 1.0, 120.0)
+    assert "\n" not in str(info.value) and str(broken) in str(info.value)
