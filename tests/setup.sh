@@ -28,6 +28,6 @@ python3 -m pip install -q --disable-pip-version-check -e ".[test]"
 
 # The three-vrm test peer (tests/test_three_vrm.py): three.js and @pixiv/three-vrm
 # at the versions pinned in its package-lock.json.
-if [ ! -d tests/three_vrm/node_modules/@pixiv/three-vrm ]; then
-  (cd tests/three_vrm && npm ci --no-audit --no-fund --ignore-scripts --loglevel=error)
+if [ ! -d tests/support/three_vrm/node_modules/@pixiv/three-vrm ]; then
+  (cd tests/support/three_vrm && npm ci --no-audit --no-fund --ignore-scripts --loglevel=error)
 fi

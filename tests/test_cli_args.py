@@ -221,8 +221,9 @@ def test_one_value_has_the_same_bounds_in_every_command(argv, capsys, stopped):
     (["render", "demo", "--plot", "x.nosuchformat"], "matplotlib writes no .nosuchformat"),
     (["run", "demo", "--stats-json", "/nonexistent/x.json"], "--stats-json: /nonexistent/x.json"),
     (["segment", "demo", "--config", "{blob}"], "blob.bin: not a config file (binary)"),
-    (["render", "demo", "--rig", "{vrm}"], "avatar.vrm: not a rig file (binary)"),
-    (["render", "demo", "--rig", "avatar.vrm"], "avatar.vrm: not a rig file (binary)"),
+    (["render", "demo", "--rig", "{vrm}"], "avatar.vrm: not a VRM"),
+    (["render", "demo", "--rig", "avatar.vrm"], "avatar.vrm: not a VRM"),
+    (["render", "demo", "--rig", "{blob}"], "blob.bin: not a rig file (binary)"),
     (["run", "--config", "{shots}"], "view.screenshot_dir /nonexistent/shots: no folder"),
 ])
 def test_named_refusals_name_the_flag_the_path_and_the_cause(argv, needle, tmp_path, monkeypatch,

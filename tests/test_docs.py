@@ -13,7 +13,7 @@ ROOT = Path(__file__).resolve().parent.parent
 SCANNED = ("live", "tests", "docs")
 TOP_FILES = ("README.md", "config.yaml", "pyproject.toml")
 TEXT_SUFFIXES = {".py", ".md", ".yaml", ".yml", ".toml", ".sh", ".txt", ".cfg"}
-SKIP_DIRS = {"data", "__pycache__"}       # tests/data, live/data: third-party files as shipped
+SKIP_DIRS = {"data", "__pycache__", "node_modules"}   # third-party files as shipped
 DESIGN = ROOT / "docs" / "DESIGN.md"
 
 # Documents that live outside the repository, and ways of citing them.
@@ -63,7 +63,7 @@ def design_sections() -> set[str]:
 def test_the_scan_sees_the_code_and_the_docs():
     names = {str(p.relative_to(ROOT)) for p in text_files()}
     assert {"README.md", "config.yaml", "docs/DESIGN.md", "live/midi/notes.py",
-            "tests/jack.py"} <= names
+            "tests/support/jack.py"} <= names
     assert not any(n.startswith(("tests/data/", "live/data/")) for n in names)
 
 

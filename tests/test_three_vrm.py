@@ -1,7 +1,7 @@
 """A real VRM runtime as the VMC peer: three.js + @pixiv/three-vrm (versions
-pinned in tests/three_vrm/package-lock.json, installed by tests/setup.sh) in
+pinned in tests/support/three_vrm/package-lock.json, installed by tests/setup.sh) in
 Debian's headless Chromium. The page loads the test avatar and follows our
-VMC datagrams through an OSC-to-WebSocket bridge (tests/three_vrm_bridge.py),
+VMC datagrams through an OSC-to-WebSocket bridge (tests/support/three_vrm_bridge.py),
 applying them as docs/RECEIVERS.md says. It reports where three-vrm put the
 avatar's bones; here they are compared with the rig's own forward kinematics."""
 from __future__ import annotations
@@ -24,12 +24,12 @@ from live.motion.params import MotionParams
 from live.motion.planner import plan_song
 from live.output.vmc import VmcLayout, encode_frame
 from live.render.offline import frame_times, render_plan
-from tests.motion_support import config
-from tests.motion_support import song as demo_song
+from tests.support.motion_support import config
+from tests.support.motion_support import song as demo_song
+from tests.support.three_vrm_bridge import PeerBridge
 from tests.test_vrm import AVATAR, vrm1_copy
-from tests.three_vrm_bridge import PeerBridge
 
-PEER = Path(__file__).parent / "three_vrm"
+PEER = Path(__file__).parent / "support" / "three_vrm"
 FPS = 60.0
 TRACKED = {"rightUpperArm": "r_shoulder", "rightHand": "r_wrist", "leftHand": "l_wrist",
            "head": "skullbase"}
@@ -42,7 +42,7 @@ def chromium() -> str:
     path = shutil.which("chromium") or shutil.which("chromium-browser")
     assert path, "chromium is missing: run tests/setup.sh"
     assert (PEER / "node_modules" / "@pixiv" / "three-vrm").is_dir(), \
-        "three-vrm is missing: run tests/setup.sh (npm ci in tests/three_vrm)"
+        "three-vrm is missing: run tests/setup.sh (npm ci in tests/support/three_vrm)"
     return path
 
 

@@ -12,8 +12,8 @@ import pytest
 
 from live.body.rig import load_rig, rest_pose
 from live.output.vmc import VmcEncoder
-from tests.daemon_proc import DaemonProcess
-from tests.oscwire import UdpRecorder, decode, vmc_frames
+from tests.support.daemon_proc import DaemonProcess
+from tests.support.oscwire import UdpRecorder, decode, vmc_frames
 
 LOOKAHEAD_S = 2.0   # the avatar runs this far behind: the first 2 s of frames render t < 0
 

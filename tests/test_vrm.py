@@ -20,7 +20,7 @@ from live.config.loader import load_config
 from live.errors import LiveMotionError, RigError
 from live.output.vmc import VmcEncoder
 from live.runtime.band import PerformerSetup, build_performers
-from tests.oscwire import decode
+from tests.support.oscwire import decode
 
 AVATAR = Path(__file__).parent / "data" / "vrm" / "cryptovoxels.vrm"
 # Node indices of the cryptovoxels humanoid (from its humanBones list).

@@ -12,8 +12,8 @@ JACK dummy server, child processes that die with the bench, CPU time read from
 Arrival stamps are the kernel's (``SO_TIMESTAMPNS``, taken when loopback hands
 the datagram to the socket, so the receiver thread's own scheduling adds
 nothing), moved onto ``time.perf_counter``; where the kernel gives none the
-thread stamps on return from ``recvmsg``. These mirror tests/jack.py and
-tests/oscwire.py, which the package must not import.
+thread stamps on return from ``recvmsg``. These mirror tests/support/jack.py and
+tests/support/oscwire.py, which the package must not import.
 """
 from __future__ import annotations
 

@@ -327,6 +327,9 @@ def rigs_dir() -> Path:
     return inside if inside.is_dir() else package.parent / "rigs"
 
 
+AVATAR_SUFFIXES = (".vrm", ".glb")   # VRM avatars, binary glTF: live/body/vrm.py
+
+
 def list_rigs() -> tuple[str, ...]:
     """Names of the bundled rigs, sorted."""
     return tuple(sorted(p.stem for p in rigs_dir().glob("*.yaml")))
@@ -338,7 +341,7 @@ def load_rig(name_or_path: str | Path) -> Rig:
 
     Raises RigError with a one-line message naming the file and the problem."""
     text = str(name_or_path)
-    if text.lower().endswith((".vrm", ".glb")):
+    if text.lower().endswith(AVATAR_SUFFIXES):
         from live.body.vrm import load_vrm_rig  # vrm imports this module
         return load_vrm_rig(name_or_path)
     looks_like_path = isinstance(name_or_path, Path) or "/" in text or "\\" in text \

@@ -295,9 +295,12 @@ def _build(path: Path, at: dict[str, np.ndarray], floor: float | None,
     }
     return Rig(name=path.stem, joints=LOA1_JOINTS, parents=LOA1_PARENT_INDEX,
                offsets=offsets, unity_bones=tuple(unity),
-               end_sites=tuple(None if j not in ends else tuple(float(c) for c in ends[j])
-                               for j in LOA1_JOINTS),
+               end_sites=tuple(None if j not in ends else _point(ends[j]) for j in LOA1_JOINTS),
                source=str(path))
+
+
+def _point(v: np.ndarray) -> tuple[float, float, float]:
+    return (float(v[0]), float(v[1]), float(v[2]))
 
 
 def _head_tip(pos: dict[str, np.ndarray], top: float | None) -> np.ndarray:
@@ -315,11 +318,10 @@ def _hand_tip(pos: dict[str, np.ndarray], at: dict[str, np.ndarray], s: str,
     distal, middle = at.get(f"{side}MiddleDistal"), at.get(f"{side}MiddleIntermediate")
     wrist = pos[f"{s}_wrist"]
     if distal is not None and middle is not None:
-        tip = distal + (distal - middle)
-        if np.linalg.norm(tip - wrist) > _MIN_BONE:
-            return tip - wrist
-    forearm = wrist - pos[f"{s}_elbow"]
-    return _HAND_PER_FOREARM * forearm
+        reach = np.asarray(distal + (distal - middle) - wrist, dtype=float)
+        if np.linalg.norm(reach) > _MIN_BONE:
+            return reach
+    return np.asarray(_HAND_PER_FOREARM * (wrist - pos[f"{s}_elbow"]), dtype=float)
 
 
 def _toe_tip(pos: dict[str, np.ndarray], s: str, sole: float) -> np.ndarray:

@@ -302,14 +302,16 @@ class MidiFile:
 
 @dataclass(frozen=True, slots=True)
 class RigArg:
-    """A bundled rig's name, or a rig file (parsed by ``load_rig`` before the work)."""
+    """A bundled rig's name, or a rig file: YAML, or a VRM avatar (binary glTF);
+    either is parsed by ``load_rig`` before the work."""
 
     def __call__(self, text: str) -> str:
-        from live.body.rig import list_rigs
+        from live.body.rig import AVATAR_SUFFIXES, list_rigs
         if text in list_rigs():
             return text
-        problem = input_file_problem(Path(text), "rig file", True)
-        named = not ("/" in text or "\\" in text or Path(text).suffix in (".yaml", ".yml"))
+        avatar = Path(text).suffix.lower() in AVATAR_SUFFIXES
+        problem = input_file_problem(Path(text), "rig file", not avatar)
+        named = not ("/" in text or "\\" in text or Path(text).suffix in (".yaml", ".yml") or avatar)
         if problem == "no such rig file" and named:
             raise argparse.ArgumentTypeError(
                 f"unknown rig {shown(text)}: choose one of {', '.join(list_rigs())} "

@@ -9,7 +9,7 @@ import json
 import os
 import sys
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -53,7 +53,7 @@ def save_or_print(flag: str, path: str | Path, write: Callable[[str | Path, Any]
                           "the figures are the JSON line above") from None
 
 
-def save_all(writes: list[tuple[str, str | Path, Callable[[], str | bytes]]]
+def save_all(writes: Sequence[tuple[str, str | Path, Callable[[], str | bytes]]]
              ) -> tuple[list[str], list[str]]:
     """Each (flag, path, make-the-data) saved in turn, one failing not
     stopping the others: the paths written, and a one-line message for each

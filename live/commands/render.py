@@ -9,6 +9,7 @@ import json
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import TextIO
 
@@ -151,7 +152,8 @@ def run(args: argparse.Namespace) -> int:
 
     # each output is made and written in turn; one that cannot be written is
     # kept aside and reported, and the others are still written
-    writes = [("-o/--output", out, lambda: bvh_text(rig, rendered.pose, args.fps))]
+    writes: list[tuple[str, str | Path, Callable[[], str | bytes]]] = [
+        ("-o/--output", out, lambda: bvh_text(rig, rendered.pose, args.fps))]
     if args.json:
         writes.append(("--json", args.json, json_trace))
     if args.plot:
