@@ -16,12 +16,11 @@ from live.body.rig import (
     joint_positions,
     list_rigs,
     load_rig,
-    quat_from_rotvec,
-    quat_multiply,
     rest_pose,
     rigs_dir,
     stack_poses,
 )
+from live.body.rotations import quat_from_rotvec, quat_multiply
 from live.errors import LiveMotionError, RigError
 
 BAD = Path(__file__).parent / "data" / "rigs"

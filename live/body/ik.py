@@ -35,7 +35,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from live.body.rig import Pose, Rig, quat_from_rotvec, quat_multiply
+from live.body.rig import Pose, Rig
+from live.body.rotations import quat_from_rotvec, quat_multiply
 
 _SIDES = ("right", "left")   # the stacking order of the two arms below
 _OUTWARD = {"right": -1.0, "left": 1.0}   # sign of x away from the body's midline

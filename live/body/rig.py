@@ -23,6 +23,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from live.body.rotations import SMALL_ARRAY, quat_multiply, quat_multiply_rows, quat_rotate_rows
 from live.config.loader import load_yaml
 from live.errors import RigError
 
@@ -166,54 +167,6 @@ class Rig:
         return self.upper_arm_length(side) + self.forearm_length(side)
 
 
-# --- quaternions (x, y, z, w), vectorised over leading dims ------------------
-
-def quat_from_rotvec(v: np.ndarray) -> np.ndarray:
-    """Quaternions (..., 4) of rotation vectors (axis * angle, radians) (..., 3)."""
-    v = np.asarray(v, dtype=float)
-    angle = np.linalg.norm(v, axis=-1, keepdims=True)
-    half = 0.5 * angle
-    # sin(a/2)/a tends to 1/2 - a^2/48 at 0; the series keeps small angles exact.
-    small = angle < 1e-6
-    scale = np.where(small, 0.5 - angle * angle / 48.0,
-                     np.sin(half) / np.where(small, 1.0, angle))
-    return np.concatenate([v * scale, np.cos(half)], axis=-1)
-
-
-def _qmul_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a * b with the components on the first axis."""
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return np.stack([aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw,
-                     aw * bw - ax * bx - ay * by - az * bz])
-
-
-def _rotate_rows(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """v rotated by unit q: v + w t + u x t with t = 2 u x v (u the vector part)."""
-    ux, uy, uz, w = q
-    vx, vy, vz = v
-    tx, ty, tz = 2 * (uy * vz - uz * vy), 2 * (uz * vx - ux * vz), 2 * (ux * vy - uy * vx)
-    return np.stack([vx + w * tx + uy * tz - uz * ty,
-                     vy + w * ty + uz * tx - ux * tz,
-                     vz + w * tz + ux * ty - uy * tx])
-
-
-# C with (a * b)_i = sum_jk C[i, j, k] a_j b_k: the product is bilinear.
-_HAMILTON = _qmul_rows(np.eye(4)[:, :, None], np.eye(4)[:, None, :])
-_SMALL = 2048  # below this many numbers one einsum call beats sixteen array products
-
-
-def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product a * b (apply b, then a), broadcasting over leading dims."""
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    if a.size < _SMALL and b.size < _SMALL:
-        return np.einsum("ijk,...j,...k->...i", _HAMILTON, a, b)
-    return np.moveaxis(_qmul_rows(np.moveaxis(a, -1, 0), np.moveaxis(b, -1, 0)), 0, -1)
-
-
 # --- poses and forward kinematics --------------------------------------------
 
 @dataclass(frozen=True, slots=True)
@@ -270,7 +223,7 @@ class FK(NamedTuple):
 
 def forward_kinematics(rig: Rig, pose: Pose) -> FK:
     """World joint positions (..., n, 3) and rotations (..., n, 4) of ``pose``."""
-    if pose.rotations.size < _SMALL:
+    if pose.rotations.size < SMALL_ARRAY:
         return _fk_few(rig, pose)
     return _fk_many(rig, pose)
 
@@ -307,8 +260,8 @@ def _fk_many(rig: Rig, pose: Pose) -> FK:
     offsets = rig.offsets.T[:, :, None]                       # (3, n, 1)
     for idx, par in rig.levels:
         parent = world[:, par]
-        world[:, idx] = _qmul_rows(parent, local[:, idx])
-        pos[:, idx] = pos[:, par] + _rotate_rows(parent, offsets[:, idx])
+        world[:, idx] = quat_multiply_rows(parent, local[:, idx])
+        pos[:, idx] = pos[:, par] + quat_rotate_rows(parent, offsets[:, idx])
     return FK(np.ascontiguousarray(pos.transpose(2, 1, 0)).reshape(lead + (n, 3)),
               np.ascontiguousarray(world.transpose(2, 1, 0)).reshape(lead + (n, 4)))
 

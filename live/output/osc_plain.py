@@ -33,25 +33,10 @@ from typing import Any
 
 import numpy as np
 
+from live.body.rotations import quat_to_euler_zxy
 from live.output.osc import DEFAULT_BUNDLE_LIMIT, osc_message, osc_string, pack_bundles
 
 ROTATION_MODES = ("quat", "euler", "both")
-
-
-def quat_to_euler_zxy(q: np.ndarray) -> np.ndarray:
-    """(..., 4) x y z w quaternions -> (..., 3) degrees (x, y, z) with
-    R = Rz(z) Rx(x) Ry(y), the order of BVH's ``Zrotation Xrotation Yrotation``."""
-    q = np.asarray(q, dtype=float)
-    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    r21 = 2.0 * (y * z + w * x)
-    r20 = 2.0 * (x * z - w * y)
-    r22 = 1.0 - 2.0 * (x * x + y * y)
-    r01 = 2.0 * (x * y - w * z)
-    r11 = 1.0 - 2.0 * (x * x + z * z)
-    ax = np.arcsin(np.clip(r21, -1.0, 1.0))
-    ay = np.arctan2(-r20, r22)
-    az = np.arctan2(-r01, r11)
-    return np.degrees(np.stack([ax, ay, az], axis=-1))
 
 
 class PlainOscEncoder:
@@ -120,4 +105,4 @@ def _finite(value: float) -> float:
     return value if math.isfinite(value) else 0.0
 
 
-__all__ = ["ROTATION_MODES", "PlainOscEncoder", "quat_to_euler_zxy"]
+__all__ = ["ROTATION_MODES", "PlainOscEncoder"]

@@ -30,12 +30,13 @@ from __future__ import annotations
 
 import math
 import struct
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from live.body.rotations import quat_multiply_one, quat_rotate_one
 from live.output.osc import DEFAULT_BUNDLE_LIMIT, osc_message, osc_string, pack_bundles
 
 # --- handedness ---------------------------------------------------------------
@@ -68,27 +69,6 @@ def _unity_bones(rig: Any) -> list[tuple[int, str]]:
         if bone:
             pairs.append((index, str(bone)))
     return pairs
-
-
-def quat_multiply(a: Sequence[float], b: Sequence[float]) -> tuple[float, float, float, float]:
-    """Hamilton product ``a * b`` of (x, y, z, w) quaternions (apply b, then a).
-    Plain floats: for one quaternion this beats numpy's per-call overhead."""
-    ax, ay, az, aw = (float(v) for v in a)
-    bx, by, bz, bw = (float(v) for v in b)
-    return (aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-            aw * bw - ax * bx - ay * by - az * bz)
-
-
-def quat_rotate(q: Sequence[float], v: Sequence[float]) -> tuple[float, float, float]:
-    """Rotate the vector ``v`` by the unit quaternion ``q`` (x, y, z, w)."""
-    x, y, z, w = (float(c) for c in q)
-    vx, vy, vz = (float(c) for c in v)
-    tx, ty, tz = 2.0 * (y * vz - z * vy), 2.0 * (z * vx - x * vz), 2.0 * (x * vy - y * vx)
-    return (vx + w * tx + (y * tz - z * ty),
-            vy + w * ty + (z * tx - x * tz),
-            vz + w * tz + (x * ty - y * tx))
 
 
 @dataclass(frozen=True, slots=True)
@@ -181,8 +161,8 @@ def frame_values(layout: VmcLayout, root_position: Any, rotations: Any) -> np.nd
         rows[0, :3] = root - layout.root_rest
         r0 = rot[0] if np.isfinite(rot[0]).all() else _IDENTITY
         for row, offset in zip(layout.folded, layout.folded_offsets, strict=True):
-            rows[row + 1, :3] = layout.root_rest + quat_rotate(r0, offset)
-            rows[row + 1, 3:] = quat_multiply(r0, rows[row + 1, 3:])
+            rows[row + 1, :3] = layout.root_rest + quat_rotate_one(r0, offset)
+            rows[row + 1, 3:] = quat_multiply_one(r0, rows[row + 1, 3:])
     rows *= _SIGNS7
     rows += 0.0  # -0.0 -> 0.0: the same value, but receivers' logs read better
     return rows.astype(">f4")
