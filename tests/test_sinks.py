@@ -1,5 +1,6 @@
 """live.output.sinks: UDP sinks that never block or raise on the network, and MIDI
-thru on a monotonic schedule (measured through JACK)."""
+thru on a monotonic schedule (measured through JACK); every sink, the window's
+feed too, takes the same calls (live.output.sink.Sink)."""
 from __future__ import annotations
 
 import socket
@@ -12,6 +13,7 @@ import pytest
 
 from live.body.rig import load_rig, rest_pose
 from live.midi import ports
+from live.output.sink import BeatCue, Frame, MidiCue, NoteCue, SegmentCue
 from live.output.sinks import MidiThru, OscSink, UdpSink, VmcSink
 from tests.jack import wait_until
 
@@ -27,11 +29,20 @@ def rig():
     return load_rig("adult")
 
 
+def at_rest(rig, t: float = 0.0) -> Frame:
+    return Frame(rest_pose(rig), t, t)
+
+
+def marked(k: int) -> Frame:
+    """A frame the tests' encoders tell apart by ``t``; its pose is never read."""
+    return Frame(None, float(k), float(k))  # type: ignore[arg-type]  # the encoders below read t only
+
+
 def test_no_receiver_never_raises(rig):
     port = free_udp_port()  # nobody listens there: the kernel answers port unreachable
     with VmcSink(rig, "127.0.0.1", port) as sink:
         for i in range(50):
-            sink.submit(rest_pose(rig), i / 60)
+            sink.submit(at_rest(rig, i / 60))
             time.sleep(0.002)
         assert wait_until(lambda: sink.stats().submitted == 50 and sink.stats().refused > 0)
     stats = sink.stats()
@@ -49,7 +60,7 @@ def test_receiver_that_never_reads_keeps_submit_fast(rig):
             worst = 0.0
             for i in range(3000):
                 t0 = time.perf_counter()
-                sink.submit(pose, i / 60)
+                sink.submit(Frame(pose, i / 60, i / 60))
                 worst = max(worst, time.perf_counter() - t0)
         stats = sink.stats()
     assert stats.submitted == 3000
@@ -61,17 +72,17 @@ def test_mailbox_keeps_only_the_latest_frame():
     gate = threading.Event()
     seen: list[int] = []
 
-    def slow_encode(frame: int) -> list[bytes]:
-        seen.append(frame)
+    def slow_encode(frame: Frame) -> list[bytes]:
+        seen.append(int(frame.t))
         gate.wait(2.0)  # the first frame holds the thread, as a stalled network would
         return [b"/x\x00\x00,\x00\x00\x00"]
 
     port = free_udp_port()
     with UdpSink("127.0.0.1", port, slow_encode, name="slow") as sink:
-        sink.submit(0)
+        sink.submit(marked(0))
         assert wait_until(lambda: seen == [0])
-        for frame in range(1, 10):
-            sink.submit(frame)
+        for k in range(1, 10):
+            sink.submit(marked(k))
         gate.set()
         assert wait_until(lambda: 9 in seen)
     assert seen == [0, 9]
@@ -84,17 +95,17 @@ def test_timed_frame_is_encoded_at_once_and_sent_on_its_due_time():
     sends an event that falls due earlier."""
     encoded: list[float] = []
 
-    def encode(frame: bytes) -> list[bytes]:
+    def encode(frame: Frame) -> list[bytes]:
         encoded.append(time.perf_counter())
-        return [frame]
+        return [b"frame"]
 
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as rx:
         rx.bind(("127.0.0.1", 0))
         rx.settimeout(2.0)
-        with UdpSink(*rx.getsockname(), encode, name="timed") as sink:
+        with UdpSink(*rx.getsockname(), encode, lambda cue: b"event", name="timed") as sink:
             t0 = time.perf_counter()
-            sink.submit(b"frame", at=t0 + 0.3)
-            sink.post(b"event", at=t0 + 0.1)
+            sink.submit(marked(0), at=t0 + 0.3)
+            sink.post(BeatCue(1), at=t0 + 0.1)
             arrivals = [(rx.recv(64), time.perf_counter()) for _ in range(2)]
         stats = sink.stats()
     assert [d for d, _ in arrivals] == [b"event", b"frame"]
@@ -110,15 +121,15 @@ def test_timed_frame_waiting_when_the_sink_closes_still_goes_out():
         rx.settimeout(2.0)
         taken = threading.Event()
 
-        def encode(frame: bytes) -> list[bytes]:
+        def encode(frame: Frame) -> list[bytes]:
             taken.set()
-            return [frame]
+            return [b"frame" if frame.t == 0 else b"rest"]
 
         sink = UdpSink(*rx.getsockname(), encode, name="closing").start()
         t0 = time.perf_counter()
-        sink.submit(b"frame", at=t0 + 5.0)   # held: due later
+        sink.submit(marked(0), at=t0 + 5.0)  # held: due later
         assert taken.wait(2.0)
-        sink.submit(b"rest")                 # what the daemon sends last, at its exit
+        sink.submit(marked(1))               # what the daemon sends last, at its exit
         sink.close()
         assert time.perf_counter() - t0 < 1.0
         assert [rx.recv(64), rx.recv(64)] == [b"frame", b"rest"]
@@ -130,10 +141,11 @@ def test_events_are_not_replaced_by_frames(rig):
         rx.settimeout(2.0)
         with OscSink(rig.joints, *rx.getsockname(), rotation="quat") as sink:
             for pitch in (60, 62, 64):
-                sink.note(pitch, 90, 0.25)
-            sink.beat(1)
-            sink.submit(rest_pose(rig))
-            sink.segment(0, 8, 2.5)
+                sink.post(NoteCue(pitch, 90, 0.25))
+            sink.post(BeatCue(1))
+            sink.post(MidiCue(mido.Message("note_on", note=60)))   # not OSC's: ignored
+            sink.submit(at_rest(rig))
+            sink.post(SegmentCue(0, 8, 2.5))
             got = []
             deadline = time.monotonic() + 2.0
             while time.monotonic() < deadline and len(got) < 5 + 1 + len(rig.joints):  # events, root, joints
@@ -160,14 +172,16 @@ def test_bad_host_is_a_port_error(rig):
 
 # --- MIDI thru ----------------------------------------------------------------------
 
-def test_thru_delays_in_order_and_releases_on_close():
+def test_thru_delays_in_order_and_releases_on_close(rig):
     sent: list[tuple[float, mido.Message]] = []
     delay = 0.05
-    with MidiThru(lambda m: sent.append((time.perf_counter(), m)), delay) as thru:
+    with MidiThru(lambda m: sent.append((time.perf_counter(), m))) as thru:
         t0 = time.perf_counter()
         for i in range(5):
-            thru.submit(mido.Message("note_on", note=60 + i, velocity=80), stamp=t0 + i * 0.01)
-        thru.submit(mido.Message("note_off", note=60), stamp=t0 + 0.05)
+            thru.post(MidiCue(mido.Message("note_on", note=60 + i, velocity=80)), t0 + i * 0.01 + delay)
+        thru.post(NoteCue(61, 80, 0.5), t0)            # a cue for the OSC sinks: not MIDI, ignored
+        thru.submit(at_rest(rig), t0)                   # and frames have nothing to forward
+        thru.post(MidiCue(mido.Message("note_off", note=60)), t0 + 0.05 + delay)
         assert wait_until(lambda: len(sent) == 6)
         stats = thru.stats()
     notes = [m for _, m in sent[:6]]
@@ -182,8 +196,8 @@ def test_thru_delays_in_order_and_releases_on_close():
 
 def test_thru_close_discards_pending():
     sent: list[mido.Message] = []
-    thru = MidiThru(sent.append, 10.0).start()
-    thru.submit(mido.Message("note_on", note=60, velocity=80))
+    thru = MidiThru(sent.append).start()
+    thru.post(MidiCue(mido.Message("note_on", note=60, velocity=80)), time.perf_counter() + 10.0)
     thru.close()
     assert sent == [] and thru.stats().discarded == 1
 
@@ -193,12 +207,12 @@ def test_thru_release_ends_what_sounds_after_what_came_before():
     note left sounding is ended (its note-off will not come), then thru goes on."""
     sent: list[tuple[float, mido.Message]] = []
     delay = 0.05
-    with MidiThru(lambda m: sent.append((time.perf_counter(), m)), delay) as thru:
+    with MidiThru(lambda m: sent.append((time.perf_counter(), m))) as thru:
         t0 = time.perf_counter()
-        thru.submit(mido.Message("note_on", note=60, velocity=80), stamp=t0)
-        thru.submit(mido.Message("note_on", channel=3, note=50, velocity=80), stamp=t0 + 0.01)
-        thru.release(t0 + 0.02)
-        thru.submit(mido.Message("note_on", note=62, velocity=80), stamp=t0 + 0.03)
+        thru.post(MidiCue(mido.Message("note_on", note=60, velocity=80)), t0 + delay)
+        thru.post(MidiCue(mido.Message("note_on", channel=3, note=50, velocity=80)), t0 + 0.01 + delay)
+        thru.release(t0 + 0.02 + delay)
+        thru.post(MidiCue(mido.Message("note_on", note=62, velocity=80)), t0 + 0.03 + delay)
         assert wait_until(lambda: any(m.type == "note_on" and m.note == 62 for _, m in sent))
         order = [(m.type, getattr(m, "note", None), getattr(m, "control", None)) for _, m in sent]
         released_at = next(t for t, m in sent if m.type == "note_off")
@@ -228,7 +242,7 @@ def test_thru_delay_through_jack(jack_server):
             time.sleep(0.003)
         arrivals: dict[int, float] = {}
         forwarded: dict[int, float] = {}
-        with MidiThru(out.send, delay) as thru:
+        with MidiThru(out.send) as thru:
             stop = threading.Event()
 
             def worker() -> None:  # the daemon's worker: drain, forward
@@ -236,7 +250,7 @@ def test_thru_delay_through_jack(jack_server):
                     item = first.queue.get(timeout=0.05)
                     if item is not None:
                         arrivals[item.message.note] = item.time
-                        thru.submit(item)
+                        thru.post(MidiCue(item.message), item.time + delay)
 
             runner = threading.Thread(target=worker)
             runner.start()

@@ -17,6 +17,7 @@ from live.body.rig import Pose, load_rig, rest_pose
 from live.body.rotations import quat_to_euler_zxy
 from live.output.osc import osc_message, pack_bundles
 from live.output.osc_plain import PlainOscEncoder
+from live.output.sink import Frame
 from live.output.sinks import VmcSink
 from live.output.vmc import VmcEncoder
 from tests.oscwire import decode  # the independent OSC 1.0 decoder the tests share
@@ -162,7 +163,7 @@ def test_vmc_sink_over_udp(rig):
         rx.bind(("127.0.0.1", 0))
         rx.settimeout(2.0)
         with VmcSink(rig, "127.0.0.1", rx.getsockname()[1]) as sink:
-            sink.submit(random_pose(rig, 3), 0.5)
+            sink.submit(Frame(random_pose(rig, 3), 0.5, 0.5))
             received = []
             while not received or received[-1][0] != "/VMC/Ext/Blend/Apply":
                 data = rx.recv(65536)
@@ -183,7 +184,7 @@ def test_oscdump_reads_our_bundles(rig):
     try:
         time.sleep(0.5)  # let it bind
         with VmcSink(rig, "127.0.0.1", port) as sink:
-            sink.submit(rest_pose(rig), 1.5)
+            sink.submit(Frame(rest_pose(rig), 1.5, 1.5))
             time.sleep(0.3)
     finally:
         dump.terminate()

@@ -35,6 +35,7 @@ import numpy as np
 
 from live.body.rotations import quat_to_euler_zxy
 from live.output.osc import DEFAULT_BUNDLE_LIMIT, osc_message, osc_string, pack_bundles
+from live.output.sink import BeatCue, Cue, NoteCue, SegmentCue, TempoCue
 
 ROTATION_MODES = ("quat", "euler", "both")
 
@@ -86,6 +87,19 @@ class PlainOscEncoder:
                 prefix = self._pos_prefixes[name] = osc_string(f"{self.prefix}/pos/{name}") + osc_string(",fff")
             messages.append(prefix + np.nan_to_num(np.asarray(value, dtype=float)).astype(">f4").tobytes())
         return pack_bundles(messages, self.bundle_limit) if self.bundle else messages
+
+    def encode_cue(self, cue: Cue) -> bytes | None:
+        """The datagram of a musical cue; None for one the scheme has no address for."""
+        match cue:
+            case NoteCue():
+                return self.note(cue.pitch, cue.velocity, cue.duration_s)
+            case BeatCue():
+                return self.beat(cue.count)
+            case SegmentCue():
+                return self.segment(cue.index, cue.n_notes, cue.duration_s)
+            case TempoCue():
+                return self.tempo(cue.bpm)
+        return None
 
     def note(self, pitch: int, velocity: int, duration_s: float) -> bytes:
         return osc_message(self._addr["note"], int(pitch), int(velocity), _finite(duration_s))

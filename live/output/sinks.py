@@ -1,27 +1,31 @@
 """Output sinks of the live daemon: UDP (VMC, plain OSC) and MIDI thru.
 
-Each sink owns one thread and has the same lifecycle::
+Each implements ``live.output.sink.Sink``, owns one thread and has the same
+lifecycle::
 
     with VmcSink(rig, "127.0.0.1", 39539) as vmc:     # start() ... close()
-        vmc.submit(pose, t)                            # never blocks, never raises on the network
-        vmc.stats()                                    # -> SinkStats
+        vmc.submit(Frame(pose, t, render_s), at)       # never blocks, never raises on the network
+        vmc.post(NoteCue(60, 90, 0.5), at)             # VMC has no cues: ignored
+        vmc.stats()                                    # -> UdpStats
 
 A UDP sink keeps a one-slot mailbox: :meth:`UdpSink.submit` replaces the
 frame waiting there (the stale one is dropped and counted), so a slow or
 absent receiver never delays the frame clock or another sink. Encoding runs
 in the sink's thread, at once; a frame submitted with a due time ``at`` then
 waits for it, so frames computed ahead leave on the grid however many
-avatars there are. Events (notes, beats) go through a bounded FIFO beside
-the mailbox (:meth:`UdpSink.post`) and are never replaced by newer ones. The
+avatars there are. Cues (notes, beats) are encoded when posted and go
+through a bounded queue beside the mailbox, in time order (:meth:`UdpSink.post`);
+they are never replaced by newer ones. The
 socket is a connected, non-blocking UDP socket: a full send buffer
 (``EAGAIN``) drops the rest of that frame, and the ICMP "port unreachable"
 that comes back when nobody listens (``ECONNREFUSED`` on a later send) is
 counted, never raised.
 
-:class:`MidiThru` forwards messages to a MIDI output ``delay_s`` after their
-arrival stamps (the look-ahead, DESIGN §7), on a heap of absolute deadlines
-served by its thread; sends are spaced by ``min_gap_s`` (JACK drops bursts),
-and closing releases every note it left sounding.
+:class:`MidiThru` forwards the messages of :class:`MidiCue` to a MIDI output
+at their due times (the daemon posts each at its arrival stamp plus the
+look-ahead), on a heap of absolute deadlines served by its thread; sends are
+spaced by ``min_gap_s`` (JACK drops bursts), and closing releases every note
+it left sounding.
 """
 from __future__ import annotations
 
@@ -34,7 +38,6 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import mido
@@ -44,31 +47,10 @@ from live.errors import PortError
 from live.midi.file_player import DEFAULT_MIN_GAP_S, release_messages
 from live.output.osc import DEFAULT_BUNDLE_LIMIT
 from live.output.osc_plain import PlainOscEncoder
+from live.output.sink import Cue, Frame, MidiCue, ThruStats, UdpStats
 from live.output.vmc import VmcEncoder
 
 log = logging.getLogger(__name__)
-
-
-@dataclass(frozen=True, slots=True)
-class SinkStats:
-    """Counters of one UDP sink. ``dropped`` frames were replaced in the
-    mailbox before the thread took them; ``refused`` counts ICMP port
-    unreachable reports (no receiver); ``would_block`` frames cut short by a
-    full send buffer; ``errors`` other socket or encoding failures."""
-
-    name: str
-    submitted: int
-    sent: int
-    dropped: int
-    datagrams: int
-    bytes: int
-    refused: int
-    would_block: int
-    errors: int
-    events_sent: int
-    events_dropped: int
-    late_p99_ms: float = 0.0   # a timed frame's send after its due time, recent frames
-    late_max_ms: float = 0.0
 
 
 def _stop_thread(sink: Any, timeout: float) -> bool:
@@ -88,18 +70,21 @@ def _stop_thread(sink: Any, timeout: float) -> bool:
 
 
 class UdpSink:
-    """A UDP sender with its own thread, a latest-frame mailbox and an event FIFO.
+    """A UDP sender with its own thread, a latest-frame mailbox and an event queue.
 
     ``encode(frame) -> datagrams`` turns what :meth:`submit` was given into
-    datagrams, in the sink's thread."""
+    datagrams, in the sink's thread; ``encode_cue(cue) -> datagram`` a cue,
+    when posted (None: not one for this sink, ignored)."""
 
-    def __init__(self, host: str, port: int, encode: Callable[[Any], Sequence[bytes]],
+    def __init__(self, host: str, port: int, encode: Callable[[Frame], Sequence[bytes]],
+                 encode_cue: Callable[[Cue], bytes | None] = lambda cue: None,
                  name: str = "udp", max_events: int = 4096,
                  now: Callable[[], float] = time.perf_counter) -> None:
         self.host, self.port, self.name = host, int(port), name
         self._encode = encode
+        self._encode_cue = encode_cue
         self._cond = threading.Condition()
-        self._slot: Any = None
+        self._slot: Frame | None = None
         self._slot_at: float | None = None
         self._has_frame = False
         self._late: deque[float] = deque(maxlen=4096)
@@ -155,7 +140,7 @@ class UdpSink:
 
     # --- producer side (any thread; never blocks on the network) ---------------
 
-    def submit(self, frame: Any, at: float | None = None) -> None:
+    def submit(self, frame: Frame, at: float | None = None) -> None:
         """Offer the latest frame, to go out at time ``at`` (on the sink's
         clock; None: at once); a frame still waiting is dropped (counted)."""
         with self._cond:
@@ -165,10 +150,13 @@ class UdpSink:
             self._slot, self._slot_at, self._has_frame = frame, at, True
             self._cond.notify()
 
-    def post(self, datagram: bytes, at: float | None = None) -> None:
-        """Queue one event datagram, to go out at time ``at`` (on the sink's
+    def post(self, cue: Cue, at: float | None = None) -> None:
+        """Queue a cue's datagram, to go out at time ``at`` (on the sink's
         clock; None: at once). Events are sent in time order; they are never
         replaced by newer ones, only refused (counted) beyond ``max_events``."""
+        datagram = self._encode_cue(cue)
+        if datagram is None:
+            return
         with self._cond:
             if len(self._events) >= self._max_events:
                 self._n["events_dropped"] += 1
@@ -177,13 +165,14 @@ class UdpSink:
                                           next(self._event_seq), datagram))
             self._cond.notify()
 
-    def stats(self) -> SinkStats:
+    def stats(self) -> UdpStats:
         with self._cond:
-            late = np.asarray(self._late, dtype=float)
+            recent = list(self._late)   # the sums outside the lock: the sender takes it per frame
             n = dict(self._n)
+        late = np.asarray(recent, dtype=float)
         tail = {"late_p99_ms": float(np.percentile(late, 99) * 1e3),
                 "late_max_ms": float(late.max() * 1e3)} if late.size else {}
-        return SinkStats(name=self.name, **n, **tail)
+        return UdpStats(name=self.name, **n, **tail)
 
     # --- the sender thread ------------------------------------------------------
 
@@ -224,7 +213,7 @@ class UdpSink:
             if done:
                 return
 
-    def _encode_frame(self, frame: Any) -> list[bytes] | None:
+    def _encode_frame(self, frame: Frame | None) -> list[bytes] | None:
         try:
             return list(self._encode(frame))
         except Exception as err:  # noqa: BLE001 - a bad frame must not kill the sink
@@ -273,48 +262,29 @@ class UdpSink:
 
 
 class VmcSink(UdpSink):
-    """VMC frames of one rig to a Marionette (default 127.0.0.1:39539)."""
+    """VMC frames of one rig to a Marionette (default 127.0.0.1:39539); ``t``
+    of each frame is its /VMC/Ext/T. VMC has no cues: posted ones are ignored."""
 
     def __init__(self, rig: Any, host: str = "127.0.0.1", port: int = 39539, bundled: bool = True,
                  bundle_limit: int = DEFAULT_BUNDLE_LIMIT, status_interval_s: float = 1.0) -> None:
         self.encoder = VmcEncoder(rig, bundled, bundle_limit, status_interval_s)
         super().__init__(host, port, self._encode_item, name="vmc")
 
-    def _encode_item(self, item: tuple[Any, float]) -> list[bytes]:
-        return self.encoder.encode(*item)
-
-    def submit(self, pose: Any, t: float, at: float | None = None) -> None:  # type: ignore[override]
-        """Offer the pose to show at ``at`` (None: now); ``t`` is the performer's time in seconds."""
-        super().submit((pose, t), at)
+    def _encode_item(self, frame: Frame) -> list[bytes]:
+        return self.encoder.encode(frame.pose, frame.t)
 
 
 class OscSink(UdpSink):
-    """The plain OSC scheme (live.output.osc_plain) for VJ tools: frames and events."""
+    """The plain OSC scheme (live.output.osc_plain) for VJ tools: frames and cues."""
 
     def __init__(self, joints: Sequence[str], host: str = "127.0.0.1", port: int = 7000,
                  prefix: str = "/live", rotation: str = "both", bundle: bool = False,
                  bundle_limit: int = DEFAULT_BUNDLE_LIMIT) -> None:
         self.encoder = PlainOscEncoder(joints, prefix, rotation, bundle, bundle_limit)
-        super().__init__(host, port, self._encode_item, name="osc")
+        super().__init__(host, port, self._encode_item, self.encoder.encode_cue, name="osc")
 
-    def _encode_item(self, item: tuple[Any, dict[str, Any] | None]) -> list[bytes]:
-        return self.encoder.encode_pose(*item)
-
-    def submit(self, pose: Any, positions: dict[str, Any] | None = None,  # type: ignore[override]
-               at: float | None = None) -> None:
-        super().submit((pose, positions), at)
-
-    def note(self, pitch: int, velocity: int, duration_s: float, at: float | None = None) -> None:
-        self.post(self.encoder.note(pitch, velocity, duration_s), at)
-
-    def beat(self, count: int, at: float | None = None) -> None:
-        self.post(self.encoder.beat(count), at)
-
-    def segment(self, index: int, n_notes: int, duration_s: float, at: float | None = None) -> None:
-        self.post(self.encoder.segment(index, n_notes, duration_s), at)
-
-    def tempo(self, bpm: float, at: float | None = None) -> None:
-        self.post(self.encoder.tempo(bpm), at)
+    def _encode_item(self, frame: Frame) -> list[bytes]:
+        return self.encoder.encode_pose(frame.pose)
 
 
 # --- MIDI thru ----------------------------------------------------------------
@@ -322,28 +292,17 @@ class OscSink(UdpSink):
 _RELEASE = object()   # a mark on the thru heap: release what sounds (MidiThru.release)
 
 
-@dataclass(frozen=True, slots=True)
-class ThruStats:
-    """Counters of a MidiThru; lateness is send time minus deadline."""
-
-    submitted: int
-    sent: int
-    pending: int
-    discarded: int
-    late_max_s: float
-
-
 class MidiThru:
-    """Forward MIDI to ``send`` (an output port's ``send``) ``delay_s`` after
-    each message's arrival stamp, on a monotonic schedule."""
+    """Forward the messages of MIDI cues to ``send`` (an output port's
+    ``send``) at their due times, on a monotonic schedule. A MIDI output shows
+    no frames: submitted ones are ignored."""
 
-    def __init__(self, send: Callable[[mido.Message], Any], delay_s: float,
+    name = "thru"
+
+    def __init__(self, send: Callable[[mido.Message], Any],
                  now: Callable[[], float] = time.perf_counter,
                  min_gap_s: float = DEFAULT_MIN_GAP_S, max_pending: int = 100_000) -> None:
-        if delay_s < 0:
-            raise ValueError("delay_s must not be negative")
         self._send_fn = send
-        self.delay_s = float(delay_s)  # may be changed live; applies to new messages
         self._now = now
         self.min_gap_s = min_gap_s
         self._max_pending = max_pending
@@ -364,12 +323,16 @@ class MidiThru:
             self._thread.start()
         return self
 
-    def submit(self, message: mido.Message, stamp: float | None = None) -> None:
-        """Schedule ``message`` for ``stamp + delay_s`` (stamp: perf_counter
-        arrival time, default now). Accepts a ``StampedMessage`` as well."""
-        if stamp is None and hasattr(message, "message") and hasattr(message, "time"):
-            message, stamp = message.message, message.time  # a live.midi.ports.StampedMessage
-        at = (self._now() if stamp is None else stamp) + self.delay_s
+    def submit(self, frame: Frame, at: float | None = None) -> None:
+        """Frames have nothing to forward."""
+
+    def post(self, cue: Cue, at: float | None = None) -> None:
+        """Schedule a MIDI cue's message for ``at`` (perf_counter; None: now);
+        other cues are not MIDI and are ignored."""
+        if not isinstance(cue, MidiCue):
+            return
+        message = cue.message
+        at = self._now() if at is None else at
         with self._cond:
             self._n["submitted"] += 1
             if len(self._heap) >= self._max_pending:
@@ -424,12 +387,12 @@ class MidiThru:
             self._heap.clear()
         self._release_sounding()
 
-    def release(self, stamp: float) -> None:
-        """Once what arrived before ``stamp`` has gone out (``stamp + delay_s``),
-        end every note left sounding: the input went away, and with it the
-        note-offs still to come (a pulled cable must not leave the synth on)."""
+    def release(self, at: float) -> None:
+        """Once what is due before ``at`` has gone out, end every note left
+        sounding: the input went away, and with it the note-offs still to come
+        (a pulled cable must not leave the synth on)."""
         with self._cond:
-            heapq.heappush(self._heap, (stamp + self.delay_s, next(self._seq), _RELEASE))
+            heapq.heappush(self._heap, (at, next(self._seq), _RELEASE))
             self._cond.notify()
 
     def _release_sounding(self) -> None:
@@ -454,7 +417,8 @@ class MidiThru:
 
     def stats(self) -> ThruStats:
         with self._cond:
-            return ThruStats(pending=len(self._heap), late_max_s=self._late_max, **self._n)
+            return ThruStats(name=self.name, pending=len(self._heap), late_max_s=self._late_max,
+                             **self._n)
 
     def __enter__(self) -> MidiThru:
         return self.start()

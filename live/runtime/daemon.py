@@ -1,4 +1,4 @@
-"""The live daemon (issue 4; DESIGN §3, §6, §7): threads and clocks at the edge.
+"""The live daemon: threads and clocks at the edge.
 
     source thread   port / virtual port / file player -> StampedQueue (stamp, enqueue)
     worker thread   drains the queue: performers' notes, segments and plans;
@@ -10,16 +10,21 @@
                     mailbox, so none delays another)
     main thread     waits (or runs the pyglet view) and handles signals
 
-All music and motion maths is in ``live.runtime.performer`` and below, on injected time.
+Every output is a ``live.output.sink.Sink``: each performer holds a tuple of
+them and hands all of them the same frames and cues; the window is one more
+(``attach``). What the status line, the stats document and the window read is
+a ``DaemonSnapshot`` (``snapshot()``). All music and motion maths is in
+``live.runtime.performer`` and below, on injected time.
 """
 from __future__ import annotations
 
+import dataclasses
 import logging
 import queue
 import sys
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -30,13 +35,21 @@ from live.config.loader import load_config
 from live.errors import ConfigError, LiveMotionError
 from live.midi.ports import StampedQueue, open_output
 from live.midi.sources import FileSource, PortSource
+from live.output.sink import BeatCue, Cue, Frame, MidiCue, NoteCue, SegmentCue, Sink
 from live.output.sinks import MidiThru, OscSink, VmcSink
 from live.runtime.band import PerformerSetup, build_performers
 from live.runtime.control import apply_param, apply_preset, cc_changes, cc_rules
 from live.runtime.control_server import ControlServer
 from live.runtime.frame_clock import FrameClock
-from live.runtime.performer import Performer
-from live.runtime.run_stats import RunStats, status_line
+from live.runtime.performer import Event, Performer
+from live.runtime.run_stats import RunStats, report, status_line
+from live.runtime.snapshot import (
+    ClockSnapshot,
+    ControlSnapshot,
+    DaemonSnapshot,
+    PerformerSnapshot,
+    SourceSnapshot,
+)
 
 log = logging.getLogger(__name__)
 
@@ -66,12 +79,44 @@ class RunOptions:
 
 @dataclass(slots=True)
 class Station:
-    """A performer and its sinks."""
+    """A performer and its sinks (a tuple, replaced whole, so the frame thread
+    iterates a consistent one while ``Daemon.attach`` adds a sink)."""
 
     performer: Performer
-    vmc: VmcSink | None = None
-    osc: OscSink | None = None
+    sinks: tuple[Sink, ...] = ()
     beats: int = 0
+
+
+def _vmc_sink(performer: Performer, endpoint: tuple[str, int], config: Mapping[str, Any],
+              options: RunOptions) -> Sink:
+    vmc = config["vmc"]
+    return VmcSink(performer.rig, *endpoint, bundled=options.setup.vmc_bundled,
+                   bundle_limit=vmc["bundle_limit"], status_interval_s=vmc["status_interval_s"]).start()
+
+
+def _osc_sink(performer: Performer, endpoint: tuple[str, int], config: Mapping[str, Any],
+              options: RunOptions) -> Sink:
+    osc = config["osc"]
+    return OscSink(performer.rig.joints, *endpoint, prefix=osc["prefix"], rotation=osc["rotation"],
+                   bundle=osc["bundle"], bundle_limit=osc["bundle_limit"]).start()
+
+
+# How a performer's endpoint of each output becomes its sink (started), in opening order.
+SINK_FACTORIES: tuple[tuple[str, Callable[..., Sink]], ...] = (("vmc", _vmc_sink), ("osc", _osc_sink))
+
+
+def _endpoints(performer: Performer) -> dict[str, tuple[str, int] | None]:
+    spec = performer.spec
+    return {"vmc": spec.vmc, "osc": spec.osc}
+
+
+def _cue(event: Event, beats: int) -> Cue:
+    """The sinks' cue of a performer's event; ``beats`` is the running beat count."""
+    if event.kind == "beat":
+        return BeatCue(beats)
+    if event.kind == "note":
+        return NoteCue(*event.args)
+    return SegmentCue(*event.args)
 
 
 class Daemon:
@@ -92,13 +137,13 @@ class Daemon:
         self.thru_port = None
         self.control: ControlServer | None = None
         self.clock = FrameClock(options.fps, now=now)
+        self._thru_delay_s = 0.0                # a message's arrival stamp -> its thru due time
         self._threads: list[threading.Thread] = []
         self._finished = threading.Event()     # a file source has played out and been flushed
         self._cc = cc_rules(self.config)
         self._config_mtime = self._mtime()
-        self.latest: dict[str, Any] = {}        # what the view reads (render time, poses)
         self._t_start = now()
-        self._shown = None                      # the first performer's latest pose
+        self._last_status: DaemonSnapshot | None = None
         self.last_message = ""                  # the answer to the last control (for the view)
 
     # --- lifecycle -----------------------------------------------------------------
@@ -134,20 +179,12 @@ class Daemon:
         performers = build_performers(self.config, o.setup, midi_data, o.lookahead_s, o.bpm)
         for performer in performers:
             station = Station(performer)
-            spec = performer.spec
-            vmc_cfg = self.config.get("vmc", {})
-            if spec.vmc is not None:
-                station.vmc = VmcSink(performer.rig, *spec.vmc, bundled=o.setup.vmc_bundled,
-                                      bundle_limit=vmc_cfg.get("bundle_limit", 1200),
-                                      status_interval_s=vmc_cfg.get("status_interval_s", 1.0)).start()
-            if spec.osc is not None:
-                osc_cfg = self.config.get("osc", {})
-                station.osc = OscSink(performer.rig.joints, *spec.osc,
-                                      prefix=osc_cfg.get("prefix", "/live"),
-                                      rotation=osc_cfg.get("rotation", "both"),
-                                      bundle=osc_cfg.get("bundle", False),
-                                      bundle_limit=osc_cfg.get("bundle_limit", 1200)).start()
-            self.stations.append(station)
+            self.stations.append(station)       # first, so close() closes what opens below
+            endpoints = _endpoints(performer)
+            for kind, factory in SINK_FACTORIES:
+                endpoint = endpoints[kind]
+                if endpoint is not None:
+                    station.sinks = (*station.sinks, factory(performer, endpoint, self.config, o))
         if isinstance(self.source, PortSource):
             # a port source opens now so a wrong name fails before anything runs
             self.source.start()
@@ -157,10 +194,14 @@ class Daemon:
         o = self.options
         if o.midi_out is None:
             return
-        thru_cfg = self.config.get("thru", {})
+        thru_cfg = self.config["thru"]
+        delay = o.lookahead_s + thru_cfg["offset_s"]
+        if delay < 0:
+            raise ConfigError(f"thru.offset_s = {thru_cfg['offset_s']}: the look-ahead plus the offset "
+                              "must not be negative")
+        self._thru_delay_s = delay
         self.thru_port = open_output(o.midi_out, api=o.api)
-        self.thru = MidiThru(self._thru_send, o.lookahead_s + thru_cfg.get("offset_s", 0.0),
-                             min_gap_s=thru_cfg.get("min_gap_s", 0.0002), now=self.now).start()
+        self.thru = MidiThru(self._thru_send, min_gap_s=thru_cfg["min_gap_s"], now=self.now).start()
 
     def _thru_send(self, message: mido.Message) -> bool:
         port = self.thru_port              # None while the input is away (below)
@@ -176,7 +217,7 @@ class Daemon:
         if port is None or self.thru is None:
             return
         if not port.orphaned:
-            self.thru.release(self.now())
+            self.thru.release(self.now() + self._thru_delay_s)
             return
         self.thru_port = None
         self.thru.reset()               # what waits cannot reach a synth of the dead server
@@ -211,22 +252,21 @@ class Daemon:
             self.control.close()
         for station in self.stations:
             try:
-                rest = station.performer.rest_pose()
-                if station.vmc is not None:
-                    station.vmc.submit(rest, self.now() - self._t_start)
-                if station.osc is not None:
-                    station.osc.submit(rest)
+                now = self.now()
+                rest = Frame(station.performer.rest_pose(), now - self._t_start,
+                             now - self.options.lookahead_s)
+                for sink in station.sinks:
+                    sink.submit(rest)
             except Exception:  # noqa: BLE001 - closing must finish
                 log.exception("rest pose")
-            for sink in (station.vmc, station.osc):
-                if sink is not None:
-                    sink.close()
+            for sink in station.sinks:
+                sink.close()
         if self.thru is not None:
             self.thru.close()           # releases every note it left sounding
         if self.thru_port is not None:
             self.thru_port.all_notes_off()
             self.thru_port.close()
-        self.stats.finish(self)
+        self.stats.summary = report(self.snapshot())
 
     def _guard(self, body: Callable[[], None]) -> Callable[[], None]:
         def run() -> None:
@@ -273,7 +313,7 @@ class Daemon:
         for station in self.stations:
             station.performer.feed(t, msg)
         if self.thru is not None and not isinstance(msg, mido.MetaMessage):
-            self.thru.submit(msg, t)
+            self.thru.post(MidiCue(msg), t + self._thru_delay_s)
         if msg.type == "control_change" and self._cc:
             for name, value in cc_changes(self._cc, msg.channel, msg.control, msg.value):
                 self.requests.put(("param", name, value))
@@ -346,41 +386,87 @@ class Daemon:
             render = deadline - lookahead
             for station in self.stations:
                 self._frame(station, render, deadline)
-            self.latest = {"render_s": render, "deadline": deadline, "pose": self._shown}
             now = self.now()
             if now >= next_status:
                 next_status = now + self.options.status_interval_s
-                self._status(status_line(self))
+                snap = self.snapshot()
+                self._status(status_line(snap, self._last_status))
+                self._last_status = snap
             if self._finished.is_set() and all(render > s.performer.render_end_s
                                                for s in self.stations):
                 stop.set()          # the file has played out and the avatars are at rest
                 return
 
     def _frame(self, station: Station, render: float, deadline: float) -> None:
-        performer = station.performer
-        pose = performer.pose_at(render)
-        if station is self.stations[0]:
-            self._shown = pose          # what the window draws
-        if station.vmc is not None:
-            station.vmc.submit(pose, render - self._t_start, at=deadline)   # /VMC/Ext/T: seconds of this run
-        if station.osc is not None:
-            station.osc.submit(pose, at=deadline)
+        frame = Frame(station.performer.pose_at(render), render - self._t_start, render)
+        for sink in station.sinks:      # /VMC/Ext/T (frame.t): seconds of this run
+            sink.submit(frame, deadline)
 
     def _post_events(self, station: Station) -> None:
-        """Hand the musical events of newly planned segments to the OSC sink,
-        each timed for when the avatar shows it: its render time plus the
-        look-ahead on the wall clock (the sink's thread sends it then)."""
-        events = station.performer.take_events()
-        osc = station.osc
-        if osc is None:
-            return
+        """Hand the musical events of newly planned segments to the sinks as
+        cues, each timed for when the avatar shows it: its render time plus the
+        look-ahead on the wall clock (each sink's thread sends it then)."""
         lag = self.options.lookahead_s
-        for event in events:
-            at = event.t + lag
-            if event.kind == "note":
-                osc.note(*event.args, at=at)
-            elif event.kind == "beat":
+        for event in station.performer.take_events():
+            if event.kind == "beat":
                 station.beats += 1
-                osc.beat(station.beats, at=at)
-            else:
-                osc.segment(*event.args, at=at)
+            cue = _cue(event, station.beats)
+            for sink in station.sinks:
+                sink.post(cue, event.t + lag)
+
+    # --- what the outside reads ------------------------------------------------------
+
+    def attach(self, sink: Sink, performer: int = 0) -> None:
+        """Give one more sink (the window's feed) a performer's frames and cues,
+        from the next frame on; closing the daemon closes it too."""
+        station = self.stations[performer]
+        station.sinks = (*station.sinks, sink)
+
+    def snapshot(self) -> DaemonSnapshot:
+        """The run as it is now, in immutable records; any thread may call it."""
+        clock = self.clock.stats
+        source = self.source
+        control = self.control
+        stats = self.stats
+        return DaemonSnapshot(
+            time_s=time.perf_counter(),
+            started_s=stats.started,
+            fps_target=self.options.fps,
+            lookahead_s=self.options.lookahead_s,
+            clock=ClockSnapshot(clock.frames, clock.late, clock.skipped, clock.worst_error_s,
+                                clock.recent()),
+            messages=stats.messages,
+            input_callback_failures=self.queue.failures,
+            input_queue_max=stats.queue_max,
+            changes=stats.changes,
+            refused_changes=stats.refused,
+            config_reloads=stats.reloads,
+            thread_failures=stats.thread_failures,
+            source=(SourceSnapshot(source.info.kind, source.info.name,
+                                   getattr(source, "losses", 0), getattr(source, "reconnects", 0))
+                    if source is not None else None),
+            thru=self.thru.stats() if self.thru is not None else None,
+            control=(ControlSnapshot(control.accepted, dict(control.warnings.counts))
+                     if control is not None else None),
+            performers=tuple(_performer_snapshot(s) for s in self.stations),
+            config=self.config,
+            last_message=self.last_message,
+        )
+
+
+def _performer_snapshot(station: Station) -> PerformerSnapshot:
+    p = station.performer
+    spec = p.spec
+    return PerformerSnapshot(
+        name=spec.name,
+        melody_channel=spec.melody + 1 if spec.melody is not None else None,
+        rhythm_channel=spec.rhythm + 1 if spec.rhythm is not None else "clock",
+        rig=p.rig,
+        notes=p.notes_seen,
+        segments=p.segments_planned,
+        tracker=dataclasses.replace(p.tracker.stats),
+        segmenter=dataclasses.replace(p.segmenter.stats),
+        tempo_bpm=p.tracker.tempo_bpm,
+        plan=p.plan,
+        sinks=tuple(sink.stats() for sink in station.sinks),
+    )
