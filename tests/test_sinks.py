@@ -279,3 +279,114 @@ def test_thru_delay_through_jack(jack_server):
     assert abs(med - statistics.median(hop)) < 0.002 + period / 2
     if xruns == 0:
         assert worst < period + 0.004
+
+
+# --- one interface ----------------------------------------------------------------
+
+def _sink_classes():
+    from live.view.feed import ViewFeed
+    return (UdpSink, VmcSink, OscSink, MidiThru, ViewFeed)
+
+
+@pytest.mark.parametrize("cls", _sink_classes(), ids=lambda c: c.__name__)
+def test_every_sink_takes_the_calls_of_the_protocol(cls):
+    """Same names, order and kinds of parameters as live.output.sink.Sink; an
+    implementation may only add parameters that have a default."""
+    import inspect
+
+    from live.output.sink import Sink
+    for method in ("submit", "post", "stats", "close"):
+        want = list(inspect.signature(getattr(Sink, method)).parameters.values())
+        got = list(inspect.signature(getattr(cls, method)).parameters.values())
+        assert [(p.name, p.kind) for p in got[:len(want)]] == [(p.name, p.kind) for p in want], method
+        assert all(p.default is not inspect.Parameter.empty for p in got[len(want):]), method
+
+
+def test_the_same_calls_reach_each_sink_as_it_needs(rig):
+    """One frame and the same cues to VMC, plain OSC and MIDI thru: VMC sends the
+    frame only, OSC the frame and its cues, the thru the MIDI message only."""
+    from tests.oscwire import decode
+    sent: list[mido.Message] = []
+    cues = (NoteCue(64, 90, 0.5), BeatCue(3), SegmentCue(2, 7, 1.5),
+            MidiCue(mido.Message("note_on", note=64, velocity=90)))
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as vmc_rx, \
+            socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as osc_rx:
+        for rx in (vmc_rx, osc_rx):
+            rx.bind(("127.0.0.1", 0))
+            rx.settimeout(0.5)
+        sinks = (VmcSink(rig, *vmc_rx.getsockname()).start(),
+                 OscSink(rig.joints, *osc_rx.getsockname(), rotation="quat").start(),
+                 MidiThru(sent.append).start())
+        t0 = time.perf_counter()
+        for sink in sinks:
+            sink.submit(at_rest(rig, 1.0), t0 + 0.02)
+            for cue in cues:
+                sink.post(cue, t0 + 0.01)
+        got = {}
+        for name, rx in (("vmc", vmc_rx), ("osc", osc_rx)):
+            messages = []
+            try:
+                while True:
+                    messages += decode(rx.recv(65536))
+            except TimeoutError:
+                pass
+            got[name] = {address for address, _, _ in messages}
+        for sink in sinks:
+            sink.close()
+    assert "/VMC/Ext/Blend/Apply" in got["vmc"] and not any(a.startswith("/live") for a in got["vmc"])
+    assert {"/live/note", "/live/beat", "/live/segment", "/live/joint/r_wrist"} <= got["osc"]
+    assert [(m.type, m.note) for m in sent[:1]] == [("note_on", 64)]
+    assert [s.stats().name for s in sinks] == ["vmc", "osc", "thru"]
+    assert sinks[1].stats().events_sent == 3 and sinks[0].stats().events_sent == 0
+
+
+def test_daemon_snapshot_report_and_view_feed(rig):
+    """A daemon in this process playing the demo fast: its sinks, the window's
+    feed attached as one more, and what reads it (the snapshot, the status line,
+    the stats document) see the same run."""
+    import dataclasses
+
+    from live.runtime.band import PerformerSetup
+    from live.runtime.daemon import Daemon, RunOptions
+    from live.runtime.run_stats import status_line
+    from live.view.feed import ViewFeed
+    from tests.oscwire import decode
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as vmc_rx, \
+            socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as osc_rx:
+        for rx in (vmc_rx, osc_rx):
+            rx.bind(("127.0.0.1", 0))
+            rx.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+        options = RunOptions(source="demo", lookahead_s=0.3, speed=8.0, control=None,
+                             setup=PerformerSetup(vmc=vmc_rx.getsockname(), osc=osc_rx.getsockname()))
+        lines: list[str] = []
+        daemon = Daemon(options, status=lines.append).start()
+        try:
+            feed = ViewFeed(daemon)
+            assert wait_until(lambda: daemon.snapshot().segments >= 2 and feed.stats().submitted > 0,
+                              timeout=10.0)
+            state = feed.state()
+            snap = daemon.snapshot()
+        finally:
+            daemon.close()
+        osc_rx.settimeout(0.2)
+        addresses = set()
+        try:
+            while True:
+                addresses |= {a for a, _, _ in decode(osc_rx.recv(65536))}
+        except TimeoutError:
+            pass
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        snap.messages = 0  # type: ignore[misc]
+    performer = snap.performers[0]
+    assert [s.name for s in performer.sinks] == ["vmc", "osc", "view"]
+    assert state.pose is not None and state.rig is performer.rig and state.seq == 1
+    assert state.hud["source"] == "file demo" and state.preset == snap.config["motion"]["preset"]
+    assert "/live/note" in addresses and "/live/segment" in addresses and "/live/root" in addresses
+    assert status_line(snap).startswith("live-motion:") and f"{snap.segments} segments" in status_line(snap)
+    doc = daemon.stats.summary
+    assert doc["segments"] >= snap.segments and doc["frames"] >= snap.clock.frames > 0
+    entry = doc["performers"][0]
+    assert entry["vmc"]["name"] == "vmc" and entry["vmc"]["sent"] > 0
+    assert entry["osc"]["events_sent"] > 0 and entry["notes"] >= performer.notes
+    assert doc["source"] == {"kind": "file", "name": "demo", "losses": 0, "reconnects": 0}
+    assert doc["thru"] is None and doc["control"] is None

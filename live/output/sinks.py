@@ -169,10 +169,11 @@ class UdpSink:
         with self._cond:
             recent = list(self._late)   # the sums outside the lock: the sender takes it per frame
             n = dict(self._n)
+        if not recent:
+            return UdpStats(name=self.name, **n)
         late = np.asarray(recent, dtype=float)
-        tail = {"late_p99_ms": float(np.percentile(late, 99) * 1e3),
-                "late_max_ms": float(late.max() * 1e3)} if late.size else {}
-        return UdpStats(name=self.name, **n, **tail)
+        return UdpStats(name=self.name, **n, late_p99_ms=float(np.percentile(late, 99) * 1e3),
+                        late_max_ms=float(late.max() * 1e3))
 
     # --- the sender thread ------------------------------------------------------
 
@@ -202,7 +203,7 @@ class UdpSink:
                     self._slot, self._slot_at, self._has_frame = None, None, False
                 stopping = self._stop
             sent_events = sum(bool(self._send(d)) for d in events)
-            if take:
+            if frame is not None:   # taken from the mailbox just now
                 held, held_at = self._encode_frame(frame), -math.inf if at is None else at
             if held is not None and (stopping or held_at <= self._now()):
                 self._send_frame(held, held_at)
@@ -213,7 +214,7 @@ class UdpSink:
             if done:
                 return
 
-    def _encode_frame(self, frame: Frame | None) -> list[bytes] | None:
+    def _encode_frame(self, frame: Frame) -> list[bytes] | None:
         try:
             return list(self._encode(frame))
         except Exception as err:  # noqa: BLE001 - a bad frame must not kill the sink
