@@ -33,7 +33,7 @@ import mido
 
 from live.config.loader import load_config
 from live.errors import ConfigError, LiveMotionError
-from live.midi.ports import StampedQueue, open_output
+from live.midi.ports import MidiOutput, StampedQueue, open_output
 from live.midi.sources import FileSource, PortSource
 from live.output.sink import BeatCue, Cue, Frame, MidiCue, NoteCue, SegmentCue, Sink
 from live.output.sinks import MidiThru, OscSink, VmcSink
@@ -101,8 +101,10 @@ def _osc_sink(performer: Performer, endpoint: tuple[str, int], config: Mapping[s
                    bundle=osc["bundle"], bundle_limit=osc["bundle_limit"]).start()
 
 
+SinkFactory = Callable[[Performer, tuple[str, int], Mapping[str, Any], RunOptions], Sink]
+
 # How a performer's endpoint of each output becomes its sink (started), in opening order.
-SINK_FACTORIES: tuple[tuple[str, Callable[..., Sink]], ...] = (("vmc", _vmc_sink), ("osc", _osc_sink))
+SINK_FACTORIES: tuple[tuple[str, SinkFactory], ...] = (("vmc", _vmc_sink), ("osc", _osc_sink))
 
 
 def _endpoints(performer: Performer) -> dict[str, tuple[str, int] | None]:
@@ -134,7 +136,7 @@ class Daemon:
         self.stations: list[Station] = []
         self.source: FileSource | PortSource | None = None
         self.thru: MidiThru | None = None
-        self.thru_port = None
+        self.thru_port: MidiOutput | None = None
         self.control: ControlServer | None = None
         self.clock = FrameClock(options.fps, now=now)
         self._thru_delay_s = 0.0                # a message's arrival stamp -> its thru due time
