@@ -14,12 +14,11 @@ absent receiver never delays the frame clock or another sink. Encoding runs
 in the sink's thread, at once; a frame submitted with a due time ``at`` then
 waits for it, so frames computed ahead leave on the grid however many
 avatars there are. Cues (notes, beats) are encoded when posted and go
-through a bounded queue beside the mailbox, in time order (:meth:`UdpSink.post`);
-they are never replaced by newer ones. The
-socket is a connected, non-blocking UDP socket: a full send buffer
-(``EAGAIN``) drops the rest of that frame, and the ICMP "port unreachable"
-that comes back when nobody listens (``ECONNREFUSED`` on a later send) is
-counted, never raised.
+through a bounded queue beside the mailbox, in time order
+(:meth:`UdpSink.post`); they are never replaced by newer ones. The socket is
+a connected, non-blocking UDP socket: a full send buffer (``EAGAIN``) drops
+the rest of that frame, and the ICMP "port unreachable" that comes back when
+nobody listens (``ECONNREFUSED`` on a later send) is counted, never raised.
 
 :class:`MidiThru` forwards the messages of :class:`MidiCue` to a MIDI output
 at their due times (the daemon posts each at its arrival stamp plus the
