@@ -26,73 +26,19 @@ API::
     encode_frame(layout, root_position, rotations, t, status, bundled, limit) -> list[bytes]
     VmcEncoder(rig, bundled=True, bundle_limit=1200, status_interval_s=1.0)
         .encode(pose, t) -> list[bytes]         decides when OK/T are due
-    osc_message(address, *args), pack_bundles(messages, limit)   OSC 1.0 helpers
 """
 from __future__ import annotations
 
 import math
 import struct
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-# --- OSC 1.0 primitives (big-endian, 4-byte aligned) --------------------------
-
-BUNDLE_HEADER = b"#bundle\x00" + struct.pack(">Q", 1)  # time tag 1 = immediately
-BUNDLE_OVERHEAD = len(BUNDLE_HEADER)
-DEFAULT_BUNDLE_LIMIT = 1200
-
-
-def osc_string(text: str) -> bytes:
-    raw = text.encode("utf-8") + b"\x00"
-    return raw + b"\x00" * (-len(raw) % 4)
-
-
-def osc_message(address: str, *args: int | float | str) -> bytes:
-    """One OSC message; ints as ``i``, floats as float32 ``f`` (never ``d``), str as ``s``."""
-    tags = [","]
-    payload: list[bytes] = []
-    for arg in args:
-        if isinstance(arg, (int, np.integer)):  # bool too: True is 1
-            tags.append("i")
-            payload.append(struct.pack(">i", int(arg)))
-        elif isinstance(arg, (float, np.floating)):
-            tags.append("f")
-            payload.append(struct.pack(">f", float(arg)))
-        elif isinstance(arg, str):
-            tags.append("s")
-            payload.append(osc_string(arg))
-        else:
-            raise TypeError(f"OSC argument of unsupported type {type(arg).__name__}")
-    return osc_string(address) + osc_string("".join(tags)) + b"".join(payload)
-
-
-def pack_bundles(messages: Sequence[bytes], limit: int = DEFAULT_BUNDLE_LIMIT) -> list[bytes]:
-    """Pack messages in order into as few bundles of at most ``limit`` bytes as
-    fit; a message too big for any bundle goes alone, unbundled."""
-    out: list[bytes] = []
-    parts: list[bytes] = [BUNDLE_HEADER]
-    size = BUNDLE_OVERHEAD
-    for msg in messages:
-        need = 4 + len(msg)
-        if BUNDLE_OVERHEAD + need > limit:
-            if len(parts) > 1:
-                out.append(b"".join(parts))
-                parts, size = [BUNDLE_HEADER], BUNDLE_OVERHEAD
-            out.append(msg)
-            continue
-        if size + need > limit:
-            out.append(b"".join(parts))
-            parts, size = [BUNDLE_HEADER], BUNDLE_OVERHEAD
-        parts.append(struct.pack(">i", len(msg)))
-        parts.append(msg)
-        size += need
-    if len(parts) > 1:
-        out.append(b"".join(parts))
-    return out
-
+from live.body.rotations import quat_multiply_one, quat_rotate_one
+from live.output.osc import DEFAULT_BUNDLE_LIMIT, osc_message, osc_string, pack_bundles
 
 # --- handedness ---------------------------------------------------------------
 
@@ -124,27 +70,6 @@ def _unity_bones(rig: Any) -> list[tuple[int, str]]:
         if bone:
             pairs.append((index, str(bone)))
     return pairs
-
-
-def quat_multiply(a: Sequence[float], b: Sequence[float]) -> tuple[float, float, float, float]:
-    """Hamilton product ``a * b`` of (x, y, z, w) quaternions (apply b, then a).
-    Plain floats: for one quaternion this beats numpy's per-call overhead."""
-    ax, ay, az, aw = (float(v) for v in a)
-    bx, by, bz, bw = (float(v) for v in b)
-    return (aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-            aw * bw - ax * bx - ay * by - az * bz)
-
-
-def quat_rotate(q: Sequence[float], v: Sequence[float]) -> tuple[float, float, float]:
-    """Rotate the vector ``v`` by the unit quaternion ``q`` (x, y, z, w)."""
-    x, y, z, w = (float(c) for c in q)
-    vx, vy, vz = (float(c) for c in v)
-    tx, ty, tz = 2.0 * (y * vz - z * vy), 2.0 * (z * vx - x * vz), 2.0 * (x * vy - y * vx)
-    return (vx + w * tx + (y * tz - z * ty),
-            vy + w * ty + (z * tx - x * tz),
-            vz + w * tz + (x * ty - y * tx))
 
 
 @dataclass(frozen=True, slots=True)
@@ -251,8 +176,8 @@ def frame_values(layout: VmcLayout, root_position: Any, rotations: Any) -> np.nd
         rows[0, :3] = root - layout.root_rest
         r0 = rot[0] if np.isfinite(rot[0]).all() else _IDENTITY
         for row, offset in zip(layout.folded, layout.folded_offsets, strict=True):
-            rows[row + 1, :3] = layout.root_rest + quat_rotate(r0, offset)
-            rows[row + 1, 3:] = quat_multiply(r0, rows[row + 1, 3:])
+            rows[row + 1, :3] = layout.root_rest + quat_rotate_one(r0, offset)
+            rows[row + 1, 3:] = quat_multiply_one(r0, rows[row + 1, 3:])
     rows *= _SIGNS7
     rows += 0.0  # -0.0 -> 0.0: the same value, but receivers' logs read better
     return rows.astype(">f4")
