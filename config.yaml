@@ -1,6 +1,9 @@
 # live-motion configuration: every tunable with its default.
 # Pass your own file with --config PATH; it only needs the keys you change.
-# Bounds are checked at load time and on every live change (live/schema.py).
+# Bounds are checked at load time and on every live change. Every section but
+# presets, cc_map and performers is written from live/config/sections.py, which
+# states each key's default, bounds and comment: change them there, then run
+# python -m live.config.sections --write
 
 midi:
   melody_channel: auto      # 1-16, or auto: the highest-pitched busy non-drum part
@@ -54,7 +57,6 @@ thru:
   min_gap_s: 0.0002         # spacing between forwarded messages (JACK drops back-to-back bursts)
 
 motion:
-  preset: none              # a named set of overrides from presets: below (none: the values here)
   reach_factor: 0.92        # reach sphere radius around the shoulder, as a share of the arm's length
   plane_depth: 0.5          # the right hand's working plane lies this far in front of the shoulder (arm lengths)
   mid_height: -0.15         # where a segment's median pitch sits, relative to the shoulder's height (arm lengths)
@@ -81,6 +83,7 @@ motion:
   sway_deg: 3.0             # torso sway to each side on beats at full intensity (degrees)
   nod_s: 0.3                # time for the head to come up after a nod, and to go down into one
   min_reversal_s: 0.3       # least time between two direction changes of the head, or of the torso
+  preset: none              # a named set of overrides from presets: below (none: the values here)
 
 # Named styles, each a few motion: overrides. Pick one with --preset NAME or motion.preset.
 presets:
@@ -109,8 +112,8 @@ view:
   colour_background: [0.07, 0.08, 0.11]  # RGB in 0-1, behind everything
   colour_body: [0.62, 0.66, 0.74]        # RGB of the torso
   colour_right: [0.95, 0.55, 0.15]       # RGB of the right arm, which conducts the melody
-  colour_left: [0.20, 0.65, 0.85]        # RGB of the left arm
-  colour_trail: [1.00, 0.88, 0.50]       # RGB of the right hand's trail
+  colour_left: [0.2, 0.65, 0.85]         # RGB of the left arm
+  colour_trail: [1.0, 0.88, 0.5]         # RGB of the right hand's trail
   colour_path: [0.45, 0.95, 0.65]        # RGB of its planned path (the look-ahead)
   video_width: 1280         # --video / --frames width unless --video-size says otherwise (even: yuv420p)
   video_height: 720         # --video / --frames height likewise (even)

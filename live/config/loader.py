@@ -1,5 +1,7 @@
 """Configuration: the defaults in ``config.yaml``, a user's file laid over them,
-each value checked against ``live.config.schema.SCHEMA``.
+each value checked against ``live.config.schema.SCHEMA``. Both the defaults and
+the bounds are stated once, in ``live.config.sections`` (config.yaml's typed
+sections are written from it).
 
 A config is a plain nested dict, validated once here at the edge; stages take
 the typed records they need (``SegmentParams`` and the like), built from it.
@@ -110,9 +112,9 @@ def _merge(base: dict[str, Any], over: Mapping[str, Any], origin: str) -> None:
 
 
 def cross_check(config: Mapping[str, Any]) -> None:
-    """Rules that involve more than one key."""
-    seg = config.get("segment", {})
-    if seg.get("min_notes", 1) > seg.get("max_notes", 64):
+    """Rules that involve more than one key (of a config with every key present)."""
+    seg = config["segment"]
+    if seg["min_notes"] > seg["max_notes"]:
         raise ConfigError("segment.min_notes must not exceed segment.max_notes")
 
 
