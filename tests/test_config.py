@@ -1,6 +1,7 @@
-"""config.yaml and the schema stay in step; bad values are refused with bounds."""
+"""config.yaml, the schema and the section records stay in step; bad values are refused with bounds."""
 from __future__ import annotations
 
+import dataclasses
 import re
 from pathlib import Path
 
@@ -15,6 +16,17 @@ from live.config.loader import (
     with_value,
 )
 from live.config.schema import SCHEMA
+from live.config.sections import (
+    SECTIONS,
+    MidiSection,
+    ThruSection,
+    defaults,
+    render_config,
+    section_text,
+    top_level_keys,
+    yaml_value,
+)
+from live.config.sections import main as sections_main
 from live.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -84,3 +96,69 @@ def test_live_change_is_checked_and_leaves_the_original_alone():
         check_value("segment.weights", "1,2,3,4")
     with pytest.raises(ConfigError):
         check_value("midi.tempo_bpm", True)
+
+
+# --- one source: live/config/sections.py -----------------------------------------
+
+
+def test_committed_config_yaml_is_what_the_sections_write():
+    text = (ROOT / "config.yaml").read_text(encoding="utf-8")
+    assert render_config(text) == text, "run: python -m live.config.sections --write"
+    assert sections_main(["--check"]) == 0
+
+
+def test_config_yaml_holds_the_sections_in_their_order_and_nothing_else():
+    keys = top_level_keys((ROOT / "config.yaml").read_text(encoding="utf-8"))
+    assert [k for k in keys if k not in NAMED_SECTIONS] == [cls.name for cls in SECTIONS]
+    assert set(keys) == {cls.name for cls in SECTIONS} | set(NAMED_SECTIONS)
+
+
+@pytest.mark.parametrize("edit", [
+    ("reach_factor: 0.92 ", "reach_factor: 0.93 "),            # a value
+    ("# R*, semitones", "# R*, in semitones"),                  # a comment
+    ("  max_notes: 24", "  most_notes: 24"),                    # a key
+    ("  fps: 60.0                 # frames per second sent to the sinks\n", ""),  # a missing key
+])
+def test_any_difference_from_the_sections_is_found_and_rewritten(edit):
+    text = (ROOT / "config.yaml").read_text(encoding="utf-8")
+    old, new = edit
+    assert old in text
+    changed = text.replace(old, new, 1)
+    assert render_config(changed) == text
+
+
+def test_a_section_missing_from_the_file_is_written_in_its_place():
+    text = (ROOT / "config.yaml").read_text(encoding="utf-8")
+    block = section_text(ThruSection)
+    assert block in text
+    assert render_config(text.replace(block + "\n", "", 1)) == text
+
+
+def test_loaded_defaults_are_the_records_defaults_value_and_type():
+    config = load_config()
+    for cls in SECTIONS:
+        assert cls.from_config(config) == cls(), cls.name
+        for name, value in defaults()[cls.name].items():
+            loaded = config[cls.name][name]
+            assert loaded == value and type(loaded) is type(value), f"{cls.name}.{name}"
+
+
+def test_every_default_passes_its_own_checker_unchanged():
+    for cls in SECTIONS:
+        for f in dataclasses.fields(cls):
+            assert f.metadata["check"].check(f.default) == f.default, f"{cls.name}.{f.name}"
+            assert f.metadata["doc"] and "\n" not in f.metadata["doc"]
+
+
+def test_a_typed_section_takes_what_the_config_says():
+    config = with_value(load_config(), "midi.tempo_bpm", 90)
+    assert MidiSection.from_config(config).tempo_bpm == 90.0
+    assert MidiSection.from_config(None) == MidiSection()
+
+
+def test_yaml_values_read_back_or_are_refused():
+    assert yaml_value("") == '""' and yaml_value("127.0.0.1:9000") == "127.0.0.1:9000"
+    assert yaml_value("a # b") == '"a # b"' and yaml_value((1.0, 0.5)) == "[1.0, 0.5]"
+    assert yaml_value("true") == '"true"' and yaml_value(True) == "true"
+    with pytest.raises(ValueError):
+        yaml_value(1e-05)      # YAML 1.1 reads 1e-05 as a string

@@ -396,9 +396,7 @@ def _blocks(text: str) -> list[tuple[str | None, str]]:
         match = _TOP_KEY.match(line)
         if match:
             pieces.append((match.group(1), [line]))
-        elif line.startswith((" ", "\t")) and pieces and pieces[-1][0] is not None:
-            pieces[-1][1].append(line)
-        elif pieces and pieces[-1][0] is None:
+        elif pieces and (line.startswith((" ", "\t")) or pieces[-1][0] is None):
             pieces[-1][1].append(line)
         else:
             pieces.append((None, [line]))
