@@ -7,6 +7,7 @@ import pytest
 
 from live.config.loader import load_config
 from live.config.schema import SCHEMA
+from live.config.sections import MotionSection
 from live.errors import ConfigError
 from live.motion.params import MotionParams, check_presets, preset_names
 
@@ -17,8 +18,14 @@ def test_defaults_in_the_record_match_config_yaml():
     config = load_config()
     params = MotionParams.from_config(config)
     assert params == MotionParams()
-    fields = {f.name for f in dataclasses.fields(MotionParams)}
-    assert {k.split(".", 1)[1] for k in SCHEMA if k.startswith("motion.")} == fields
+    fields = [f.name for f in dataclasses.fields(MotionParams)]
+    assert [k.split(".", 1)[1] for k in SCHEMA if k.startswith("motion.")] == fields
+    assert params.as_json() == {k: config["motion"][k] for k in fields}
+
+
+def test_the_record_is_the_motion_section_with_nothing_restated():
+    assert dataclasses.fields(MotionParams) == dataclasses.fields(MotionSection)
+    assert dataclasses.asdict(MotionParams()) == dataclasses.asdict(MotionSection())
 
 
 def test_every_required_preset_exists_and_is_valid():

@@ -1,8 +1,9 @@
-"""Motion tunables (DESIGN §4) as one frozen record, and the named style presets.
+"""Motion tunables as one frozen record, and the named style presets.
 
-Defaults live in ``config.yaml`` under ``motion:`` (bounds in ``live.config.schema``);
-a preset from ``presets:`` lays a few overrides over them. Lengths are in arm
-lengths (shoulder to wrist), so the same params fit every rig size.
+The fields, their defaults and bounds are the ``motion:`` section of
+``live.config.sections`` (``MotionSection``); a preset from ``presets:`` lays a
+few overrides over them. Lengths are in arm lengths (shoulder to wrist), so
+the same params fit every rig size.
 
 Params are values: the planner takes them per segment, so a live change (a new
 preset, a knob) takes effect from the next planned segment on.
@@ -15,57 +16,28 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 from live.config.loader import check_value
+from live.config.sections import NO_PRESET, MotionSection
 from live.errors import ConfigError
 
-NO_PRESET = "none"
+__all__ = ["NO_PRESET", "MotionParams", "check_presets", "preset_names"]
 
 
 @dataclass(frozen=True, slots=True)
-class MotionParams:
-    # geometry of the right hand's working plane (arm lengths)
-    reach_factor: float = 0.92
-    plane_depth: float = 0.5
-    mid_height: float = -0.15
-    inward: float = 0.15
-    sweep: float = 0.8
-    y_scale: float = 0.03
-    rest_dip: float = 0.03
-    # trajectory shape at beats and rests (Figure 6)
-    l1: float = 0.25
-    l2: float = 0.15
-    bounce: float = 0.4
-    v_max: float = 4.0            # arm lengths per second
-    # speed profiles (Figure 7)
-    stop_fraction: float = 0.1
-    accel: float = 0.6
-    beat_hold_s: float = 0.015    # the hand rests this long at a beat (the ictus)
-    # the neutral ready pose
-    ease_s: float = 0.6
-    neutral_gap_s: float = 2.5
-    # left hand
-    long_note: float = 4.0        # sixteenths
-    staccato_ratio: float = 0.5
-    left_extend: float = 0.35
-    left_lift: float = 0.15
-    staccato_drop: float = 0.12
-    left_ease_s: float = 0.25
-    # head and torso
-    nod_deg: float = 6.0
-    sway_deg: float = 3.0
-    nod_s: float = 0.3
-    min_reversal_s: float = 0.3
-    preset: str = NO_PRESET       # the preset these params came from (for reports)
+class MotionParams(MotionSection):
+    """The motion section's values, with ``preset`` naming the preset they came
+    from (for reports)."""
 
     @classmethod
-    def from_config(cls, config: Mapping[str, Any], preset: str | None = None) -> MotionParams:
+    def from_config(cls, config: Mapping[str, Any] | None,
+                    preset: str | None = None) -> MotionParams:
         """The ``motion:`` section with ``preset`` (or ``motion.preset``) laid over it.
 
         Raises ConfigError for an unknown preset or a preset key or value the
         motion schema refuses."""
-        motion = dict(config.get("motion", {}))
-        presets = config.get("presets", {}) or {}
+        motion = dataclasses.asdict(MotionSection.from_config(config))
+        presets = (config or {}).get("presets") or {}
         check_presets(presets)
-        name = preset if preset is not None else motion.get("preset", NO_PRESET)
+        name = preset if preset is not None else motion["preset"]
         if name not in (None, "", NO_PRESET):
             if name not in presets:
                 known = ", ".join(sorted(presets)) or "none defined"
@@ -74,8 +46,7 @@ class MotionParams:
         else:
             name = NO_PRESET
         motion["preset"] = name
-        names = {f.name for f in fields(cls)}
-        return cls(**{k: v for k, v in motion.items() if k in names})
+        return cls(**motion)
 
     def with_overrides(self, **overrides: Any) -> MotionParams:
         """A copy with some values changed, each checked against the schema."""
