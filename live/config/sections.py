@@ -83,7 +83,7 @@ class SegmentSection(Section):
     """The segmentation objective and its dynamic programme."""
 
     name: ClassVar[str] = "segment"
-    weights: tuple[float, ...] = setting(
+    weights: tuple[float, float, float, float] = setting(
         (1.0, 1.0, 1.0, 1.0), FloatList(4, 0.0, 100.0),
         "w1..w4: end on beat/rest, pitch range, beat density, duration")
     ideal_pitch_range: float = setting(12.0, Float(1.0, 48.0), "R*, semitones")
@@ -301,17 +301,17 @@ class ViewSection(Section):
     path_width_px: float = setting(5.0, Float(0.5, 50.0), "width of the planned path likewise")
     beat_flash_s: float = setting(
         0.3, Float(0.05, 5.0), "a beat flash (floor glow and ring) fades out over this many seconds")
-    colour_background: tuple[float, ...] = setting(
+    colour_background: tuple[float, float, float] = setting(
         (0.07, 0.08, 0.11), FloatList(3, 0.0, 1.0), "RGB in 0-1, behind everything")
-    colour_body: tuple[float, ...] = setting(
+    colour_body: tuple[float, float, float] = setting(
         (0.62, 0.66, 0.74), FloatList(3, 0.0, 1.0), "RGB of the torso")
-    colour_right: tuple[float, ...] = setting(
+    colour_right: tuple[float, float, float] = setting(
         (0.95, 0.55, 0.15), FloatList(3, 0.0, 1.0), "RGB of the right arm, which conducts the melody")
-    colour_left: tuple[float, ...] = setting(
+    colour_left: tuple[float, float, float] = setting(
         (0.20, 0.65, 0.85), FloatList(3, 0.0, 1.0), "RGB of the left arm")
-    colour_trail: tuple[float, ...] = setting(
+    colour_trail: tuple[float, float, float] = setting(
         (1.00, 0.88, 0.50), FloatList(3, 0.0, 1.0), "RGB of the right hand's trail")
-    colour_path: tuple[float, ...] = setting(
+    colour_path: tuple[float, float, float] = setting(
         (0.45, 0.95, 0.65), FloatList(3, 0.0, 1.0), "RGB of its planned path (the look-ahead)")
     video_width: int = setting(
         1280, Int(16, 7680),

@@ -2,6 +2,8 @@
 
 A ``Theme`` is a value; ``Theme.from_config`` reads the tunables (already
 checked against ``live.config.schema``) and leaves the rest at these defaults.
+The tunable ones default to the ``view:`` section's defaults
+(``live.config.sections.ViewSection``), so none is stated twice.
 """
 from __future__ import annotations
 
@@ -9,20 +11,23 @@ from collections.abc import Mapping
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
+from live.config.sections import ViewSection
+
 RGB = tuple[float, float, float]
 _SIZES = frozenset({"trail_width_px", "path_width_px", "beat_flash_s"})  # taken as named
+_VIEW = ViewSection()
 
 
 @dataclass(frozen=True, slots=True)
 class Theme:
-    background: RGB = (0.07, 0.08, 0.11)
-    body: RGB = (0.62, 0.66, 0.74)
+    background: RGB = _VIEW.colour_background
+    body: RGB = _VIEW.colour_body
     legs: RGB = (0.42, 0.45, 0.52)
     head: RGB = (0.80, 0.72, 0.62)
-    right: RGB = (0.95, 0.55, 0.15)     # the right arm leads the music: warm
-    left: RGB = (0.20, 0.65, 0.85)
-    trail: RGB = (1.00, 0.88, 0.50)
-    path: RGB = (0.45, 0.95, 0.65)
+    right: RGB = _VIEW.colour_right     # the right arm leads the music: warm
+    left: RGB = _VIEW.colour_left
+    trail: RGB = _VIEW.colour_trail
+    path: RGB = _VIEW.colour_path
     boundary: RGB = (1.00, 0.25, 0.45)
     floor_a: RGB = (0.13, 0.14, 0.18)
     floor_b: RGB = (0.17, 0.18, 0.23)
@@ -30,9 +35,9 @@ class Theme:
     hud_text: tuple[int, int, int, int] = (225, 230, 240, 255)
     hud_dim: tuple[int, int, int, int] = (150, 155, 170, 255)
     hud_selected: tuple[int, int, int, int] = (255, 190, 90, 255)
-    trail_width_px: float = 8.0          # at 720 px high; scales with the window
-    path_width_px: float = 5.0
-    beat_flash_s: float = 0.3            # the flash decays to a third in this time
+    trail_width_px: float = _VIEW.trail_width_px   # at 720 px high; scales with the window
+    path_width_px: float = _VIEW.path_width_px
+    beat_flash_s: float = _VIEW.beat_flash_s       # the flash decays to a third in this time
     floor_extent_m: float = 6.0
     floor_tile_m: float = 0.5
 
