@@ -11,13 +11,20 @@ has passed, so its skyline pitch and ``is_beat`` are settled.
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
+
+from live.config.sections import MidiSection
 
 MAX_DURATION = 64.0     # sixteenths (paper IV.A)
 MAX_INTENSITY = 120     # paper IV.A
 CLOCKS_PER_QUARTER = 24  # MIDI clock
 SPP_CLOCKS = 6           # one song-position unit (a MIDI beat, a sixteenth) in clocks
 _MAX_RHYTHM_ONSETS = 4096  # bound on remembered rhythm onsets under a flood
+_MIDI = MidiSection()      # the midi section's defaults
+# The midi keys a running tracker takes over at once (a live change or a reload).
+TRACKER_KEYS = ("chord_window_s", "beat_window_s", "max_note_s")
 
 
 @dataclass(frozen=True, slots=True)
@@ -87,10 +94,10 @@ class NoteTracker:
 
     melody: int
     rhythm: int | None
-    tempo_bpm: float = 120.0
-    chord_window_s: float = 0.02
-    beat_window_s: float = 0.04
-    max_note_s: float = 10.0
+    tempo_bpm: float = _MIDI.tempo_bpm
+    chord_window_s: float = _MIDI.chord_window_s
+    beat_window_s: float = _MIDI.beat_window_s
+    max_note_s: float = _MIDI.max_note_s
     fixed_tempo: bool = False
     stats: TrackerStats = field(default_factory=TrackerStats)
 
@@ -248,6 +255,24 @@ class NoteTracker:
         onsets = self._rhythm_onsets
         while onsets and onsets[0] < horizon:
             onsets.popleft()
+
+
+def tracker_from_config(config: Mapping[str, Any] | None, melody: int, rhythm: int | None,
+                        fixed_bpm: float | None = None) -> NoteTracker:
+    """The tracker the ``midi`` section of ``config`` describes, for mido
+    channels ``melody`` and ``rhythm``; ``fixed_bpm`` pins the tempo (no tempo
+    meta or MIDI clock changes it)."""
+    midi = MidiSection.from_config(config)
+    return NoteTracker(melody=melody, rhythm=rhythm, tempo_bpm=fixed_bpm or midi.tempo_bpm,
+                       fixed_tempo=fixed_bpm is not None,
+                       **{key: getattr(midi, key) for key in TRACKER_KEYS})
+
+
+def retune_tracker(tracker: NoteTracker, config: Mapping[str, Any]) -> None:
+    """Give a running tracker the ``TRACKER_KEYS`` of a new config."""
+    midi = MidiSection.from_config(config)
+    for key in TRACKER_KEYS:
+        setattr(tracker, key, getattr(midi, key))
 
 
 def _clocks_per_beat(numerator: int, denominator: int) -> int:

@@ -14,8 +14,9 @@ from typing import Any
 
 import mido
 
+from live.config.sections import MidiSection
 from live.errors import MidiFileError
-from live.midi.notes import CLOCKS_PER_QUARTER, Note, NoteTracker
+from live.midi.notes import CLOCKS_PER_QUARTER, Note, tracker_from_config
 from live.midi.smf import MidiData, read_midi
 
 DRUM_CHANNEL = 9          # channel 10 as musicians count
@@ -130,16 +131,9 @@ def initial_tempo(data: MidiData, default_bpm: float) -> float:
     return default_bpm
 
 
-def notes_from_midi(data: MidiData, pick: ChannelPick, config: Mapping[str, Any]) -> list[Note]:
-    midi_cfg = config.get("midi", {})
-    tracker = NoteTracker(
-        melody=pick.melody,
-        rhythm=pick.rhythm,
-        tempo_bpm=midi_cfg.get("tempo_bpm", 120.0),
-        chord_window_s=midi_cfg.get("chord_window_s", 0.02),
-        beat_window_s=midi_cfg.get("beat_window_s", 0.04),
-        max_note_s=midi_cfg.get("max_note_s", 10.0),
-    )
+def notes_from_midi(data: MidiData, pick: ChannelPick,
+                    config: Mapping[str, Any] | None) -> list[Note]:
+    tracker = tracker_from_config(config, pick.melody, pick.rhythm)
     if pick.rhythm is None:
         quarters = data.events[-1].tick / data.ticks_per_beat if data.events else 0.0
         if quarters > MAX_GRID_QUARTERS:
@@ -156,13 +150,13 @@ def notes_from_midi(data: MidiData, pick: ChannelPick, config: Mapping[str, Any]
 
 def load_song(path: str | Path, melody: int | str = "auto", rhythm: int | str = "auto",
               config: Mapping[str, Any] | None = None) -> Song:
-    """Read a MIDI file (or the bundled ``demo``) into a Song."""
-    config = config or {}
-    midi_cfg = config.get("midi", {})
+    """Read a MIDI file (or the bundled ``demo``) into a Song; without a
+    ``config``, the midi section's defaults."""
+    midi_cfg = MidiSection.from_config(config)
     if melody == "auto":
-        melody = midi_cfg.get("melody_channel", "auto")
+        melody = midi_cfg.melody_channel
     if rhythm == "auto":
-        rhythm = midi_cfg.get("rhythm_channel", "auto")
+        rhythm = midi_cfg.rhythm_channel
     file = resolve_path(path)
     data = read_midi(file)
     pick = pick_channels(data, melody, rhythm)
@@ -175,6 +169,6 @@ def load_song(path: str | Path, melody: int | str = "auto", rhythm: int | str = 
         melody_channel=pick.melody + 1,
         rhythm_channel=(pick.rhythm if pick.rhythm is not None else pick.melody) + 1,
         rhythm_source="channel" if pick.rhythm is not None else "grid",
-        tempo_bpm=initial_tempo(data, midi_cfg.get("tempo_bpm", 120.0)),
+        tempo_bpm=initial_tempo(data, midi_cfg.tempo_bpm),
         duration_s=data.duration_s,
     )

@@ -21,7 +21,7 @@ from typing import Any
 
 from live.body.ik import solve_pose
 from live.body.rig import Pose, Rig
-from live.midi.notes import NoteTracker
+from live.midi.notes import retune_tracker, tracker_from_config
 from live.motion.params import MotionParams
 from live.motion.planner import MotionPlan, MotionState, plan_segment
 from live.segmentation.dp import Segment
@@ -62,19 +62,11 @@ class Performer:
         self.spec = spec
         self.rig = rig
         self.lookahead_s = lookahead_s
-        midi = config.get("midi", {})
-        self.tracker = NoteTracker(
-            melody=spec.melody if spec.melody is not None else 0,
-            rhythm=spec.rhythm,
-            tempo_bpm=fixed_bpm or midi.get("tempo_bpm", 120.0),
-            chord_window_s=midi.get("chord_window_s", 0.02),
-            beat_window_s=midi.get("beat_window_s", 0.04),
-            max_note_s=midi.get("max_note_s", 10.0),
-            fixed_tempo=fixed_bpm is not None,
-        )
+        self.tracker = tracker_from_config(
+            config, spec.melody if spec.melody is not None else 0, spec.rhythm, fixed_bpm)
         self.segmenter = OnlineSegmenter(SegmentParams.from_config(config))
         self.motion = MotionParams.from_config(config, spec.preset)
-        self._motion_section = dict(config.get("motion", {}))  # what ``motion`` was last set from
+        self._motion_section = dict(config["motion"])  # what ``motion`` was last set from
         self.state = MotionState()
         self.plan = MotionPlan.empty(rig, self.motion)
         self.events: collections.deque[Event] = collections.deque(maxlen=MAX_EVENTS)
@@ -158,7 +150,7 @@ class Performer:
         left l1 at jazz's 0.3), and passing no preset dropped a performer's own
         (``--preset``) at the first change of anything (tests/test_performer.py)."""
         self.segmenter.set_params(SegmentParams.from_config(config))
-        section = dict(config.get("motion", {}))
+        section = dict(config["motion"])
         if live:
             fields = {f.name for f in dataclasses.fields(MotionParams)}
             changed = {k: v for k, v in section.items()
@@ -168,10 +160,7 @@ class Performer:
         else:
             self.motion = MotionParams.from_config(config, self.spec.preset)
         self._motion_section = section
-        midi = config.get("midi", {})
-        self.tracker.chord_window_s = midi.get("chord_window_s", self.tracker.chord_window_s)
-        self.tracker.beat_window_s = midi.get("beat_window_s", self.tracker.beat_window_s)
-        self.tracker.max_note_s = midi.get("max_note_s", self.tracker.max_note_s)
+        retune_tracker(self.tracker, config)
 
     # --- the frame thread ----------------------------------------------------
 
