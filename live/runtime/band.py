@@ -12,14 +12,17 @@ from dataclasses import dataclass
 from typing import Any
 
 from live.body.rig import load_rig
+from live.config.checks import Channel
+from live.config.sections import VmcSection
 from live.errors import ConfigError
 from live.midi.smf import MidiData
 from live.midi.song import pick_channels
-from live.runtime.performer import Performer, PerformerSpec
+from live.runtime.performer import DEFAULT_RIG, Performer, PerformerSpec
 
 LIVE_MELODY = 0      # channel 1
 LIVE_RHYTHM = 9      # channel 10
 ENTRY_KEYS = frozenset({"name", "melody_channel", "rhythm_channel", "rig", "preset", "vmc", "osc"})
+_VMC = VmcSection()
 
 
 @dataclass(frozen=True, slots=True)
@@ -28,11 +31,14 @@ class PerformerSetup:
 
     melody: int | str = "auto"               # 1-16 or auto
     rhythm: int | str = "auto"               # 1-16, auto or clock
-    rig: str = "adult"
+    rig: str = DEFAULT_RIG
     preset: str | None = None
-    vmc: tuple[str, int] | None = ("127.0.0.1", 39539)
+    vmc: tuple[str, int] | None = (_VMC.host, _VMC.port)
     osc: tuple[str, int] | None = None
-    vmc_bundled: bool = True
+    vmc_bundled: bool = _VMC.bundle
+
+
+_ENTRY = PerformerSetup()   # what a performers: entry leaves out
 
 
 def parse_endpoint(text: str, what: str = "address") -> tuple[str, int]:
@@ -47,12 +53,13 @@ def parse_endpoint(text: str, what: str = "address") -> tuple[str, int]:
 
 
 def _channel(value: Any, where: str, allow_clock: bool) -> int | str:
-    if value == "auto" or (allow_clock and value == "clock"):
+    if allow_clock and value == "clock":
         return value
-    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 16:
+    try:
+        return Channel().check(value)
+    except ValueError:
         allowed = "1-16, auto or clock" if allow_clock else "1-16 or auto"
-        raise ConfigError(f"{where} = {value!r}: must be {allowed}")
-    return value
+        raise ConfigError(f"{where} = {value!r}: must be {allowed}") from None
 
 
 def resolve_channels(melody: int | str, rhythm: int | str,
@@ -84,9 +91,11 @@ def setups_from_config(config: Mapping[str, Any]) -> list[tuple[str, PerformerSe
         vmc = entry.get("vmc")
         osc = entry.get("osc")
         setup = PerformerSetup(
-            melody=_channel(entry.get("melody_channel", "auto"), f"{where}.melody_channel", False),
-            rhythm=_channel(entry.get("rhythm_channel", "auto"), f"{where}.rhythm_channel", True),
-            rig=str(entry.get("rig", "adult")),
+            melody=_channel(entry.get("melody_channel", _ENTRY.melody), f"{where}.melody_channel",
+                            False),
+            rhythm=_channel(entry.get("rhythm_channel", _ENTRY.rhythm), f"{where}.rhythm_channel",
+                            True),
+            rig=str(entry.get("rig", _ENTRY.rig)),
             preset=entry.get("preset"),
             vmc=parse_endpoint(vmc, f"{where}.vmc") if vmc else None,
             osc=parse_endpoint(osc, f"{where}.osc") if osc else None,

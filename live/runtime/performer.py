@@ -33,6 +33,7 @@ log = logging.getLogger(__name__)
 PLAN_MARGIN_S = 0.05   # commit a segment this long before the render clock reaches it
 KEEP_PAST_S = 30.0     # plan history kept behind the render clock (the view's trail)
 MAX_EVENTS = 4096      # musical events of planned segments not yet handed to the sinks
+DEFAULT_RIG = "adult"  # the rig a performer has unless one is named (rigs/adult.yaml)
 
 
 @dataclass(frozen=True, slots=True)
@@ -50,7 +51,7 @@ class PerformerSpec:
     name: str
     melody: int | None              # mido channel 0-15; None: every channel
     rhythm: int | None              # mido channel; None: beats from MIDI clock
-    rig: str = "adult"
+    rig: str = DEFAULT_RIG
     preset: str | None = None
     vmc: tuple[str, int] | None = None
     osc: tuple[str, int] | None = None
