@@ -3,7 +3,7 @@ runner paced by absolute deadlines on a monotonic clock.
 
 API::
 
-    schedule(midi_data, speed=1.0, clock=True, min_gap_s=0.0002) -> tuple[(time_s, Message), ...]
+    schedule(midi_data, speed=1.0, clock=True, min_gap_s=thru.min_gap_s) -> tuple[(time_s, Message), ...]
     play(events, send, now=time.perf_counter, stop=None, lead_s=0.0, sleep=time.sleep) -> PlayReport
     release_messages(sounding, clock) -> list[Message]    what a stop sends
 
@@ -13,8 +13,8 @@ their tempo-mapped times divided by ``speed``; with ``clock``, a MIDI Start at
 move it) up to the end of the file, and a Stop at the end. At equal times
 Start comes first, then Clock, then the file's messages in file order (note
 offs before note-ons), Stop last. Messages closer than ``min_gap_s`` are
-pushed apart: JACK drops bursts sent back to back (ENVIRONMENT.md), 0.2 ms
-apart loses nothing. A chord of ten notes is thus spread over 2 ms.
+pushed apart: JACK drops bursts sent back to back, 0.2 ms apart (the
+``thru.min_gap_s`` default) loses nothing. A chord of ten notes is thus spread over 2 ms.
 
 ``play`` sends each message at ``t0 + time`` with ``t0 = now() + lead_s``:
 it waits for each absolute deadline, so sleep overshoot never accumulates
@@ -35,9 +35,15 @@ from typing import Any
 
 import mido
 
-DEFAULT_MIN_GAP_S = 0.0002
+from live.config.checks import Float
+from live.config.sections import ThruSection
+
+DEFAULT_MIN_GAP_S = ThruSection().min_gap_s
 CLOCKS_PER_BEAT = 24
-MIN_SPEED, MAX_SPEED = 0.05, 20.0
+# Tempo factors a file may play at (replay --speed, run FILE --speed): a
+# command-line value with no config key, so its bounds are stated here, once.
+SPEED = Float(0.05, 20.0)
+MIN_SPEED, MAX_SPEED = SPEED.lo, SPEED.hi
 
 _START = mido.Message("start")
 _STOP = mido.Message("stop")
@@ -55,8 +61,7 @@ def schedule(
 ) -> tuple[tuple[float, mido.Message], ...]:
     """(seconds from the start, message) pairs for playing ``midi_data`` (a
     ``live.midi.smf.MidiData``) at ``speed`` times its tempo."""
-    if not MIN_SPEED <= speed <= MAX_SPEED:
-        raise ValueError(f"speed must be in [{MIN_SPEED}, {MAX_SPEED}], got {speed}")
+    check_speed(speed)
     items: list[tuple[float, int, int, mido.Message]] = []
     seq = 0
     end_s = float(midi_data.duration_s)
@@ -86,6 +91,14 @@ def schedule(
         out.append((at, message))
         last = at
     return tuple(out)
+
+
+def check_speed(speed: Any) -> float:
+    """``speed`` as a float, or ValueError naming the bounds."""
+    try:
+        return SPEED.check(speed)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"speed {speed!r}: must be {err}") from None
 
 
 @dataclass(frozen=True, slots=True)
