@@ -92,10 +92,15 @@ class FloatList:
     lo: float
     hi: float
 
+    @property
+    def item(self) -> Float:
+        """The checker of one entry (a live change sets one, ``w2``)."""
+        return Float(self.lo, self.hi)
+
     def check(self, value: Any) -> tuple[float, ...]:
         if not isinstance(value, Sequence) or isinstance(value, str) or len(value) != self.length:
             raise TypeError(f"a list of {self.length} numbers in [{self.lo}, {self.hi}]")
-        item = Float(self.lo, self.hi)
+        item = self.item
         try:
             return tuple(item.check(v) for v in value)
         except (TypeError, ValueError):

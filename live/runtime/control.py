@@ -1,4 +1,4 @@
-"""Live control (issue 4): parameter names, checked changes, MIDI CC mapping.
+"""Live control: parameter names, checked changes, MIDI CC mapping.
 
 Pure functions over a config dict; the OSC listener that feeds them lives in
 ``live.runtime.control_server``. Only the music and motion sections can change while
@@ -7,7 +7,8 @@ control message can point the daemon at a path or at code.
 
 A parameter is named by its dotted key (``motion.L1``), by its short name when
 that is unique across the live sections (``L1``), or as ``w1``..``w4`` for the
-segment weights.
+segment weights. Names and bounds come from ``live.config.schema.SCHEMA``,
+itself derived from the section records of ``live.config.sections``.
 """
 from __future__ import annotations
 
@@ -85,12 +86,12 @@ def apply_param(config: Mapping[str, Any], name: str, value: Any) -> tuple[dict[
     """A new config with one parameter changed; ConfigError (with bounds) if refused."""
     ref = resolve(name)
     if ref.index is not None:
-        spec = SCHEMA[ref.key]
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
-                spec.lo <= float(value) <= spec.hi):
-            raise ConfigError(f"{ref.name} = {value!r}: must be a number in [{spec.lo}, {spec.hi}]")
+        try:
+            checked = SCHEMA[ref.key].item.check(value)
+        except (TypeError, ValueError) as err:
+            raise ConfigError(f"{ref.name} = {value!r}: must be {err}") from None
         values = list(current_list(config, ref.key))
-        values[ref.index] = float(value)
+        values[ref.index] = checked
         return with_value(config, ref.key, values), ref
     return with_value(config, ref.key, value), ref
 
@@ -110,9 +111,7 @@ def apply_preset(config: Mapping[str, Any], preset: str) -> dict[str, Any]:
     for key, value in (presets[preset] or {}).items():
         dotted = key if "." in key else f"motion.{key}"
         updated = with_value(updated, dotted, value)
-    if "motion.preset" in SCHEMA:
-        updated = with_value(updated, "motion.preset", preset)
-    return updated
+    return with_value(updated, "motion.preset", preset)
 
 
 # --- MIDI CC -> parameter ------------------------------------------------------
@@ -149,11 +148,13 @@ def cc_rules(config: Mapping[str, Any]) -> tuple[CcRule, ...]:
             lo_b, hi_b = ref.bounds()
         except ConfigError as err:
             raise ConfigError(f"{where}: {err}") from None
-        lo = entry.get("min", lo_b)
+        lo = entry.get("min", lo_b)   # unset: the parameter's own bounds
         hi = entry.get("max", hi_b)
         for label, v in (("min", lo), ("max", hi)):
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not lo_b <= v <= hi_b:
-                raise ConfigError(f"{where}.{label} = {v!r}: must be a number in [{lo_b}, {hi_b}]")
+            try:
+                Float(lo_b, hi_b).check(v)
+            except (TypeError, ValueError) as err:
+                raise ConfigError(f"{where}.{label} = {v!r}: must be {err}") from None
         channel = entry.get("channel")
         if channel is not None:
             channel = check_value("midi.melody_channel", channel)

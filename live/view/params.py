@@ -1,8 +1,8 @@
 """The paper's GUI as data: which tunables the view offers, by control name.
 
 ``gui_params(config)`` builds the ``Param`` list a publisher puts into its
-``ViewState`` from a (checked) config: values from the config, bounds from
-``live.config.schema``. Names are the live control names (``w1``..``w4`` for the
+``ViewState`` from a loaded config: values from the config, bounds from
+``live.config.schema.SCHEMA`` (the section records of ``live.config.sections``). Names are the live control names (``w1``..``w4`` for the
 segment weights, dotted keys otherwise) that ``control(name, value)`` gets.
 """
 from __future__ import annotations
@@ -30,15 +30,12 @@ GUI_PARAMS: tuple[tuple[str, str, int | None, str, float], ...] = (
 def gui_params(config: Mapping[str, Any], pending: Mapping[str, float] | None = None
                ) -> tuple[Param, ...]:
     """The GUI's parameters with their current values; names in ``pending``
-    are marked as waiting for the next segment. Keys missing from the schema
-    (a section not built yet) are left out."""
+    are marked as waiting for the next segment."""
     out = []
     for name, key, index, label, step in GUI_PARAMS:
-        spec = SCHEMA.get(key)
+        spec = SCHEMA[key]
         section, _, field = key.partition(".")
-        value = (config.get(section) or {}).get(field)
-        if spec is None or value is None:
-            continue
+        value = config[section][field]
         if index is not None:
             value = value[index]
         out.append(Param(name, float(value), float(spec.lo), float(spec.hi), step, label,

@@ -8,14 +8,16 @@ The tunable ones default to the ``view:`` section's defaults
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, fields
 from typing import Any
 
 from live.config.sections import ViewSection
 
 RGB = tuple[float, float, float]
-_SIZES = frozenset({"trail_width_px", "path_width_px", "beat_flash_s"})  # taken as named
 _VIEW = ViewSection()
+_SIZES = ("trail_width_px", "path_width_px", "beat_flash_s")  # taken as named
+_COLOURS = tuple(f.name.removeprefix("colour_") for f in fields(ViewSection)
+                 if f.name.startswith("colour_"))              # colour_NAME -> NAME
 
 
 @dataclass(frozen=True, slots=True)
@@ -44,14 +46,10 @@ class Theme:
     @classmethod
     def from_config(cls, config: Mapping[str, Any] | None) -> Theme:
         """Colours (``colour_NAME``) and sizes from the ``view:`` section."""
-        view = (config or {}).get("view", {}) or {}
-        names = {f.name for f in fields(cls)}
-        changes: dict[str, Any] = {}
-        for key, value in view.items():
-            name = key.removeprefix("colour_")
-            if name in names and (key != name or name in _SIZES):
-                changes[name] = tuple(value) if isinstance(value, (list, tuple)) else value
-        return replace(cls(), **changes)
+        view = ViewSection.from_config(config)
+        changes: dict[str, Any] = {name: getattr(view, name) for name in _SIZES}
+        changes.update({name: tuple(getattr(view, f"colour_{name}")) for name in _COLOURS})
+        return cls(**changes)
 
     def part_colours(self) -> dict[str, RGB]:
         return {"body": self.body, "legs": self.legs, "head": self.head,
