@@ -1,6 +1,7 @@
 """Live control: names, bounds, presets, CC maps, and the OSC listener on a real socket."""
 from __future__ import annotations
 
+import dataclasses
 import socket
 import time
 
@@ -123,3 +124,17 @@ def test_listener_on_a_real_socket_survives_garbage_and_delivers_requests():
         out.close()
     assert got == [("param", "w1", 2.0), ("param", "w2", 0.25)]
     assert server.warnings.counts.get("malformed", 0) + server.warnings.counts.get("oversized", 0) >= 2
+
+
+def test_live_bounds_are_the_section_records():
+    from live.config.checks import Float, FloatList, Int
+    from live.config.sections import SECTIONS
+    from live.runtime.control import live_keys
+    keys = live_keys()
+    for cls in SECTIONS:
+        for f in dataclasses.fields(cls):
+            key, check = f"{cls.name}.{f.name}", f.metadata["check"]
+            if key in keys and isinstance(check, (Float, Int, FloatList)):
+                assert resolve(key).bounds() == (float(check.lo), float(check.hi)), key
+    assert "motion.l1" in keys and "segment.max_notes" in keys and "midi.tempo_bpm" in keys
+    assert "vmc.port" not in keys and "motion.preset" not in keys    # wiring and names

@@ -55,7 +55,7 @@ class Section:
         """This section of a loaded (checked) config; a key or section the
         mapping lacks takes the default stated here."""
         body = (config or {}).get(cls.name) or {}
-        names = {f.name for f in fields(cls)}  # type: ignore[arg-type]
+        names = {f.name for f in section_fields(cls)}
         return cls(**{k: v for k, v in body.items() if k in names})
 
 
@@ -332,6 +332,7 @@ SECTIONS: tuple[type[Section], ...] = (
 
 
 def section_fields(cls: type[Section]) -> tuple[Field, ...]:
+    # every Section subclass is a dataclass, which the base cannot say to a type checker
     return fields(cls)  # type: ignore[arg-type]
 
 
