@@ -2,8 +2,9 @@
 
 ``gui_params(config)`` builds the ``Param`` list a publisher puts into its
 ``ViewState`` from a loaded config: values from the config, bounds from
-``live.config.schema.SCHEMA`` (the section records of ``live.config.sections``). Names are the live control names (``w1``..``w4`` for the
-segment weights, dotted keys otherwise) that ``control(name, value)`` gets.
+``live.config.schema.SCHEMA`` (the section records of ``live.config.sections``).
+Names are the live control names (``w1``..``w4`` for the segment weights,
+dotted keys otherwise) that ``control(name, value)`` gets.
 """
 from __future__ import annotations
 
