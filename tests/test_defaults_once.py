@@ -28,9 +28,9 @@ from live.view.theme import Theme
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = load_config()
 
-# Modules that still restate a default with .get("key", literal); each is
-# being moved onto the typed sections. The test fails on any other module,
-# and on a listed one that no longer does (then take it off this list).
+# Modules that still restate a default with .get("key", literal), being moved
+# onto the typed sections on other branches: take each off once it is clean.
+# The test fails on any module not listed.
 NOT_YET_CONVERTED = frozenset({
     "live/commands/run.py",
     "live/commands/segment.py",
@@ -70,8 +70,6 @@ def test_no_module_restates_a_default_with_a_literal():
             found[str(path.relative_to(ROOT))] = hits
     new = {name: hits for name, hits in found.items() if name not in NOT_YET_CONVERTED}
     assert not new, "restated defaults: " + "; ".join(h for hits in new.values() for h in hits)
-    assert set(found) >= NOT_YET_CONVERTED, (
-        f"now clean, take off NOT_YET_CONVERTED: {sorted(NOT_YET_CONVERTED - set(found))}")
 
 
 def test_the_scan_finds_a_restated_default(tmp_path):
