@@ -13,8 +13,8 @@ their tempo-mapped times divided by ``speed``; with ``clock``, a MIDI Start at
 move it) up to the end of the file, and a Stop at the end. At equal times
 Start comes first, then Clock, then the file's messages in file order (note
 offs before note-ons), Stop last. Messages closer than ``min_gap_s`` are
-pushed apart: JACK drops bursts sent back to back, 0.2 ms apart (the
-``thru.min_gap_s`` default) loses nothing. A chord of ten notes is thus spread over 2 ms.
+pushed apart: JACK drops bursts sent back to back (~300 of 1000 arrive), 0.2 ms
+apart loses nothing. A chord of ten notes is thus spread over 2 ms.
 
 ``play`` sends each message at ``t0 + time`` with ``t0 = now() + lead_s``:
 it waits for each absolute deadline, so sleep overshoot never accumulates

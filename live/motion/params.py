@@ -1,4 +1,4 @@
-"""Motion tunables as one frozen record, and the named style presets.
+"""Motion tunables (docs/DESIGN.md §4) as one frozen record, and the named style presets.
 
 The fields, their defaults and bounds are the ``motion:`` section of
 ``live.config.sections`` (``MotionSection``); a preset from ``presets:`` lays a

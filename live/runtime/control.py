@@ -1,4 +1,4 @@
-"""Live control: parameter names, checked changes, MIDI CC mapping.
+"""Live control (docs/DESIGN.md §7): parameter names, checked changes, MIDI CC mapping.
 
 Pure functions over a config dict; the OSC listener that feeds them lives in
 ``live.runtime.control_server``. Only the music and motion sections can change while
