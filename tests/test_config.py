@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from live.config import schema
 from live.config.loader import (
     NAMED_SECTIONS,
     check_value,
@@ -15,8 +16,8 @@ from live.config.loader import (
     load_config,
     with_value,
 )
-from live.config.schema import SCHEMA
 from live.config.sections import (
+    SCHEMA,
     SECTIONS,
     MidiSection,
     ThruSection,
@@ -162,3 +163,10 @@ def test_yaml_values_read_back_or_are_refused():
     assert yaml_value("true") == '"true"' and yaml_value(True) == "true"
     with pytest.raises(ValueError):
         yaml_value(1e-05)      # YAML 1.1 reads 1e-05 as a string
+
+
+def test_the_schema_module_hands_out_the_same_table():
+    assert schema.SCHEMA is SCHEMA
+    assert SCHEMA["motion.l1"] == schema.Float(0.0, 1.0)
+    with pytest.raises(AttributeError):
+        _ = schema.NOT_A_NAME

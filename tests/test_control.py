@@ -127,7 +127,7 @@ def test_listener_on_a_real_socket_survives_garbage_and_delivers_requests():
 
 
 def test_live_bounds_are_the_section_records():
-    from live.config.checks import Float, FloatList, Int
+    from live.config.schema import Float, FloatList, Int
     from live.config.sections import SECTIONS
     from live.runtime.control import live_keys
     keys = live_keys()

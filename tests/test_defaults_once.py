@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 
 from live.config.loader import load_config, with_value
-from live.config.schema import SCHEMA
 from live.config.sections import (
+    SCHEMA,
     SECTIONS,
     MidiSection,
     MotionSection,

@@ -6,8 +6,7 @@ import dataclasses
 import pytest
 
 from live.config.loader import load_config
-from live.config.schema import SCHEMA
-from live.config.sections import MotionSection
+from live.config.sections import SCHEMA, MotionSection
 from live.errors import ConfigError
 from live.motion.params import MotionParams, check_presets, preset_names
 

@@ -1,7 +1,7 @@
 """Configuration: the defaults in ``config.yaml``, a user's file laid over them,
-each value checked against ``live.config.schema.SCHEMA``. Both the defaults and
-the bounds are stated once, in ``live.config.sections`` (config.yaml's typed
-sections are written from it).
+each value checked against ``SCHEMA``. Both the defaults and the bounds are
+stated once, in ``live.config.sections`` (config.yaml's typed sections are
+written from it).
 
 A config is a plain nested dict, validated once here at the edge; stages take
 the typed records they need (``SegmentParams`` and the like), built from it.
@@ -16,7 +16,7 @@ from typing import Any
 
 import yaml
 
-from live.config.schema import SCHEMA
+from live.config.sections import SCHEMA
 from live.errors import ConfigError
 
 # Sections that hold named entries (presets, performers, CC maps): their

@@ -1,25 +1,132 @@
-"""What each key may hold: ``section.name`` -> checker, derived from the
-section records in ``live.config.sections`` (where each key's default, bounds
-and comment are stated), so a bad value is refused with its bounds before
-anything changes. The checker types are re-exported for callers that inspect
-the table (the fault tests, the live control)."""
+"""What a tunable may hold, as data (mido ``checks.py`` style): the checker types.
+
+Each checker returns the value converted (a list becomes a tuple) or raises
+TypeError/ValueError whose text names the bounds ("a number in [0.0, 1.0]"),
+which ``live.config.loader.check_value`` puts after "must be", so a bad value
+is refused with its bounds before anything changes. The section records in
+``live.config.sections`` give every key its default, its checker and its
+comment; ``SCHEMA`` (``section.name`` -> checker) is derived there and can be
+imported from here too.
+"""
 from __future__ import annotations
 
+from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
-from live.config.checks import (
-    Bool,
-    Channel,
-    Choice,
-    Float,
-    FloatList,
-    Int,
-    OptionalFloat,
-    Text,
-)
-from live.config.sections import schema_table
 
-__all__ = ["SCHEMA", "Bool", "Channel", "Choice", "Float", "FloatList", "Int", "OptionalFloat",
-           "Text"]
+@dataclass(frozen=True, slots=True)
+class Float:
+    lo: float
+    hi: float
 
-SCHEMA: dict[str, Any] = schema_table()
+    def check(self, value: Any) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise TypeError(f"a number in [{self.lo}, {self.hi}]")
+        if not self.lo <= float(value) <= self.hi:
+            raise ValueError(f"a number in [{self.lo}, {self.hi}]")
+        return float(value)
+
+
+@dataclass(frozen=True, slots=True)
+class Int:
+    lo: int
+    hi: int
+
+    def check(self, value: Any) -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            if isinstance(value, float) and value.is_integer():
+                value = int(value)
+            else:
+                raise TypeError(f"an integer in [{self.lo}, {self.hi}]")
+        if not self.lo <= value <= self.hi:
+            raise ValueError(f"an integer in [{self.lo}, {self.hi}]")
+        return value
+
+
+@dataclass(frozen=True, slots=True)
+class Bool:
+    def check(self, value: Any) -> bool:
+        if not isinstance(value, bool):
+            raise TypeError("true or false")
+        return value
+
+
+@dataclass(frozen=True, slots=True)
+class Choice:
+    values: tuple[str, ...]
+
+    def check(self, value: Any) -> str:
+        if value not in self.values:
+            raise ValueError("one of " + ", ".join(self.values))
+        return value
+
+
+@dataclass(frozen=True, slots=True)
+class Channel:
+    """A MIDI channel as musicians number it, 1-16, or ``auto`` where allowed."""
+
+    auto: bool = True
+
+    def check(self, value: Any) -> int | str:
+        if self.auto and value == "auto":
+            return "auto"
+        if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 16:
+            raise ValueError("a channel 1-16" + (" or auto" if self.auto else ""))
+        return value
+
+
+@dataclass(frozen=True, slots=True)
+class OptionalFloat:
+    """A number in bounds, or ``auto`` (derived at run time)."""
+
+    lo: float
+    hi: float
+
+    def check(self, value: Any) -> float | str:
+        if value == "auto":
+            return "auto"
+        return Float(self.lo, self.hi).check(value)
+
+
+@dataclass(frozen=True, slots=True)
+class FloatList:
+    length: int
+    lo: float
+    hi: float
+
+    @property
+    def item(self) -> Float:
+        """The checker of one entry (a live change sets one, ``w2``)."""
+        return Float(self.lo, self.hi)
+
+    def check(self, value: Any) -> tuple[float, ...]:
+        if not isinstance(value, Sequence) or isinstance(value, str) or len(value) != self.length:
+            raise TypeError(f"a list of {self.length} numbers in [{self.lo}, {self.hi}]")
+        item = self.item
+        try:
+            return tuple(item.check(v) for v in value)
+        except (TypeError, ValueError):
+            raise ValueError(f"a list of {self.length} numbers in [{self.lo}, {self.hi}]") from None
+
+
+@dataclass(frozen=True, slots=True)
+class Text:
+    """A short free string (a name, a host:port). Never a path to run or load code."""
+
+    max_len: int = 200
+
+    def check(self, value: Any) -> str:
+        if not isinstance(value, str) or len(value) > self.max_len:
+            raise TypeError(f"a string of at most {self.max_len} characters")
+        return value
+
+
+def __getattr__(name: str) -> Any:
+    # SCHEMA is derived from the section records, which are built from the
+    # checkers above: it is looked up there on first use, not imported at the
+    # top (that would be a cycle).
+    if name == "SCHEMA":
+        from live.config.sections import SCHEMA
+        return SCHEMA
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,7 +1,7 @@
 """Every config section, stated once: a frozen record per section whose fields
 carry the default, the checker (bounds) and the one-line comment.
 
-From these come ``live.config.schema.SCHEMA`` (what ``check_value`` checks),
+From these come ``SCHEMA`` (what ``live.config.loader.check_value`` checks),
 the live-control and window bounds that read it, the defaults of
 ``MotionParams`` and ``Theme``, and the typed sections of ``config.yaml``,
 written by ``python -m live.config.sections --write`` (tests/test_config.py
@@ -24,7 +24,7 @@ from typing import Any, ClassVar
 
 import yaml
 
-from live.config.checks import (
+from live.config.schema import (
     Bool,
     Channel,
     Choice,
@@ -340,6 +340,9 @@ def schema_table() -> dict[str, Any]:
     """``section.key`` -> checker, for every key of every section."""
     return {f"{cls.name}.{f.name}": f.metadata["check"]
             for cls in SECTIONS for f in section_fields(cls)}
+
+
+SCHEMA: dict[str, Any] = schema_table()
 
 
 def defaults() -> dict[str, dict[str, Any]]:

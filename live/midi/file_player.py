@@ -35,7 +35,7 @@ from typing import Any
 
 import mido
 
-from live.config.checks import Float
+from live.config.schema import Float
 from live.config.sections import ThruSection
 
 DEFAULT_MIN_GAP_S = ThruSection().min_gap_s

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from live.body.rig import load_rig
-from live.config.checks import Channel
+from live.config.schema import Channel
 from live.config.sections import VmcSection
 from live.errors import ConfigError
 from live.midi.smf import MidiData

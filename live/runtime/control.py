@@ -7,8 +7,8 @@ control message can point the daemon at a path or at code.
 
 A parameter is named by its dotted key (``motion.L1``), by its short name when
 that is unique across the live sections (``L1``), or as ``w1``..``w4`` for the
-segment weights. Names and bounds come from ``live.config.schema.SCHEMA``,
-itself derived from the section records of ``live.config.sections``.
+segment weights. Names and bounds come from ``SCHEMA``, derived from the
+section records of ``live.config.sections``.
 """
 from __future__ import annotations
 
@@ -17,7 +17,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from live.config.loader import check_value, with_value
-from live.config.schema import SCHEMA, Float, FloatList, Int, Text
+from live.config.schema import Float, FloatList, Int, Text
+from live.config.sections import SCHEMA
 from live.errors import ConfigError
 
 LIVE_SECTIONS = ("segment", "motion", "midi")

@@ -2,7 +2,7 @@
 
 ``gui_params(config)`` builds the ``Param`` list a publisher puts into its
 ``ViewState`` from a loaded config: values from the config, bounds from
-``live.config.schema.SCHEMA`` (the section records of ``live.config.sections``).
+``SCHEMA``, derived from the section records of ``live.config.sections``.
 Names are the live control names (``w1``..``w4`` for the segment weights,
 dotted keys otherwise) that ``control(name, value)`` gets.
 """
@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from live.config.schema import SCHEMA
+from live.config.sections import SCHEMA
 from live.view.state import Param
 
 # (control name, config key, list index or None, HUD label, step of one key press)
