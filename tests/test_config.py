@@ -170,3 +170,14 @@ def test_the_schema_module_hands_out_the_same_table():
     assert SCHEMA["motion.l1"] == schema.Float(0.0, 1.0)
     with pytest.raises(AttributeError):
         _ = schema.NOT_A_NAME
+
+
+def test_the_writer_rewrites_a_file_that_drifted(tmp_path, capsys):
+    text = (ROOT / "config.yaml").read_text(encoding="utf-8")
+    path = tmp_path / "config.yaml"
+    path.write_text(text.replace("  max_notes: 24", "  max_notes: 25"), encoding="utf-8")
+    assert sections_main([str(path), "--check"]) == 1
+    assert "differs" in capsys.readouterr().err
+    assert sections_main([str(path), "--write"]) == 0
+    assert path.read_text(encoding="utf-8") == text
+    assert sections_main([str(path)]) == 0 and capsys.readouterr().out == text
