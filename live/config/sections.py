@@ -20,7 +20,7 @@ import sys
 from collections.abc import Mapping
 from dataclasses import MISSING, Field, dataclass, field, fields
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Self
 
 import yaml
 
@@ -51,7 +51,7 @@ class Section:
     name: ClassVar[str]
 
     @classmethod
-    def from_config(cls, config: Mapping[str, Any] | None) -> Any:
+    def from_config(cls, config: Mapping[str, Any] | None) -> Self:
         """This section of a loaded (checked) config; a key or section the
         mapping lacks takes the default stated here."""
         body = (config or {}).get(cls.name) or {}

@@ -13,7 +13,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import Any, Self
 
 from live.config.loader import check_value
 from live.config.sections import NO_PRESET, MotionSection
@@ -29,7 +29,7 @@ class MotionParams(MotionSection):
 
     @classmethod
     def from_config(cls, config: Mapping[str, Any] | None,
-                    preset: str | None = None) -> MotionParams:
+                    preset: str | None = None) -> Self:
         """The ``motion:`` section with ``preset`` (or ``motion.preset``) laid over it.
 
         Raises ConfigError for an unknown preset or a preset key or value the
