@@ -21,7 +21,7 @@ from typing import Any
 
 from live.body.ik import solve_pose
 from live.body.rig import Pose, Rig
-from live.midi.notes import NoteTracker
+from live.midi.notes import retune_tracker, tracker_from_config
 from live.motion.params import MotionParams
 from live.motion.planner import MotionPlan, MotionState, plan_segment
 from live.segmentation.dp import Segment
@@ -33,6 +33,7 @@ log = logging.getLogger(__name__)
 PLAN_MARGIN_S = 0.05   # commit a segment this long before the render clock reaches it
 KEEP_PAST_S = 30.0     # plan history kept behind the render clock (the view's trail)
 MAX_EVENTS = 4096      # musical events of planned segments not yet handed to the sinks
+DEFAULT_RIG = "adult"  # the rig a performer has unless one is named (rigs/adult.yaml)
 
 
 @dataclass(frozen=True, slots=True)
@@ -50,7 +51,7 @@ class PerformerSpec:
     name: str
     melody: int | None              # mido channel 0-15; None: every channel
     rhythm: int | None              # mido channel; None: beats from MIDI clock
-    rig: str = "adult"
+    rig: str = DEFAULT_RIG
     preset: str | None = None
     vmc: tuple[str, int] | None = None
     osc: tuple[str, int] | None = None
@@ -62,19 +63,11 @@ class Performer:
         self.spec = spec
         self.rig = rig
         self.lookahead_s = lookahead_s
-        midi = config.get("midi", {})
-        self.tracker = NoteTracker(
-            melody=spec.melody if spec.melody is not None else 0,
-            rhythm=spec.rhythm,
-            tempo_bpm=fixed_bpm or midi.get("tempo_bpm", 120.0),
-            chord_window_s=midi.get("chord_window_s", 0.02),
-            beat_window_s=midi.get("beat_window_s", 0.04),
-            max_note_s=midi.get("max_note_s", 10.0),
-            fixed_tempo=fixed_bpm is not None,
-        )
+        self.tracker = tracker_from_config(
+            config, spec.melody if spec.melody is not None else 0, spec.rhythm, fixed_bpm)
         self.segmenter = OnlineSegmenter(SegmentParams.from_config(config))
         self.motion = MotionParams.from_config(config, spec.preset)
-        self._motion_section = dict(config.get("motion", {}))  # what ``motion`` was last set from
+        self._motion_section = dict(config["motion"])  # what ``motion`` was last set from
         self.state = MotionState()
         self.plan = MotionPlan.empty(rig, self.motion)
         self.events: collections.deque[Event] = collections.deque(maxlen=MAX_EVENTS)
@@ -158,7 +151,7 @@ class Performer:
         left l1 at jazz's 0.3), and passing no preset dropped a performer's own
         (``--preset``) at the first change of anything (tests/test_performer.py)."""
         self.segmenter.set_params(SegmentParams.from_config(config))
-        section = dict(config.get("motion", {}))
+        section = dict(config["motion"])
         if live:
             fields = {f.name for f in dataclasses.fields(MotionParams)}
             changed = {k: v for k, v in section.items()
@@ -168,10 +161,7 @@ class Performer:
         else:
             self.motion = MotionParams.from_config(config, self.spec.preset)
         self._motion_section = section
-        midi = config.get("midi", {})
-        self.tracker.chord_window_s = midi.get("chord_window_s", self.tracker.chord_window_s)
-        self.tracker.beat_window_s = midi.get("beat_window_s", self.tracker.beat_window_s)
-        self.tracker.max_note_s = midi.get("max_note_s", self.tracker.max_note_s)
+        retune_tracker(self.tracker, config)
 
     # --- the frame thread ----------------------------------------------------
 
