@@ -117,9 +117,15 @@ def stamps_for(polls: list[tuple[float, float, float]]) -> list[float]:
     """Stamps an ArrivalClock gives for (rtmidi delta, seen, last empty poll) triples."""
     clock, out = ArrivalClock(), []
     for delta, seen, empty in polls:
-        clock, stamp = clock.arrive(delta, seen, empty)
-        out.append(stamp)
+        clock, stamps = clock.stamps([(delta, seen)], empty)
+        out += stamps
     return out
+
+
+def test_arrival_stamps_one_poll_as_message_by_message():
+    polls = [(0.0, 10.0008, 9.999), (0.003, 10.0032, 9.999), (0.007, 10.0105, 9.999)]
+    _, together = ArrivalClock().stamps([(d, seen) for d, seen, _ in polls], 9.999)
+    assert together == stamps_for(polls)
 
 
 def test_arrival_keeps_the_tightest_poll_delay():

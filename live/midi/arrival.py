@@ -28,17 +28,22 @@ class ArrivalClock:
     since_first_us: int = 0         # the last message's rtmidi time since the first, in us
     last: float = -math.inf         # the last stamp given (stamps never go back)
 
-    def arrive(self, delta_s: float, seen: float, empty: float) -> tuple[ArrivalClock, float]:
-        """The clock after one more message, and that message's stamp.
+    def stamps(self, polled: list[tuple[float, float]], empty: float) -> tuple[ArrivalClock, list[float]]:
+        """The clock after the messages of one poll, and their stamps.
 
-        ``delta_s``: rtmidi's delta time for it; ``seen``: the clock just
-        after the poll that returned it; ``empty``: the clock just before the
-        last poll that found the queue empty ahead of it."""
-        since_first_us = self.since_first_us + round(delta_s * 1e6) if self.offset is not None else 0
-        since_first = since_first_us * 1e-6
-        upper = seen - since_first
-        lower = empty - since_first
-        offset = upper if self.offset is None else max(self.offset, lower)
-        offset = min(offset, upper)
-        stamp = max(self.last, offset + since_first)
-        return ArrivalClock(offset, since_first_us, stamp), stamp
+        ``polled``: ``(delta_s, seen)`` for each message, oldest first, with
+        rtmidi's delta time for it and the clock just after the call that
+        returned it; ``empty``: the clock just before the last call that
+        found the ring empty ahead of them."""
+        offset, since_first_us, last = self.offset, self.since_first_us, self.last
+        out = []
+        for delta_s, seen in polled:
+            if offset is None:
+                offset = seen
+            else:
+                since_first_us += round(delta_s * 1e6)
+                since_first = since_first_us * 1e-6
+                offset = min(max(offset, empty - since_first), seen - since_first)
+            last = max(last, offset + since_first_us * 1e-6)
+            out.append(last)
+        return ArrivalClock(offset, since_first_us, last), out

@@ -78,6 +78,7 @@ INPUT_QUEUE_LIMIT = 65536
 # 1000 wake-ups a second.
 POLL_MIN_S = 0.0002
 POLL_MAX_S = 0.001
+POLL_STOP_S = 5.0         # how long a closing input waits for its thread to deliver what is queued
 ACTIVE_SENSING = 0xFE     # dropped, as mido did (rtmidi is told to keep it: see _open_polled)
 PR_SET_TIMERSLACK = 29
 # How long a closing output waits after its last send: rtmidi's JACK output
@@ -450,35 +451,44 @@ class MidiInput(_Port):
         wait = POLL_MIN_S
         empty = clock()
         while True:
-            before = clock()
-            try:
-                item = get()
-            except Exception:  # noqa: BLE001 - the thread must outlive any backend error
-                item = None
-                self.poll_failures += 1
-                if self.poll_failures == 1:
-                    log.exception("MIDI input %s: poll failed", self.name)
-            if item is None:
-                empty = before
-                if not self._polling:
-                    return            # stopped, and the ring found empty after that
+            # take all there is first, each with the time it was seen; parse after
+            batch: list[tuple[list[int], float, float]] = []
+            while True:
+                before = clock()
+                try:
+                    item = get()
+                except Exception:  # noqa: BLE001 - the thread must outlive any backend error
+                    item = None
+                    self.poll_failures += 1
+                    if self.poll_failures == 1:
+                        log.exception("MIDI input %s: poll failed", self.name)
+                if item is None:
+                    break
+                batch.append((item[0], item[1], clock()))
+            if batch:
+                self.arrival, stamps = self.arrival.stamps([(delta, seen) for _, delta, seen in batch],
+                                                           empty)
+                for (data, _, _), stamp in zip(batch, stamps, strict=True):
+                    self._deliver(stamped, stamp, data)
+                wait = POLL_MIN_S
+            empty = before
+            if not self._polling:
+                return            # stopped, and the ring found empty after that
+            if not batch:
                 time.sleep(wait)
                 wait = min(2 * wait, POLL_MAX_S)
-                continue
-            seen = clock()
-            wait = POLL_MIN_S
-            data, delta = item
-            self.arrival, stamp = self.arrival.arrive(delta, seen, empty)
-            if data and data[0] == ACTIVE_SENSING:
-                continue
-            try:
-                message = mido.Message.from_bytes(data)
-            except ValueError:
-                continue              # malformed bytes: dropped, as mido's callback did
-            if stamped is not None:
-                stamped.put(stamp, message)
-            else:
-                self._call(message)
+
+    def _deliver(self, stamped: StampedQueue | None, stamp: float, data: list[int]) -> None:
+        if not data or data[0] == ACTIVE_SENSING:
+            return
+        try:
+            message = mido.Message.from_bytes(data)
+        except ValueError:
+            return                # malformed bytes: dropped, as mido's callback did
+        if stamped is not None:
+            stamped.put(stamp, message)
+        else:
+            self._call(message)
 
     def _call(self, message: mido.Message) -> None:
         try:
@@ -487,9 +497,16 @@ class MidiInput(_Port):
             self.poll_failures += 1
 
     def close(self) -> None:
+        if self.closed:
+            return
         self._polling = False      # the thread delivers what is queued, then ends
-        if self._thread.is_alive() and self._thread is not threading.current_thread():
-            self._thread.join(1.0)
+        if self._thread is not threading.current_thread():
+            self._thread.join(POLL_STOP_S)
+        if self._thread.is_alive():
+            # freeing the port under a poll in progress would crash: keep it
+            log.warning("MIDI input %s: its thread did not stop; the port stays open", self.name)
+            self._abandoned = _abandon(self._port)
+            return
         super().close()
 
 
