@@ -114,12 +114,12 @@ def rt_jack(monkeypatch) -> Iterator[JackServer]:
 
 class Worker:
     """What the daemon's worker does with an input's queue: take each batch as
-    it comes (``get``, then ``drain``), noting how long after its stamp each
-    message was taken."""
+    it comes (``get``, then ``drain``), keeping each message's stamp and bytes
+    and how long after its stamp it was taken."""
 
     def __init__(self, queue) -> None:
         self.queue = queue
-        self.got: list[tuple[int, ...]] = []
+        self.items: list[tuple[float, tuple[int, ...]]] = []
         self.delays: list[float] = []
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
@@ -129,10 +129,11 @@ class Worker:
             first = self.queue.get(timeout=0.05)
             if first is None:
                 continue
+            batch = (first, *self.queue.drain())
             now = time.perf_counter()
-            for item in (first, *self.queue.drain()):
+            for item in batch:
                 self.delays.append(now - item.time)
-                self.got.append(tuple(item.message.bytes()))
+                self.items.append((item.time, tuple(item.message.bytes())))
 
     def __enter__(self) -> Worker:
         self._thread.start()
@@ -182,8 +183,8 @@ def test_flood_loses_nothing_jack_delivered(rt_jack, tmp_path):
             sender.stdin.flush()
             sent = json.loads(sender.stdout.readline())
             assert sender.wait(10) == 0
-            behind = sent["sent"] - len(worker.got)
-            assert settled(lambda: len(worker.got))
+            behind = sent["sent"] - len(worker.items)
+            assert settled(lambda: len(worker.items))
         finally:
             if sender.poll() is None:
                 sender.kill()
@@ -191,7 +192,7 @@ def test_flood_loses_nothing_jack_delivered(rt_jack, tmp_path):
             dump.wait(5)
     xruns = rt_jack.xruns() - xruns
     heard = dumped((tmp_path / "dump.txt").read_text())
-    ours = worker.got
+    ours = [data for _, data in worker.items]
     mix = [tuple(m.bytes()) for m in flood_messages(sent["sent"])]
     delays = sorted(worker.delays)
     print(f"\ninput flood: {sent['sent']} sent at {sent['rate']:.0f}/s; jack_midi_dump heard "

@@ -74,10 +74,10 @@ _fd_lock = threading.Lock()
 INPUT_QUEUE_LIMIT = 65536
 # The input thread's poll: soon again after a message (a chord or a flood
 # comes in bursts), backing off to POLL_MAX_S when idle. The idle poll bounds
-# the added latency of a lone note (half of it at the median) and costs about
-# 1000 wake-ups a second.
+# the added latency of a lone note (half of it at the median); its 2000
+# wake-ups a second cost the idle daemon about 1% of a core more than 1000.
 POLL_MIN_S = 0.0002
-POLL_MAX_S = 0.001
+POLL_MAX_S = 0.0005
 POLL_STOP_S = 5.0         # how long a closing input waits for its thread to deliver what is queued
 ACTIVE_SENSING = 0xFE     # dropped, as mido did (rtmidi is told to keep it: see _open_polled)
 PR_SET_TIMERSLACK = 29
