@@ -4,8 +4,8 @@ CPU burner on the second core, and a Python thread of this process always
 wanting the GIL, as the daemon's worker and frame clock do). What the dump
 heard is what JACK delivered: our input must have the same messages, but in
 a cycle JACK logged it late for, and be late no more often than the dump. (With a Python callback in JACK's process thread, as before, the
-input missed 12% of this flood in the cycles it was late for, waiting for
-the GIL, where the dump missed none; live.midi.ports polls rtmidi's ring
+input was late for 1300-odd cycles, waiting for the GIL, and missed 6-12% of
+this flood where the dump missed none; live.midi.ports polls rtmidi's ring
 instead.)"""
 from __future__ import annotations
 
@@ -213,7 +213,7 @@ def test_flood_loses_nothing_jack_delivered(rt_jack, tmp_path):
     # JACK logs each cycle a client was late for; a late reader may miss that
     # cycle's MIDI, or read it after the sender has begun the next (a message
     # twice, another missed). Ours must be as punctual as the dump, a C client
-    # (with a Python callback it was late for 1000-odd cycles where the dump
+    # (with a Python callback it was late for 1300-odd cycles where the dump
     # was for a few), and miss nothing of what the dump heard but in a cycle
     # JACK saw it late for: nothing at all when it saw none.
     assert late[client] <= 2 * late[dump_name] + 10
