@@ -14,8 +14,6 @@ CACHE = ROOT / ".mypy_cache"
 # an ignore names its error code, then a comment of its own gives the reason
 IGNORE = re.compile(r"#\s*type:\s*ignore\b(?P<rest>.*)$")
 REASONED = re.compile(r"^\[[a-z-]+(,\s*[a-z-]+)*\]\s+#\s*\S")
-# TODO(merge): other branches are editing these modules; their ignores get reasons there
-PENDING = {"live/runtime/daemon.py", "live/output/sinks.py"}
 
 
 def test_mypy_finds_nothing():
@@ -28,8 +26,6 @@ def test_every_ignore_names_its_code_and_reason():
     bare = []
     for path in sorted((ROOT / "live").rglob("*.py")):
         name = path.relative_to(ROOT).as_posix()
-        if name in PENDING:
-            continue
         for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
             found = IGNORE.search(line)
             if found and not REASONED.match(found["rest"].strip()):

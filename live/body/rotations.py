@@ -11,6 +11,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+Floats = Sequence[float] | np.ndarray   # one quaternion or vector, as floats or an array
+
 
 def quat_from_rotvec(v: np.ndarray) -> np.ndarray:
     """Quaternions (..., 4) of rotation vectors (axis * angle, radians) (..., 3)."""
@@ -54,11 +56,11 @@ def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
     if a.size < SMALL_ARRAY and b.size < SMALL_ARRAY:
-        return np.einsum("ijk,...j,...k->...i", _HAMILTON, a, b)
+        return np.asarray(np.einsum("ijk,...j,...k->...i", _HAMILTON, a, b))
     return np.moveaxis(quat_multiply_rows(np.moveaxis(a, -1, 0), np.moveaxis(b, -1, 0)), 0, -1)
 
 
-def quat_multiply_one(a: Sequence[float], b: Sequence[float]) -> tuple[float, float, float, float]:
+def quat_multiply_one(a: Floats, b: Floats) -> tuple[float, float, float, float]:
     """Hamilton product ``a * b`` of (x, y, z, w) quaternions (apply b, then a).
     Plain floats: for one quaternion this beats numpy's per-call overhead."""
     ax, ay, az, aw = (float(v) for v in a)
@@ -69,7 +71,7 @@ def quat_multiply_one(a: Sequence[float], b: Sequence[float]) -> tuple[float, fl
             aw * bw - ax * bx - ay * by - az * bz)
 
 
-def quat_rotate_one(q: Sequence[float], v: Sequence[float]) -> tuple[float, float, float]:
+def quat_rotate_one(q: Floats, v: Floats) -> tuple[float, float, float]:
     """Rotate the vector ``v`` by the unit quaternion ``q`` (x, y, z, w)."""
     x, y, z, w = (float(c) for c in q)
     vx, vy, vz = (float(c) for c in v)
@@ -92,4 +94,4 @@ def quat_to_euler_zxy(q: np.ndarray) -> np.ndarray:
     ax = np.arcsin(np.clip(r21, -1.0, 1.0))
     ay = np.arctan2(-r20, r22)
     az = np.arctan2(-r01, r11)
-    return np.degrees(np.stack([ax, ay, az], axis=-1))
+    return np.asarray(np.degrees(np.stack([ax, ay, az], axis=-1)))

@@ -184,6 +184,7 @@ def show_window(daemon: Daemon, config: dict) -> bool:
 
 def describe(daemon: Daemon) -> None:
     o = daemon.options
+    assert daemon.source is not None   # open() made it
     source = daemon.source.info
     lines = [f"live-motion: following {source.kind} {source.name!r}, look-ahead {o.lookahead_s:g} s,"
              f" {o.fps:g} fps"]
@@ -195,10 +196,11 @@ def describe(daemon: Daemon) -> None:
             outs.append(f"VMC {spec.vmc[0]}:{spec.vmc[1]}")
         if spec.osc:
             outs.append(f"OSC {spec.osc[0]}:{spec.osc[1]}")
-        lines.append(f"live-motion: {spec.name}: melody ch {spec.melody + 1}, rhythm {rhythm},"
+        melody = "auto" if spec.melody is None else spec.melody + 1
+        lines.append(f"live-motion: {spec.name}: melody ch {melody}, rhythm {rhythm},"
                      f" rig {station.performer.rig.name} -> {', '.join(outs) or 'no network output'}")
     if daemon.control is not None:
         lines.append(f"live-motion: control on {daemon.control.host}:{daemon.control.port}")
-    if daemon.thru is not None:
+    if daemon.thru is not None and daemon.thru_port is not None:
         lines.append(f"live-motion: MIDI thru to {daemon.thru_port.name!r}")
     print("\n".join(lines), file=sys.stderr, flush=True)

@@ -46,7 +46,8 @@ def run(args: argparse.Namespace) -> int:
     if args.online:
         lookahead = args.lookahead if args.lookahead is not None else config["live"]["lookahead_s"]
         beat_window = config["midi"]["beat_window_s"]
-        segments, stats = simulate_online(song.notes, params, lookahead, beat_window)
+        online, stats = simulate_online(song.notes, params, lookahead, beat_window)
+        segments = tuple(online)
         online_info = {
             "lookahead_s": lookahead,
             "exact_commits": stats.exact_commits,

@@ -331,9 +331,8 @@ SECTIONS: tuple[type[Section], ...] = (
 )
 
 
-def section_fields(cls: type[Section]) -> tuple[Field, ...]:
-    # every Section subclass is a dataclass, which the base cannot say to a type checker
-    return fields(cls)  # type: ignore[arg-type]
+def section_fields(cls: type[Section]) -> tuple[Field[Any], ...]:
+    return fields(cls)  # type: ignore[arg-type]  # every Section is a dataclass; the base can't say so
 
 
 def schema_table() -> dict[str, Any]:

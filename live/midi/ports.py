@@ -571,9 +571,9 @@ def open_input(
         raise PortError(f"no {chosen.upper()} MIDI input ports; start your sequencer, "
                         "or open a virtual input for it to connect to")
     target = inputs[0] if name is None else match_port(name, inputs, "input port")
-    before = jack_port_names() if chosen == "jack" else None
+    listed = jack_port_names() if chosen == "jack" else None
     port = _open_polled(chosen, target, virtual=False)
-    return MidiInput(port, chosen, False, callback, own=_own_port(before))
+    return MidiInput(port, chosen, False, callback, own=_own_port(listed))
 
 
 def _open_polled(api: str, name: str, virtual: bool) -> _PolledPort:

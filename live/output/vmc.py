@@ -143,12 +143,16 @@ class VmcLayout:
             root_rest=offsets[0].copy(),
             root_mapped=root_mapped,
             folded=tuple(folded),
-            folded_offsets=tuple(tuple(float(c) for c in offsets[index[row]]) for row in folded),
+            folded_offsets=tuple(_point(offsets[index[row]]) for row in folded),
             extra=len(extra),
         )
 
 
 _IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
+
+
+def _point(v: np.ndarray) -> tuple[float, float, float]:
+    return (float(v[0]), float(v[1]), float(v[2]))
 
 
 def frame_values(layout: VmcLayout, root_position: Any, rotations: Any) -> np.ndarray:
@@ -176,7 +180,7 @@ def frame_values(layout: VmcLayout, root_position: Any, rotations: Any) -> np.nd
         rows[0, :3] = root - layout.root_rest
         r0 = rot[0] if np.isfinite(rot[0]).all() else _IDENTITY
         for row, offset in zip(layout.folded, layout.folded_offsets, strict=True):
-            rows[row + 1, :3] = layout.root_rest + quat_rotate_one(r0, offset)
+            rows[row + 1, :3] = layout.root_rest + np.asarray(quat_rotate_one(r0, offset))
             rows[row + 1, 3:] = quat_multiply_one(r0, rows[row + 1, 3:])
     rows *= _SIGNS7
     rows += 0.0  # -0.0 -> 0.0: the same value, but receivers' logs read better

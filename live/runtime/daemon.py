@@ -166,7 +166,8 @@ class Daemon:
                          threading.Thread(target=self._guard(self._frames), name="frames", daemon=True)]
         for thread in self._threads:
             thread.start()
-        self.source.start()
+        if isinstance(self.source, FileSource):
+            self.source.start()     # a port source started when it opened
         return self
 
     def _open_source_and_performers(self) -> None:
@@ -190,7 +191,6 @@ class Daemon:
         if isinstance(self.source, PortSource):
             # a port source opens now so a wrong name fails before anything runs
             self.source.start()
-            self.source.start = lambda: self.source  # type: ignore[method-assign]
 
     def _open_thru(self) -> None:
         o = self.options
@@ -227,7 +227,7 @@ class Daemon:
         log.warning("MIDI thru %r went with the JACK server; back with the input", port.name)
 
     def _thru_back(self) -> None:
-        if self.thru is None or self.thru_port is not None:
+        if self.thru is None or self.thru_port is not None or self.options.midi_out is None:
             return
         try:
             self.thru_port = open_output(self.options.midi_out, api=self.options.api)
@@ -302,7 +302,7 @@ class Daemon:
             if now - last_poll >= CONFIG_POLL_S:
                 last_poll = now
                 self._maybe_reload()
-            if self.source.done.is_set() and not self._finished.is_set():
+            if self.source is not None and self.source.done.is_set() and not self._finished.is_set():
                 finish_at = finish_at or now + FINISH_GRACE_S
                 if now >= finish_at and not len(self.queue):
                     for station in self.stations:

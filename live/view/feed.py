@@ -14,7 +14,7 @@ from live.motion.keyframes import Kind
 from live.motion.params import preset_names
 from live.output.sink import Cue, FeedStats, Frame
 from live.view.params import gui_params
-from live.view.state import EMPTY_STATE, ViewState
+from live.view.state import EMPTY_STATE, NO_POINTS, ViewState
 
 if TYPE_CHECKING:
     from live.runtime.daemon import Daemon
@@ -79,7 +79,8 @@ class ViewFeed:
         self.seq += 1
         return ViewState(
             rig=performer.rig, pose=frame.pose, time_s=render,
-            trail=trail, path=path, boundaries=boundaries,
+            trail=trail, path=NO_POINTS if path is None else path,
+            boundaries=NO_POINTS if boundaries is None else boundaries,
             last_beat_s=beats[-1] if beats else None,
             tempo_bpm=performer.tempo_bpm,
             segment=plan.plans[k].index if k >= 0 else None,

@@ -22,17 +22,17 @@ import numpy as np
 
 from live.body.rig import Pose, Rig
 
-_NO_POINTS = np.zeros((0, 3), dtype=np.float32)
-_NO_POINTS.setflags(write=False)
+NO_POINTS = np.zeros((0, 3), dtype=np.float32)
+NO_POINTS.setflags(write=False)
 
 
 def points(value: Any) -> np.ndarray:
     """``value`` as a read-only contiguous float32 (k, 3) array (empty for None)."""
     if value is None:
-        return _NO_POINTS
+        return NO_POINTS
     a = np.ascontiguousarray(value, dtype=np.float32)
     if a.size == 0:
-        return _NO_POINTS
+        return NO_POINTS
     if a.ndim != 2 or a.shape[1] != 3:
         raise ValueError(f"points must have shape (k, 3), got {a.shape}")
     a.setflags(write=False)
@@ -89,9 +89,9 @@ class ViewState:
     rig: Rig | None = None
     pose: Pose | None = None
     time_s: float = 0.0
-    trail: np.ndarray = field(default_factory=lambda: _NO_POINTS)
-    path: np.ndarray = field(default_factory=lambda: _NO_POINTS)
-    boundaries: np.ndarray = field(default_factory=lambda: _NO_POINTS)
+    trail: np.ndarray = field(default_factory=lambda: NO_POINTS)
+    path: np.ndarray = field(default_factory=lambda: NO_POINTS)
+    boundaries: np.ndarray = field(default_factory=lambda: NO_POINTS)
     last_beat_s: float | None = None
     tempo_bpm: float | None = None
     segment: int | None = None
