@@ -28,19 +28,6 @@ from live.view.theme import Theme
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = load_config()
 
-# Modules that still restate a default with .get("key", literal), being moved
-# onto the typed sections on other branches: take each off once it is clean.
-# The test fails on any module not listed.
-NOT_YET_CONVERTED = frozenset({
-    "live/commands/run.py",
-    "live/commands/segment.py",
-    "live/render/video.py",
-    "live/runtime/daemon.py",
-    "live/segmentation/objective.py",
-    "live/view/snapshot.py",
-})
-
-
 def _literal(node: ast.expr) -> bool:
     if isinstance(node, ast.Constant):
         return node.value is not None
@@ -68,8 +55,7 @@ def test_no_module_restates_a_default_with_a_literal():
         hits = restated_defaults(path)
         if hits:
             found[str(path.relative_to(ROOT))] = hits
-    new = {name: hits for name, hits in found.items() if name not in NOT_YET_CONVERTED}
-    assert not new, "restated defaults: " + "; ".join(h for hits in new.values() for h in hits)
+    assert not found, "restated defaults: " + "; ".join(h for hits in found.values() for h in hits)
 
 
 def test_the_scan_finds_a_restated_default(tmp_path):

@@ -21,7 +21,7 @@ import signal
 import socket
 from pathlib import Path
 
-from live.body.rig import load_rig, rest_pose
+from live.body.rig import DEFAULT_RIG, load_rig, rest_pose
 from live.output.vmc import VmcEncoder
 from live.runtime.band import parse_endpoint
 from live.runtime.frame_clock import FrameClock
@@ -84,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--fps", type=float, required=True)
     parser.add_argument("--to", action="append", required=True, metavar="HOST:PORT",
                         help="one VMC receiver per avatar")
-    parser.add_argument("--rig", default="adult")
+    parser.add_argument("--rig", default=DEFAULT_RIG)
     parser.add_argument("--status-interval", type=float, default=1.0)
     parser.add_argument("--stats-json", required=True, metavar="FILE")
     args = parser.parse_args(argv)

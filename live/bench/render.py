@@ -14,7 +14,7 @@ import numpy as np
 
 from live.bench.stats import summary, table, write_json
 from live.body.ik import solve_pose
-from live.body.rig import forward_kinematics, load_rig
+from live.body.rig import DEFAULT_RIG, forward_kinematics, load_rig
 from live.commands import checks
 from live.commands.checks import Bounded, MidiFile, Name, RigArg
 from live.commands.render import FPS
@@ -38,7 +38,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--minutes", type=Bounded(0.01, 600.0), default=5.0,
                         help="length to loop it to")
     parser.add_argument("--fps", type=FPS, default=60.0)
-    parser.add_argument("--rig", type=RigArg(), default="adult")
+    parser.add_argument("--rig", type=RigArg(), default=DEFAULT_RIG)
     parser.add_argument("--preset", type=Name("motion.preset"), default=None)
     parser.add_argument("--repeats", type=Bounded(1, 1000, integer=True), default=3)
     parser.add_argument("--frames", type=Bounded(1, 10_000_000, integer=True), default=5000,

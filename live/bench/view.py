@@ -13,6 +13,7 @@ import time
 import numpy as np
 
 from live.bench.stats import summary, table, write_json
+from live.body.rig import DEFAULT_RIG
 from live.commands import checks
 from live.commands.checks import Bounded, RigArg, Size
 
@@ -26,7 +27,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="untimed frames first (default: %(default)s)")
     parser.add_argument("--size", type=Size("view.width", "view.height"), default="1280x720",
                         help="WxH (default: %(default)s)")
-    parser.add_argument("--rig", type=RigArg(), default="adult",
+    parser.add_argument("--rig", type=RigArg(), default=DEFAULT_RIG,
                         help="rig name or file (default: %(default)s)")
 
 

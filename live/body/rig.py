@@ -280,6 +280,7 @@ def rigs_dir() -> Path:
     return inside if inside.is_dir() else package.parent / "rigs"
 
 
+DEFAULT_RIG = "adult"   # rigs/adult.yaml: the rig used unless one is named
 AVATAR_SUFFIXES = (".vrm", ".glb")   # VRM avatars, binary glTF: live/body/vrm.py
 
 

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TextIO
 
-from live.body.rig import load_rig
+from live.body.rig import DEFAULT_RIG, load_rig
 from live.commands import checks
 from live.commands.checks import (
     Bounded,
@@ -57,7 +57,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-o", "--output", type=OutputFile(), metavar="OUT.bvh",
                         help="the BVH to write (default: the input's name with .bvh)")
     parser.add_argument("--fps", type=FPS, default=60.0, help="frame rate (default: 60)")
-    parser.add_argument("--rig", type=RigArg(), default="adult", metavar="NAME|PATH",
+    parser.add_argument("--rig", type=RigArg(), default=DEFAULT_RIG, metavar="NAME|PATH",
                         help="adult, child, tall, or a rig YAML file (default: adult)")
     parser.add_argument("--preset", type=Name("motion.preset"), metavar="NAME", help="a motion preset from the config")
     parser.add_argument("--plot", type=OutputFile(), metavar="OUT.png", help="draw the first segments' trajectories")

@@ -12,7 +12,7 @@ import signal
 import sys
 from pathlib import Path
 
-from live.body.rig import load_rig
+from live.body.rig import DEFAULT_RIG, load_rig
 from live.commands import checks
 from live.commands.checks import (
     Bounded,
@@ -28,6 +28,7 @@ from live.commands.checks import (
 )
 from live.commands.outputs import save_or_print
 from live.config.loader import load_config
+from live.config.sections import LiveSection, OscSection, ThruSection, VmcSection
 from live.midi.file_player import MAX_SPEED, MIN_SPEED
 from live.midi.smf import read_midi
 from live.midi.song import resolve_path
@@ -54,7 +55,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         metavar="CH|auto")
     parser.add_argument("--rhythm", type=Setting("midi.rhythm_channel", ("clock",)), default="auto",
                         metavar="CH|auto|clock")
-    parser.add_argument("--rig", type=RigArg(), default="adult", metavar="NAME|PATH")
+    parser.add_argument("--rig", type=RigArg(), default=DEFAULT_RIG, metavar="NAME|PATH")
     parser.add_argument("--preset", type=Name("motion.preset"), metavar="NAME")
     parser.add_argument("--vmc", type=Endpoint(), metavar="HOST:PORT",
                         help="VMC receiver (default: vmc.host:vmc.port, 127.0.0.1:39539)")
@@ -77,37 +78,33 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def options_from(args: argparse.Namespace, config: dict) -> RunOptions:
-    live = config.get("live", {})
-    vmc = config.get("vmc", {})
-    osc = config.get("osc", {})
-    thru = config.get("thru", {})
-    port = args.port or (live.get("input") or None if not (args.file or args.virtual) else None)
-    virtual = args.virtual or (live.get("virtual_input") or None if not (args.file or args.port) else None)
+    live = LiveSection.from_config(config)
+    vmc = VmcSection.from_config(config)
+    osc = OscSection.from_config(config)
+    thru = ThruSection.from_config(config)
+    port = args.port or (live.input or None if not (args.file or args.virtual) else None)
+    virtual = args.virtual or (live.virtual_input or None if not (args.file or args.port) else None)
     if port and virtual:
         virtual = None
-    if args.no_vmc:
-        vmc_to = None
-    else:
-        vmc_to = args.vmc or ((vmc.get("host", "127.0.0.1"), vmc.get("port", 39539))
-                              if vmc.get("enabled", True) else None)
-    osc_to = args.osc or ((osc["host"], osc["port"]) if osc.get("enabled") else None)
-    if args.no_control or not live.get("control_enabled", True):
+    vmc_to = None if args.no_vmc else args.vmc or ((vmc.host, vmc.port) if vmc.enabled else None)
+    osc_to = args.osc or ((osc.host, osc.port) if osc.enabled else None)
+    if args.no_control or not live.control_enabled:
         control = None
     else:
-        control = args.control or parse_endpoint(live.get("control", "127.0.0.1:9000"), "live.control")
-    midi_out = args.midi_out or (thru.get("port") if thru.get("enabled") else None)
-    lookahead = args.lookahead if args.lookahead is not None else live["lookahead_s"]
-    fps = args.fps if args.fps is not None else live["fps"]
+        control = args.control or parse_endpoint(live.control, "live.control")
+    midi_out = args.midi_out or (thru.port if thru.enabled else None)
+    lookahead = args.lookahead if args.lookahead is not None else live.lookahead_s
+    fps = args.fps if args.fps is not None else live.fps
     return RunOptions(
         source=args.file, port=port, virtual=virtual,
-        api=args.api or live.get("api", "auto"), fps=fps, lookahead_s=lookahead,
+        api=args.api or live.api, fps=fps, lookahead_s=lookahead,
         bpm=args.bpm, loop=args.loop, speed=args.speed, config_path=args.config,
         midi_out=midi_out, control=control,
-        status_interval_s=live.get("status_interval_s", 5.0),
-        frame_lead_s=live.get("frame_lead_s", 0.004),
+        status_interval_s=live.status_interval_s,
+        frame_lead_s=live.frame_lead_s,
         setup=PerformerSetup(melody=args.melody, rhythm=args.rhythm, rig=args.rig,
                              preset=args.preset, vmc=vmc_to, osc=osc_to,
-                             vmc_bundled=not args.vmc_unbundled and vmc.get("bundle", True)),
+                             vmc_bundled=not args.vmc_unbundled and vmc.bundle),
     )
 
 

@@ -33,6 +33,11 @@ def default_config_path() -> Path:
     raise ConfigError("the default config.yaml is missing from the installation")
 
 
+# libyaml's parser where PyYAML was built with it: the same safe subset, and
+# config.yaml parses in milliseconds instead of a tenth of a second per command
+SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
 def load_yaml(path: Path, error: type[Exception] = ConfigError) -> Any:
     """``yaml.safe_load`` of a file; an unreadable file or bad YAML raises
     ``error`` with one line naming the file (and the line of the problem)."""
@@ -40,8 +45,10 @@ def load_yaml(path: Path, error: type[Exception] = ConfigError) -> Any:
         text = path.read_text(encoding="utf-8")
     except OSError as err:
         raise error(f"{path}: cannot read ({err.strerror or err})") from None
+    except UnicodeDecodeError:
+        raise error(f"{path}: not a text file (binary)") from None
     try:
-        return yaml.safe_load(text)
+        return yaml.load(text, Loader=SAFE_LOADER)
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""

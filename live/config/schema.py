@@ -23,9 +23,13 @@ class Float:
     def check(self, value: Any) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise TypeError(f"a number in [{self.lo}, {self.hi}]")
-        if not self.lo <= float(value) <= self.hi:
+        try:
+            number = float(value)
+        except OverflowError:   # an integer of hundreds of digits
+            raise ValueError(f"a number in [{self.lo}, {self.hi}]") from None
+        if not self.lo <= number <= self.hi:
             raise ValueError(f"a number in [{self.lo}, {self.hi}]")
-        return float(value)
+        return number
 
 
 @dataclass(frozen=True, slots=True)

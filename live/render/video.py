@@ -31,6 +31,7 @@ from typing import Any
 
 from live.body.rig import Pose, Rig
 from live.config.loader import check_value
+from live.config.sections import ViewSection
 from live.errors import ConfigError, LiveMotionError
 
 log = logging.getLogger(__name__)
@@ -135,7 +136,7 @@ def check_video(args: argparse.Namespace, song: Any, config: Mapping[str, Any] |
     and for ``--audio`` fluidsynth, a SoundFont and the MIDI file. Returns
     (width, height, ffmpeg, (fluidsynth, soundfont, midi) or None); raises a
     one-line VideoError. A command may call it before its own rendering."""
-    view_cfg = (config or {}).get("view", {}) or {}
+    view_cfg = ViewSection.from_config(config)
     if args.audio and not args.video:
         raise VideoError("--audio needs --video OUT.mp4 (a PNG sequence has no sound track)")
     if isinstance(args.video_size, str):
@@ -144,7 +145,7 @@ def check_video(args: argparse.Namespace, song: Any, config: Mapping[str, Any] |
         width, height = args.video_size
         check_size(width, height)
     else:
-        width, height = int(view_cfg.get("video_width", 1280)), int(view_cfg.get("video_height", 720))
+        width, height = view_cfg.video_width, view_cfg.video_height
         check_size(width, height)
     ffmpeg = find_tool("ffmpeg", "apt-get install ffmpeg") if args.video else None
     audio_src = None
@@ -165,7 +166,7 @@ def export_video(args: argparse.Namespace, song: Any, rig: Rig, poses: Pose, fps
     ``args`` asks for. ``segments`` (``live.segmentation.dp.Segment``, note indices
     into ``song.notes``) place the boundary markers and bound the planned
     path. Returns one line per file written, for the command to print."""
-    view_cfg = (config or {}).get("view", {}) or {}
+    view_cfg = ViewSection.from_config(config)
     if not poses.shape or len(poses) == 0:
         raise VideoError("no frames to export")
     width, height, ffmpeg, audio_src = check_video(args, song, config)
@@ -175,7 +176,7 @@ def export_video(args: argparse.Namespace, song: Any, rig: Rig, poses: Pose, fps
             frames_dir.mkdir(parents=True, exist_ok=True)
         except OSError as err:
             raise VideoError(f"{frames_dir}: cannot create ({err.strerror or err})") from None
-    hud = view_cfg.get("video_hud", False) if args.video_hud is None else args.video_hud
+    hud = view_cfg.video_hud if args.video_hud is None else args.video_hud
 
     report = []
     with tempfile.TemporaryDirectory(prefix="live-motion-video-") as tmp:
@@ -183,11 +184,11 @@ def export_video(args: argparse.Namespace, song: Any, rig: Rig, poses: Pose, fps
         if audio_src is not None:
             wav = render_audio(*audio_src, Path(tmp) / "audio.wav")
         encoder = (Encoder(ffmpeg, Path(args.video), width, height, fps,
-                           crf=int(view_cfg.get("video_crf", 20)), audio=wav, audio_start_s=start_s)
+                           crf=view_cfg.video_crf, audio=wav, audio_start_s=start_s)
                    if ffmpeg is not None else None)
         try:
             count = _draw_frames(song, rig, poses, fps, width, height, config, segments, start_s,
-                                 params, bool(hud), int(view_cfg.get("video_samples", 4)),
+                                 params, bool(hud), view_cfg.video_samples,
                                  encoder, frames_dir)
         except BaseException:
             if encoder is not None:
@@ -212,7 +213,7 @@ def _draw_frames(song: Any, rig: Rig, poses: Pose, fps: float, width: int, heigh
     notes = tuple(getattr(song, "notes", ()) or ())
     boundaries = [notes[s.start].onset_s for s in segments if 0 <= s.start < len(notes)]
     beats = [n.onset_s for n in notes if n.is_beat]
-    trail_s = float(((config or {}).get("view", {}) or {}).get("trail_s", 1.5))
+    trail_s = ViewSection.from_config(config).trail_s
     states = clip_states(rig, poses, fps, start_s=start_s, boundaries_s=boundaries,
                          beats_s=beats, trail_s=trail_s,
                          tempo_bpm=getattr(song, "tempo_bpm", None), params=params)

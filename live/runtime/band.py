@@ -11,13 +11,13 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from live.body.rig import load_rig
+from live.body.rig import DEFAULT_RIG, load_rig
 from live.config.schema import Channel
 from live.config.sections import VmcSection
 from live.errors import ConfigError
 from live.midi.smf import MidiData
 from live.midi.song import pick_channels
-from live.runtime.performer import DEFAULT_RIG, Performer, PerformerSpec
+from live.runtime.performer import Performer, PerformerSpec
 
 LIVE_MELODY = 0      # channel 1
 LIVE_RHYTHM = 9      # channel 10

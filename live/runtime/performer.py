@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from live.body.ik import solve_pose
-from live.body.rig import Pose, Rig
+from live.body.rig import DEFAULT_RIG, Pose, Rig
 from live.midi.notes import retune_tracker, tracker_from_config
 from live.motion.params import MotionParams
 from live.motion.planner import MotionPlan, MotionState, plan_segment
@@ -33,7 +33,6 @@ log = logging.getLogger(__name__)
 PLAN_MARGIN_S = 0.05   # commit a segment this long before the render clock reaches it
 KEEP_PAST_S = 30.0     # plan history kept behind the render clock (the view's trail)
 MAX_EVENTS = 4096      # musical events of planned segments not yet handed to the sinks
-DEFAULT_RIG = "adult"  # the rig a performer has unless one is named (rigs/adult.yaml)
 
 
 @dataclass(frozen=True, slots=True)

@@ -11,33 +11,36 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
+from live.config.sections import SegmentSection
 from live.midi.notes import Note
+
+_SECTION = SegmentSection()   # the defaults, stated once in live/config/sections.py
 
 
 @dataclass(frozen=True, slots=True)
 class SegmentParams:
-    weights: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
-    ideal_pitch_range: float = 12.0   # R*, semitones
-    ideal_duration: float = 16.0      # D*, sixteenths
-    min_notes: int = 2
-    max_notes: int = 24
-    max_duration: float = 64.0        # sixteenths
+    """The ``segment`` section as the DP uses it: ``rho_ref`` None means
+    'derive it from the music' (``auto`` in the config)."""
+
+    weights: tuple[float, float, float, float] = _SECTION.weights
+    ideal_pitch_range: float = _SECTION.ideal_pitch_range   # R*, semitones
+    ideal_duration: float = _SECTION.ideal_duration         # D*, sixteenths
+    min_notes: int = _SECTION.min_notes
+    max_notes: int = _SECTION.max_notes
+    max_duration: float = _SECTION.max_duration             # sixteenths
     rho_ref: float | None = None      # beats per sixteenth; None: derive from the music
 
     @classmethod
     def from_config(cls, config: Mapping[str, Any]) -> SegmentParams:
-        # load_config lays the user's file over config.yaml, so every key is present
-        # (and a slotted dataclass has no class-level defaults to fall back on)
-        seg = config["segment"]
-        rho = seg["rho_ref"]
+        seg = SegmentSection.from_config(config)
         return cls(
-            weights=tuple(seg["weights"]),
-            ideal_pitch_range=seg["ideal_pitch_range"],
-            ideal_duration=seg["ideal_duration"],
-            min_notes=seg["min_notes"],
-            max_notes=seg["max_notes"],
-            max_duration=seg["max_duration"],
-            rho_ref=None if rho == "auto" else float(rho),
+            weights=(seg.weights[0], seg.weights[1], seg.weights[2], seg.weights[3]),
+            ideal_pitch_range=seg.ideal_pitch_range,
+            ideal_duration=seg.ideal_duration,
+            min_notes=seg.min_notes,
+            max_notes=seg.max_notes,
+            max_duration=seg.max_duration,
+            rho_ref=None if seg.rho_ref == "auto" else float(seg.rho_ref),
         )
 
     def for_notes(self, notes: Sequence[Note]) -> SegmentParams:

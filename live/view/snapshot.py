@@ -13,8 +13,9 @@ from typing import Any
 
 import numpy as np
 
-from live.body.rig import load_rig
+from live.body.rig import DEFAULT_RIG, load_rig
 from live.config.loader import load_config
+from live.config.sections import ViewSection
 from live.view.camera import OrbitCamera
 from live.view.params import gui_params
 from live.view.state import ViewState
@@ -22,7 +23,7 @@ from live.view.state import ViewState
 FPS = 60.0
 
 
-def demo_state(time_s: float, config: Mapping[str, Any] | None = None, rig_name: str = "adult",
+def demo_state(time_s: float, config: Mapping[str, Any] | None = None, rig_name: str = DEFAULT_RIG,
                song_name: str = "demo") -> ViewState:
     """The ViewState at ``time_s`` of the song: pose, trail, the planned path
     through the next segment, its boundaries, the last beat, HUD and params."""
@@ -42,7 +43,7 @@ def demo_state(time_s: float, config: Mapping[str, Any] | None = None, rig_name:
     starts = [song.notes[s.start].onset_s for s in segments]
     k = int(np.searchsorted(starts, time_s, side="right"))
     end = starts[k + 1] if k + 1 < len(starts) else song.duration_s
-    trail_s = float((config.get("view") or {}).get("trail_s", 1.5))
+    trail_s = ViewSection.from_config(config).trail_s
     t0 = max(0.0, time_s - trail_s)
     times = np.arange(t0, max(end, time_s) + 0.5 / FPS, 1.0 / FPS)
     rendered = render_plan(plan, rig, times)
