@@ -41,7 +41,7 @@ _START = {
     Start.FROM_REST: (1.0 / 3.0, 0.0),
 }
 # (t2, s2) by end kind; "stop" is replaced by 1 - stop_fraction.
-_END = {
+_END: dict[End, tuple[float | str, float]] = {
     End.CRUISE: (2.0 / 3.0, 2.0 / 3.0),
     End.STOP: ("stop", 1.0),
     End.SETTLE: (2.0 / 3.0, 1.0),
@@ -55,9 +55,7 @@ def profile(start: Start, end: End, stop_fraction: float = 0.1,
     if start is Start.CRUISE and end is End.STOP:
         s1 *= accel                       # begin slower than the mean: it accelerates
     t2, s2 = _END[end]
-    if t2 == "stop":
-        t2 = 1.0 - stop_fraction
-    return (t1, s1, float(t2), s2)
+    return (t1, s1, 1.0 - stop_fraction if t2 == "stop" else float(t2), s2)
 
 
 def profiles(starts: np.ndarray, ends: np.ndarray, stop_fraction: float,

@@ -14,6 +14,7 @@ from __future__ import annotations
 from bisect import bisect_right
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -35,7 +36,7 @@ class Pieces:
     hold: np.ndarray                       # (3,) where the hand is with no piece yet
     arc: np.ndarray = field(init=False, repr=False)
     length: np.ndarray = field(init=False, repr=False)
-    _py: tuple = field(init=False, repr=False, compare=False)
+    _py: tuple[Any, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         n = len(self.t0)
@@ -120,13 +121,13 @@ class Pieces:
                 b0 * c[2] + b1 * c[5] + b2 * c[8] + b3 * c[11])
 
 
-def make_pieces(t0: Sequence[float], t1: Sequence[float], ctrl: np.ndarray, prof: np.ndarray,
-                hold: np.ndarray) -> Pieces:
+def make_pieces(t0: Sequence[float] | np.ndarray, t1: Sequence[float] | np.ndarray,
+                ctrl: np.ndarray, prof: np.ndarray, hold: np.ndarray) -> Pieces:
     """Pieces from start and end times (zero-length pieces are dropped)."""
-    t0 = np.asarray(t0, dtype=float)
-    dur = np.asarray(t1, dtype=float) - t0
+    start = np.asarray(t0, dtype=float)
+    dur = np.asarray(t1, dtype=float) - start
     keep = dur > _MIN_DUR
-    return Pieces(t0[keep], dur[keep], np.asarray(ctrl)[keep], np.asarray(prof)[keep], hold)
+    return Pieces(start[keep], dur[keep], np.asarray(ctrl)[keep], np.asarray(prof)[keep], hold)
 
 
 def concat_pieces(parts: Sequence[Pieces], hold: np.ndarray) -> Pieces:
@@ -138,7 +139,7 @@ def concat_pieces(parts: Sequence[Pieces], hold: np.ndarray) -> Pieces:
                   hold)
 
 
-def smoothstep(x):
+def smoothstep(x: np.ndarray) -> np.ndarray:
     return x * x * (3.0 - 2.0 * x)
 
 
@@ -149,7 +150,7 @@ class Extremes:
 
     times: np.ndarray
     values: np.ndarray
-    _py: tuple = field(init=False, repr=False, compare=False)
+    _py: tuple[list[float], list[float]] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         times = np.asarray(self.times, dtype=float).reshape(-1)
@@ -188,24 +189,35 @@ class Extremes:
         return vv[i] + (vv[i + 1] - vv[i]) * (x * x * (3.0 - 2.0 * x))
 
 
+class TimedPart(Protocol):
+    """What a Timeline chains: Pieces (a hand) or Extremes (an angle)."""
+
+    @property
+    def start(self) -> float: ...
+
+    def sample(self, times: np.ndarray) -> np.ndarray: ...
+
+    def sample_one(self, t: float) -> Any: ...
+
+
 @dataclass(frozen=True, slots=True)
 class Timeline:
     """One part per planned segment; at time t the last part that has started
     rules (a later part supersedes the provisional tail of the one before)."""
 
-    parts: tuple
+    parts: tuple[TimedPart, ...]
     starts: tuple[float, ...] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "starts", tuple(p.start for p in self.parts))
 
-    def appended(self, part) -> Timeline:
+    def appended(self, part: TimedPart) -> Timeline:
         return Timeline(self.parts + (part,))
 
-    def part_at(self, t: float):
+    def part_at(self, t: float) -> TimedPart:
         return self.parts[max(0, bisect_right(self.starts, t) - 1)]
 
-    def sample_one(self, t: float):
+    def sample_one(self, t: float) -> Any:
         return self.part_at(t).sample_one(t)
 
     def sample(self, times: np.ndarray) -> np.ndarray:
