@@ -3,13 +3,13 @@ preset and VMC port, all fed by one source and one frame clock."""
 from __future__ import annotations
 
 import signal
-import time
 
 import numpy as np
 import yaml
 
 from live.body.rig import load_rig
 from tests.support.daemon_proc import DaemonProcess
+from tests.support.jack import wait_until
 from tests.support.oscwire import UdpRecorder, vmc_frames
 
 
@@ -37,7 +37,9 @@ def test_a_band_of_two_avatars_gets_two_streams(tmp_path):
         daemon = DaemonProcess("demo", "--config", str(path), "--lookahead", "1.0",
                                "--no-control", tmp_path=tmp_path).start()
         try:
-            time.sleep(9.0)
+            # until both streams carried 7 s of frames (start-up takes seconds on a loaded machine)
+            wait_until(lambda: min(len(flute.datagrams), len(guitar.datagrams)) >= 2 * 7 * 60,
+                       timeout=40.0, step=0.5)
         finally:
             exit_s = daemon.stop(signal.SIGINT)
         assert exit_s < 1.0 and daemon.proc.returncode == 0, daemon.stderr()

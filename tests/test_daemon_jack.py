@@ -25,6 +25,7 @@ from live.render.offline import render_song
 from live.segmentation.dp import segment_notes
 from live.segmentation.objective import SegmentParams
 from tests.support.daemon_proc import DaemonProcess
+from tests.support.jack import wait_until
 from tests.support.oscwire import UdpRecorder, decode, vmc_frames
 
 FPS = 60.0
@@ -207,7 +208,9 @@ def test_once_oscdump_receives_the_plain_osc_stream(jack_server, tmp_path):
         reel = Path(__file__).parent / "data/midi/permissive/folk_reel_sally_gardens_cre.mid"
         daemon = DaemonProcess(str(reel), "--no-vmc", "--osc", f"127.0.0.1:{port}",
                                "--no-control", "--lookahead", "1.0", tmp_path=tmp_path).start()
-        time.sleep(5.0)
+        # until the first notes were cued (start-up takes seconds on a loaded machine)
+        wait_until(lambda: "/live/note" in dump_path.read_text(), timeout=40.0, step=0.25)
+        time.sleep(0.5)
         assert daemon.stop() < 1.0
     finally:
         dump.terminate()
