@@ -90,3 +90,29 @@ def test_sways_alternate_and_return_upright_after_a_silence():
     assert 0.0 in between                                   # upright during the silence
     tail = settle_tail(times, values, 10.0, P.ease_s)
     assert tail.sample(np.array([10.0 + P.ease_s + 0.1]))[0] == 0.0
+
+
+def test_notated_durations_decide_on_the_tick_grid():
+    # 4.000000000000001 and 3.9999999999999982 are the same quarter note.
+    for dur in (4.000000000000001, 3.9999999999999982, 4.0, 4 - 1 / 120):
+        assert long_runs((note(0.0, 60, dur),), P) == []
+        # an eighth-of-a-quarter ratio exactly met is not staccato
+        assert not is_staccato(note(0.0, 60, dur / 2), dur * S16, P)
+    assert long_runs((note(0.0, 60, 4.5),), P)
+    assert is_staccato(note(0.0, 60, 1.9), 0.5, P)
+
+
+@pytest.mark.parametrize("piece", ["demo", "folk"])
+def test_equal_notated_values_get_equal_gestures_on_real_pieces(piece):
+    from tests.motion_support import song
+    s, _ = song(piece)
+    pitched = [n for n in s.notes if not n.is_rest]
+    grid = {round(n.duration * 96) / 96 for n in pitched}     # values, finer than the tolerance
+    for limit in sorted(v for v in grid if 1.0 <= v <= 16.0):
+        params = P.with_overrides(long_note=limit)
+        for value in grid:
+            same = [n for n in pitched if round(n.duration * 96) / 96 == value]
+            decided = {bool(long_runs((n,), params)) for n in same}
+            assert len(decided) == 1, (limit, value)
+            if value <= limit:
+                assert decided == {False}, (limit, value)
