@@ -56,10 +56,11 @@ thru:
 motion:
   preset: none              # a named set of overrides from presets: below (none: the values here)
   reach_factor: 0.92        # reach sphere radius around the shoulder, as a share of the arm's length
-  plane_depth: 0.5          # the right hand's working plane lies this far in front of the shoulder (arm lengths)
+  plane_depth: 0.6          # the right hand's working plane lies this far in front of the shoulder (arm lengths)
+  forward_curve: 1.0        # inward of the shoulder the plane curves forward by this x (inward distance)^2 / arm: the hand passes in front of the chest
   mid_height: -0.15         # where a segment's median pitch sits, relative to the shoulder's height (arm lengths)
-  inward: 0.15              # centre of the sweep, moved from the shoulder toward the body's midline (arm lengths)
-  sweep: 0.8                # x_scale: share of the reachable width at mid height that one segment sweeps
+  inward: 0.0               # centre of the sweep, moved from the shoulder toward the body's midline (arm lengths)
+  sweep: 0.7                # x_scale: share of the reachable width at mid height that one segment sweeps
   y_scale: 0.03             # height per semitone (arm lengths); rescaled down per segment to stay in reach
   rest_dip: 0.03            # a rest's keyframe sits this much below the height before it (arm lengths)
   l1: 0.25                  # L1: length of the smooth approach into a beat or rest (arm lengths), capped by v_max

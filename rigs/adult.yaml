@@ -8,6 +8,14 @@ name: adult
 description: adult, 1.75 m
 limits:
   elbow_flexion_deg: [0, 150]     # 0 = straight; the elbow never hyperextends
+# Body volume (capsule radii, m): what the arms are kept out of (live/body/contact.py).
+# Any radius left out is derived from the rig's own lengths.
+body:
+  torso_radius: 0.119      # pelvis to between the shoulders
+  head_radius: 0.106       # skullbase to the head's centre
+  upper_arm_radius: 0.045
+  forearm_radius: 0.037
+  hand_radius: 0.031
 joints:
   - {name: HumanoidRoot, parent: null,         offset: [0.0, 0.95, 0.0],     unity: null}
   - {name: sacroiliac,   parent: HumanoidRoot, offset: [0.0, 0.02, -0.01],   unity: Hips}

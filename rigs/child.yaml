@@ -9,6 +9,14 @@ name: child
 description: child, 1.2 m
 limits:
   elbow_flexion_deg: [0, 145]     # 0 = straight; the elbow never hyperextends
+# Body volume (capsule radii, m): what the arms are kept out of (live/body/contact.py).
+# Any radius left out is derived from the rig's own lengths.
+body:
+  torso_radius: 0.084      # pelvis to between the shoulders
+  head_radius: 0.106       # skullbase to the head's centre
+  upper_arm_radius: 0.031
+  forearm_radius: 0.026
+  hand_radius: 0.022
 joints:
   - {name: HumanoidRoot, parent: null,         offset: [0.0, 0.62, 0.0],      unity: null}
   - {name: sacroiliac,   parent: HumanoidRoot, offset: [0.0, 0.015, -0.005],  unity: Hips}

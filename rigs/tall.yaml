@@ -8,6 +8,14 @@ name: tall
 description: tall adult, 1.95 m
 limits:
   elbow_flexion_deg: [0, 150]     # 0 = straight; the elbow never hyperextends
+# Body volume (capsule radii, m): what the arms are kept out of (live/body/contact.py).
+# Any radius left out is derived from the rig's own lengths.
+body:
+  torso_radius: 0.133      # pelvis to between the shoulders
+  head_radius: 0.113       # skullbase to the head's centre
+  upper_arm_radius: 0.050
+  forearm_radius: 0.042
+  hand_radius: 0.034
 joints:
   - {name: HumanoidRoot, parent: null,         offset: [0.0, 1.07, 0.0],      unity: null}
   - {name: sacroiliac,   parent: HumanoidRoot, offset: [0.0, 0.02, -0.01],    unity: Hips}

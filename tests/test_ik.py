@@ -177,7 +177,9 @@ def test_arms_mirror_each_other() -> None:
 @pytest.mark.parametrize("name", RIGS)
 def test_elbow_hangs_down_for_targets_in_front(name: str) -> None:
     """Over the planner's working volume in front of each shoulder the elbow
-    leans below the shoulder-wrist line, and outward for targets straight ahead."""
+    leans below the shoulder-wrist line, or out to the side where hanging down
+    would put it into the chest (the contact check's swivel, targets across
+    the body), and outward for targets straight ahead."""
     rig = load_rig(name)
     for side, out in SIDES:
         reach = rig.arm_length(side)
@@ -191,7 +193,9 @@ def test_elbow_hangs_down_for_targets_in_front(name: str) -> None:
         n = grid / np.linalg.norm(grid, axis=1, keepdims=True)
         lean = elbow - np.sum(elbow * n, axis=1, keepdims=True) * n
         lean /= np.linalg.norm(lean, axis=1, keepdims=True)
-        assert (-lean[:, 1] > 0.2).all(), "elbow above the shoulder-wrist line"
+        down, side_out = -lean[:, 1] > 0.2, lean[:, 0] * out > 0.6
+        assert (down | side_out).all(), "elbow above the shoulder-wrist line, not out"
+        assert (down[grid[:, 0] * out > 0.15 * reach]).all(), "elbow raised outside the chest"
         ahead = np.abs(grid[:, 0]) < 0.15 * reach
         assert (lean[ahead, 0] * out > 0.0).all(), "elbow tucked inward"
 

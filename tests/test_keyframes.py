@@ -36,7 +36,7 @@ def test_x_runs_with_time_across_the_sweep_in_either_direction(frame):
         want = frame.sweep_start(direction) + direction * share * frame.x_scale
         assert np.allclose(kf.points[:, 0], want)
         assert np.isclose(kf.end_point[0], frame.sweep_start(direction) + direction * frame.x_scale)
-        assert np.allclose(kf.points[:, 2], frame.plane_z)
+        assert np.allclose(kf.points[:, 2], frame.depth_at(kf.points[:, 0]))   # the working surface
 
 
 def test_median_pitch_sits_at_mid_height_and_height_follows_pitch(frame):

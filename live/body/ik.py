@@ -44,6 +44,12 @@ _OUTWARD = {"right": -1.0, "left": 1.0}   # sign of x away from the body's midli
 # keeping elbows of front targets out of the chest (tests/test_ik.py).
 _SINGULAR = (0.3, 1.0, 0.4)
 _TINY = 1e-9
+# The swivel's contact check: the elbow keeps this much clear of the torso
+# capsule; inside CLEAR_BAND of that the swivel turns out gradually (no kink).
+ELBOW_MARGIN = 0.015
+CLEAR_BAND = 0.04
+WRAP_START, WRAP_END = 2.0, 2.8   # radians of turn over which it fades out (see _swivel)
+FRONT_RAMP = (0.1, 0.4)           # forward share of the target direction: no turn .. full turn
 
 
 @dataclass(frozen=True, slots=True)
@@ -74,6 +80,9 @@ class _ArmConstants:
     rest_half: np.ndarray  # (2, 2) cos, sin of half the rest flexion
     joints: np.ndarray     # (2,) shoulder indices; elbows follow at +1, as in LOA1
     spine: tuple[int, int]  # vl5, skullbase
+    torso: np.ndarray      # (2, 2, 3) the torso capsule's axis ends, relative to each shoulder
+    need: float            # elbow to torso axis distance that clears (radii + margin)
+    outward: np.ndarray    # (2, 3) unit x away from the midline, per side
 
 
 _CACHE: weakref.WeakKeyDictionary[Rig, _ArmConstants] = weakref.WeakKeyDictionary()
@@ -134,11 +143,29 @@ def _constants(rig: Rig) -> _ArmConstants:
            for k in ("shoulder", "ray", "upper", "fore", "d_min", "d_max", "rest_dir",
                      "hinge_ref", "hinge", "frame_fix", "rest_half")},
         joints=np.array([r["joint"] for r in rows], dtype=int),
-        spine=(rig.index("vl5"), rig.index("skullbase")))
+        spine=(rig.index("vl5"), rig.index("skullbase")),
+        torso=_torso_axis(rig), need=rig.volume.torso_radius + rig.volume.upper_arm_radius
+        + ELBOW_MARGIN, outward=np.array([[_OUTWARD[s], 0.0, 0.0] for s in _SIDES]))
     if any(rig.index(f"{s[0]}_elbow") != j + 1 for s, j in zip(_SIDES, consts.joints, strict=True)):
         raise AssertionError("LOA1 order puts each elbow right after its shoulder")
     _CACHE[rig] = consts
     return consts
+
+
+def _torso_axis(rig: Rig) -> np.ndarray:
+    """The torso capsule's axis (pelvis to between the shoulders), from each shoulder."""
+    p = rig.rest_positions
+    chest = 0.5 * (p[rig.index("r_shoulder")] + p[rig.index("l_shoulder")])
+    axis = np.stack([p[rig.index("sacroiliac")], chest])
+    return np.stack([axis - p[rig.joint(side, "shoulder")] for side in _SIDES])
+
+
+def _axis_distance(c: _ArmConstants, e: np.ndarray) -> np.ndarray:
+    """Distance (..., 2) of points e (..., 2, 3), shoulder-relative, from the torso axis."""
+    a, b = c.torso[:, 0], c.torso[:, 1]
+    ab = b - a
+    t = np.clip(np.sum((e - a) * ab, axis=-1) / np.sum(ab * ab, axis=-1), 0.0, 1.0)
+    return np.linalg.norm(e - a - ab * t[..., None], axis=-1)
 
 
 def reach_limits(rig: Rig, side: str) -> tuple[float, float]:
@@ -209,5 +236,74 @@ def _solve_arms(c: _ArmConstants, reach: np.ndarray) -> tuple[np.ndarray, np.nda
                          np.concatenate([axis, w[..., None]], axis=-1))
     transport = transport / np.linalg.norm(transport, axis=-1, keepdims=True)
     swing = np.concatenate([c.hinge_ref * -sa[..., None], ca[..., None]], axis=-1)
-    shoulder = quat_multiply(quat_multiply(transport, swing), c.frame_fix)
-    return shoulder, elbow
+    phi = _swivel_angle(c, n, w, axis, degenerate, cos_alpha)
+    half = 0.5 * phi
+    turn = np.concatenate([n * np.sin(half)[..., None], np.cos(half)[..., None]], axis=-1)
+    shoulder = quat_multiply(quat_multiply(turn, transport), swing)
+    return quat_multiply(shoulder, c.frame_fix), elbow
+
+
+def _arm_directions(c: _ArmConstants, reach: np.ndarray):
+    dist = np.linalg.norm(reach, axis=-1)
+    n = np.where((dist > _TINY)[..., None], reach / np.maximum(dist, _TINY)[..., None], c.rest_dir)
+    d = np.clip(dist, c.d_min, c.d_max)
+    a, b = c.upper, c.fore
+    cos_alpha = np.clip((a * a + d * d - b * b) / (2 * a * d), -1.0, 1.0)
+    w = 1.0 + np.sum(n * c.ray, axis=-1)
+    return n, w, np.cross(c.ray, n), (w < _TINY)[..., None], cos_alpha
+
+
+def elbow_turns(rig: Rig, targets: BodyTargets) -> np.ndarray:
+    """The contact check's swivel (..., 2) in radians, right and left arm, that
+    ``solve_pose`` applies for ``targets`` (0: the direction field's elbow is clear)."""
+    c = _constants(rig)
+    wrists = np.stack([np.asarray(targets.right_wrist, dtype=float),
+                       np.asarray(targets.left_wrist, dtype=float)], axis=-2)
+    return _swivel_angle(c, *_arm_directions(c, wrists - (c.shoulder + rig.offsets[0])))
+
+
+def _swivel_angle(c: _ArmConstants, n: np.ndarray, w: np.ndarray, axis: np.ndarray,
+                  degenerate: np.ndarray, cos_alpha: np.ndarray) -> np.ndarray:
+    """The contact check of the elbow: the turn (..., 2) about the shoulder-wrist
+    line that swings an elbow the direction field would put into the torso out
+    and away from it (0 for elbows already clear)."""
+    # The field's elbow direction p: the reference one transported to n.
+    ref = _transport_ref(c, n, w, axis, degenerate)
+    q = np.cross(n, ref)
+    a = c.upper
+    along = (a * cos_alpha)[..., None] * n
+    rho = (a * np.sqrt(np.maximum(0.0, 1.0 - cos_alpha * cos_alpha)))[..., None]
+    elbow = along + rho * ref
+    # the elbow and the upper arm's middle (the arm crossing at shoulder height)
+    short = c.need + CLEAR_BAND - np.minimum(_axis_distance(c, elbow),
+                                             _axis_distance(c, 0.5 * elbow))
+    if not np.any(short > 0.0):
+        return np.zeros(n.shape[:-1])
+    # Away from the torso: from the axis through the elbow circle's centre,
+    # horizontal, then into the circle's plane.
+    mid = 0.5 * (c.torso[:, 0] + c.torso[:, 1])
+    away = along - mid
+    away[..., 1] = 0.0
+    # biased to the side: an elbow that clears the chest goes out, not up in front
+    away = 0.3 * away / np.maximum(np.linalg.norm(away, axis=-1, keepdims=True), _TINY) + c.outward
+    away -= np.sum(away * n, axis=-1, keepdims=True) * n
+    turn = np.arctan2(np.sum(away * q, axis=-1), np.sum(away * ref, axis=-1))
+    # Continuity: no turn where the way out is ambiguous (away opposite the
+    # field's elbow, where the turn's sign flips) or for targets not in front
+    # of the shoulder (no hanging elbow meets the chest there).
+    fade = (np.clip(short / CLEAR_BAND, 0.0, 1.0)
+            * np.clip((WRAP_END - np.abs(turn)) / (WRAP_END - WRAP_START), 0.0, 1.0)
+            * np.clip((n[..., 2] - FRONT_RAMP[0]) / (FRONT_RAMP[1] - FRONT_RAMP[0]), 0.0, 1.0))
+    return turn * fade
+
+
+def _transport_ref(c: _ArmConstants, n: np.ndarray, w: np.ndarray, axis: np.ndarray,
+                   degenerate: np.ndarray) -> np.ndarray:
+    """The field's elbow direction at n: the reference one (p_ref, perpendicular
+    to the reference ray) carried by the minimal rotation from the ray to n."""
+    p_ref = np.cross(c.ray, c.hinge_ref)
+    cv = np.cross(axis, p_ref)
+    p = p_ref + cv + np.cross(axis, cv) / np.where(degenerate, 1.0, w[..., None])
+    p = np.where(degenerate, -p_ref, p)
+    p -= np.sum(p * n, axis=-1, keepdims=True) * n
+    return p / np.maximum(np.linalg.norm(p, axis=-1, keepdims=True), _TINY)

@@ -58,11 +58,29 @@ HUMAN_BODY_BONES = frozenset([
 ])
 
 _SIDES = {"l": "l", "left": "l", "r": "r", "right": "r"}
-_TOP_KEYS = frozenset({"name", "description", "limits", "joints"})
+_TOP_KEYS = frozenset({"name", "description", "limits", "joints", "body"})
 _JOINT_KEYS = frozenset({"name", "parent", "offset", "unity", "end_site"})
 _LIMIT_KEYS = frozenset({"elbow_flexion_deg"})
 _DEFAULT_ELBOW_DEG = (0.0, 150.0)
 _MIN_ARM_BONE = 0.01  # metres; the arm IK divides by these lengths
+# Body volume defaults as shares of the rig's own lengths (an adult's proportions):
+# torso radius / half the shoulder width, head radius / skullbase-to-head-top,
+# limb radii / their bone's length (the hand's: its end site).
+_VOLUME_SHARES = {"torso_radius": 0.7, "head_radius": 0.75, "upper_arm_radius": 0.155,
+                  "forearm_radius": 0.15, "hand_radius": 0.18}
+
+
+@dataclass(frozen=True, slots=True)
+class BodyVolume:
+    """Capsule radii (m) the motion keeps the arms out of: the torso (pelvis to
+    the point between the shoulders), the head (skullbase to the head's centre)
+    and each arm's upper arm, forearm and hand. See live/body/contact.py."""
+
+    torso_radius: float
+    head_radius: float
+    upper_arm_radius: float
+    forearm_radius: float
+    hand_radius: float
 
 
 def _side(side: str) -> str:
@@ -89,6 +107,7 @@ class Rig:
     end_sites: tuple[tuple[float, float, float] | None, ...]
     elbow_flexion: tuple[float, float] = (math.radians(0.0), math.radians(150.0))
     source: str = ""
+    volume_radii: dict[str, float] | None = None   # the YAML's body: values; the rest derived
 
     def __len__(self) -> int:
         return len(self.joints)
@@ -164,6 +183,21 @@ class Rig:
     def arm_length(self, side: str) -> float:
         """Shoulder to wrist with the elbow straight: the arm's reach."""
         return self.upper_arm_length(side) + self.forearm_length(side)
+
+    @cached_property
+    def volume(self) -> BodyVolume:
+        """The body volume: the rig's ``body:`` radii, each missing one derived
+        from the rig's lengths (so it scales with the rig)."""
+        given = self.volume_radii or {}
+        head = self.end_sites[self.index("skullbase")] or (0.0, 0.0, 0.0)
+        hand = self.end_sites[self.index("r_wrist")] or (0.0, 0.0, 0.0)
+        base = {"torso_radius": 0.5 * float(abs(self.shoulder("left")[0] - self.shoulder("right")[0])),
+                "head_radius": float(np.linalg.norm(head)),
+                "upper_arm_radius": self.upper_arm_length("right"),
+                "forearm_radius": self.forearm_length("right"),
+                "hand_radius": float(np.linalg.norm(hand))}
+        return BodyVolume(**{k: float(given.get(k, _VOLUME_SHARES[k] * base[k]))
+                             for k in _VOLUME_SHARES})
 
 
 # --- quaternions (x, y, z, w), vectorised over leading dims ------------------
@@ -411,7 +445,22 @@ def _build(data: Any, path: Path) -> Rig:
                parents=LOA1_PARENT_INDEX,
                offsets=np.array(offsets), unity_bones=tuple(bones),
                end_sites=tuple(ends), elbow_flexion=_limits(data.get("limits")),
-               source=str(path))
+               source=str(path), volume_radii=_body(data.get("body")))
+
+
+def _body(body: Any) -> dict[str, float] | None:
+    if body is None:
+        return None
+    if not isinstance(body, dict):
+        raise _Bad("body must be a mapping of capsule radii in metres")
+    _no_extra(body, frozenset(_VOLUME_SHARES), "body: ")
+    out = {}
+    for key, value in body.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or not 0.005 <= float(value) <= 0.5:
+            raise _Bad(f"body.{key} must be a radius in metres between 0.005 and 0.5, not {value!r}")
+        out[str(key)] = float(value)
+    return out
 
 
 def _no_extra(mapping: dict, allowed: frozenset[str], where: str) -> None:

@@ -167,6 +167,7 @@ SCHEMA.update({
     "motion.preset": Text(60),
     "motion.reach_factor": Float(0.5, 1.0),
     "motion.plane_depth": Float(0.2, 0.8),
+    "motion.forward_curve": Float(0.0, 3.0),
     "motion.mid_height": Float(-0.6, 0.3),
     "motion.inward": Float(-0.3, 0.4),
     "motion.sweep": Float(0.1, 1.0),

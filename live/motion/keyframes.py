@@ -42,6 +42,7 @@ class Keyframes:
     end_time: float            # the segment's end
     end_point: np.ndarray      # (3,) where the sweep ends (x_start + dir * x_scale)
     y_factor: float            # the Figure 8 rescale applied (1: none)
+    moved: int = 0             # keyframes the contact check moved forward, off the torso
 
     def __len__(self) -> int:
         return len(self.times)
@@ -72,9 +73,10 @@ def plan_keyframes(notes: tuple[Note, ...], start_s: float, end_s: float, direct
     x0 = frame.sweep_start(direction)
     xs = x0 + direction * share * frame.x_scale
     ys = raw_heights(notes, frame, y_scale * frame.arm, rest_dip * frame.arm)
-    points = np.column_stack([xs, ys, np.full(len(notes), frame.plane_z)])
+    points = np.column_stack([xs, ys, frame.depth_at(xs)])
     last_y = ys[-1]
-    end_point = np.array([x0 + direction * frame.x_scale, last_y, frame.plane_z])
+    x_end = x0 + direction * frame.x_scale
+    end_point = np.array([x_end, last_y, float(frame.depth_at(x_end))])
 
     def inside(f: float) -> bool:
         pts = scale_y(np.vstack([points, end_point]), frame.y_mid, f)
@@ -87,7 +89,8 @@ def plan_keyframes(notes: tuple[Note, ...], start_s: float, end_s: float, direct
         times=onsets, points=pts,
         kinds=np.array([note_kind(n) for n in notes], dtype=int),
         intensity=np.array([n.intensity for n in notes], dtype=float),
-        end_time=float(end_s), end_point=end_point, y_factor=factor)
+        end_time=float(end_s), end_point=end_point, y_factor=factor,
+        moved=int(np.count_nonzero(frame.moved(xs))))
 
 
 def rescaled(kf: Keyframes, frame: BodyFrame, factor: float) -> Keyframes:
@@ -95,4 +98,4 @@ def rescaled(kf: Keyframes, frame: BodyFrame, factor: float) -> Keyframes:
     lines 12-14, when the trajectory between them leaves reach)."""
     return Keyframes(kf.times, scale_y(kf.points, frame.y_mid, factor), kf.kinds, kf.intensity,
                      kf.end_time, scale_y(kf.end_point, frame.y_mid, factor),
-                     kf.y_factor * factor)
+                     kf.y_factor * factor, kf.moved)

@@ -24,10 +24,11 @@ NO_PRESET = "none"
 class MotionParams:
     # geometry of the right hand's working plane (arm lengths)
     reach_factor: float = 0.92
-    plane_depth: float = 0.5
+    plane_depth: float = 0.6
+    forward_curve: float = 1.0    # the working plane curves forward inward of the shoulder
     mid_height: float = -0.15
-    inward: float = 0.15
-    sweep: float = 0.8
+    inward: float = 0.0
+    sweep: float = 0.7
     y_scale: float = 0.03
     rest_dip: float = 0.03
     # trajectory shape at beats and rests (Figure 6)

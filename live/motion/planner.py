@@ -78,6 +78,7 @@ class SegmentPlan:
     keyframes: Keyframes
     y_factor: float                 # Figure 8's rescale (keyframes x trajectory), 1 = none
     shrunk: bool                    # controls pulled toward chords (reach lost in x)
+    moved_targets: int              # keyframes the contact check moved off the torso
     chain: np.ndarray               # (pieces, 4, 3) lead-in, one per note, to the sweep's end
     right: Pieces
     left: Pieces
@@ -209,7 +210,7 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
         index=state.segments if index is None else index, note_start=segment.start,
         start_s=segment.start_s, end_s=segment.end_s, direction=direction,
         keyframes=kf2, y_factor=kf2.y_factor,
-        shrunk=shrunk, chain=ctrl, right=right, left=left_hand(notes, frame, params),
+        shrunk=shrunk, moved_targets=kf2.moved, chain=ctrl, right=right, left=left_hand(notes, frame, params),
         nod=Extremes(np.array(nod_t), np.array(nod_v)),
         sway=settle_tail(sway_t, sway_v, segment.end_s, params.ease_s), params=params)
     new_state = MotionState(

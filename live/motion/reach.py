@@ -8,7 +8,7 @@ character's left), in metres; params give lengths in arm lengths.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -23,6 +23,7 @@ from live.motion.params import MotionParams
 LEFT_HOME = (-0.05, -0.6, 0.45)
 LEFT_OUT = (1.0, 0.0, 0.3)      # direction of a long note's extension (normalised), plus lift
 CHECK_SAMPLES = 24              # curve points per piece for the trajectory's reach check
+WRIST_MARGIN = 0.05             # arm lengths the wrist keeps clear of the torso, beyond the radii
 MARGIN = 0.995                  # the check's radius share: chords between samples bulge out a little
 
 
@@ -44,10 +45,35 @@ class BodyFrame:
     neutral_right: np.ndarray  # (3,) ready pose of the right wrist
     home_left: np.ndarray      # (3,) ready pose of the left wrist
     plane_radius: float        # the reach sphere's circle in the working plane
+    inward_sign: float = 1.0   # sign of x toward the body's midline from the right shoulder
+    curve: float = 0.0         # forward curve: metres forward per metre inward, squared (1/m)
+    torso_xz: tuple[float, float] = (0.0, 0.0)   # the torso capsule's axis, seen from above
+    clear_radius: float = 0.0  # the wrist keeps this far from that axis (torso + forearm + margin)
 
     def sweep_start(self, direction: int) -> float:
         """x of a segment's first keyframe when it sweeps toward ``direction``."""
         return self.x_centre - direction * self.x_scale / 2.0
+
+    def depth_at(self, x: np.ndarray | float) -> np.ndarray | float:
+        """z of the working surface at ``x``: the plane, curving forward as the
+        hand crosses inward of the shoulder (quadratically, so it joins the
+        plane with no kink), which keeps the hand and forearm in front of the chest."""
+        x = np.asarray(x, dtype=float)
+        inward = np.maximum(0.0, (x - self.shoulder[0]) * self.inward_sign)
+        return np.maximum(self.plane_z + self.curve * inward * inward, self.front_z(x))
+
+    def front_z(self, x: np.ndarray | float) -> np.ndarray:
+        """The contact check of the wrist: the least z at ``x`` that keeps the
+        wrist clear of the torso (only a working plane set close to the body
+        meets it; keyframes there are moved forward onto it)."""
+        dx = np.asarray(x, dtype=float) - self.torso_xz[0]
+        return self.torso_xz[1] + np.sqrt(np.maximum(0.0, self.clear_radius ** 2 - dx * dx))
+
+    def moved(self, x: np.ndarray) -> np.ndarray:
+        """Which keyframe x the contact check moves (the plane lies inside the clearance)."""
+        x = np.asarray(x, dtype=float)
+        inward = np.maximum(0.0, (x - self.shoulder[0]) * self.inward_sign)
+        return self.front_z(x) > self.plane_z + self.curve * inward * inward
 
 
 def sway_margin(rig: Rig, params: MotionParams) -> float:
@@ -84,14 +110,29 @@ def body_frame(rig: Rig, params: MotionParams) -> BodyFrame:
     x_centre = float(s[0] + shift)
     plane_z = float(s[2] + depth)
     y_mid = float(s[1] + dy)
+    x_scale = 2.0 * room * params.sweep
+    # The forward curve, capped so the sweep's inner end at mid height stays in reach.
+    inner = params.inward * arm + x_scale / 2.0     # how far inward of the shoulder it reaches
+    curve = params.forward_curve / arm
+    if inner > 0.0:
+        deepest = math.sqrt(max(0.0, (radius * MARGIN * 0.97) ** 2 - inner * inner - dy * dy))
+        curve = max(0.0, min(curve, (deepest - depth) / (inner * inner)))
+    vol = rig.volume
+    pos = rig.rest_positions
+    chest = 0.5 * (pos[rig.index("r_shoulder")] + pos[rig.index("l_shoulder")])
+    torso_xz = (float(chest[0]), float(chest[2]))
+    clear = vol.torso_radius + vol.forearm_radius + WRIST_MARGIN * arm
     home = s_l + arm_l * np.asarray(LEFT_HOME)
     home = _inside(home, s_l, radius_l)
-    return BodyFrame(arm=arm, arm_left=arm_l, shoulder=s, shoulder_left=s_l,
+    frame = BodyFrame(arm=arm, arm_left=arm_l, shoulder=s, shoulder_left=s_l,
                      pivot=rig.rest_positions[rig.index("vl5")].astype(float),
                      radius=radius, radius_left=radius_l, plane_z=plane_z, y_mid=y_mid,
-                     x_centre=x_centre, x_scale=2.0 * room * params.sweep,
-                     neutral_right=np.array([x_centre, y_mid, plane_z]), home_left=home,
-                     plane_radius=r_plane)
+                     x_centre=x_centre, x_scale=x_scale,
+                     neutral_right=np.array([x_centre, y_mid, plane_z]),
+                     home_left=home, plane_radius=r_plane, inward_sign=toward_mid, curve=curve,
+                     torso_xz=torso_xz, clear_radius=clear)
+    # the ready pose sits on the working surface too
+    return replace(frame, neutral_right=np.array([x_centre, y_mid, float(frame.depth_at(x_centre))]))
 
 
 def _inside(p: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
