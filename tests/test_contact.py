@@ -84,8 +84,9 @@ def test_no_arm_enters_the_body_on_every_rig(piece, rig):
 
 
 def test_body_volume_is_rig_data_derived_when_absent(tmp_path):
-    from live.errors import RigError
     from pathlib import Path
+
+    from live.errors import RigError
     text = Path(load_rig("adult").source).read_text()
     start, end = text.index("body:\n"), text.index("joints:\n")
     bare = tmp_path / "bare.yaml"
