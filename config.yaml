@@ -69,7 +69,10 @@ motion:
   v_max: 4.0                # hand speed limit that caps L1 <= v_max * T / 3 (arm lengths per second)
   stop_fraction: 0.1        # share of a piece into a beat in which the hand brakes to a stop
   accel: 0.6                # starting speed into a beat, as a share of the piece's mean speed (then it accelerates)
-  beat_hold_s: 0.015        # the hand rests this long at a beat before it sets off (at most 30% of the next note)
+  beat_hold_s: 0.034        # the hand rests this long at a beat before it sets off (at most half the next note): two frames of live.fps 60, so a viewer at that rate sees the stop
+  ictus_brake_s: 0.12       # the fall into a beat and its stop (the ictus) may accelerate harder than wrist_accel_max
+  wrist_speed_max: 3.0      # wrist speed limit (m/s): a segment that would move faster is played smaller
+  wrist_accel_max: 50.0     # wrist acceleration limit (m/s^2) outside the ictus: likewise
   ease_s: 0.6               # time to ease into or out of the neutral ready pose
   neutral_gap_s: 2.5        # a silence between segments longer than this returns the body to the ready pose
   long_note: 4.0            # a note longer than this (sixteenths) extends the left hand outward
@@ -85,7 +88,7 @@ motion:
 
 # Named styles, each a few motion: overrides. Pick one with --preset NAME or motion.preset.
 presets:
-  e1: {l1: 0.45, v_max: 8.0}           # the paper's Figure 10, E1: large L1 (speed cap raised so it shows), large curves
+  e1: {l1: 0.45, v_max: 8.0, wrist_speed_max: 8.0, wrist_accel_max: 400.0}  # the paper's Figure 10, E1: large L1 (speed caps raised so it shows), large curves
   e2: {l1: 0.08}                       # the paper's Figure 10, E2: small L1, flatter curves
   large_l1: {l1: 0.6, v_max: 10.0}     # long approaches into beats, big rebounds
   small_l1: {l1: 0.04}                 # short approaches: tight, small loops at beats

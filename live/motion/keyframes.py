@@ -99,3 +99,15 @@ def rescaled(kf: Keyframes, frame: BodyFrame, factor: float) -> Keyframes:
     return Keyframes(kf.times, scale_y(kf.points, frame.y_mid, factor), kf.kinds, kf.intensity,
                      kf.end_time, scale_y(kf.end_point, frame.y_mid, factor),
                      kf.y_factor * factor, kf.moved)
+
+
+def narrowed(kf: Keyframes, frame: BodyFrame, amount: float) -> Keyframes:
+    """The keyframes with the sweep narrowed toward its centre by ``amount``
+    (x order, hence time order across the sweep, kept), back on the working surface."""
+    def narrow(p: np.ndarray) -> np.ndarray:
+        out = np.array(p, dtype=float)
+        out[..., 0] = frame.x_centre + amount * (out[..., 0] - frame.x_centre)
+        out[..., 2] = frame.depth_at(out[..., 0])
+        return out
+    return Keyframes(kf.times, narrow(kf.points), kf.kinds, kf.intensity, kf.end_time,
+                     narrow(kf.end_point), kf.y_factor, kf.moved)

@@ -39,7 +39,10 @@ class MotionParams:
     # speed profiles (Figure 7)
     stop_fraction: float = 0.1
     accel: float = 0.6
-    beat_hold_s: float = 0.015    # the hand rests this long at a beat (the ictus)
+    beat_hold_s: float = 0.034    # the hand rests this long at a beat (the ictus): 2 frames at 60 fps
+    ictus_brake_s: float = 0.12   # the fall into a beat and its stop may exceed wrist_accel_max
+    wrist_speed_max: float = 3.0  # m/s: a faster segment is played smaller
+    wrist_accel_max: float = 50.0  # m/s^2, outside the ictus's braking
     # the neutral ready pose
     ease_s: float = 0.6
     neutral_gap_s: float = 2.5

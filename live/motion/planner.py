@@ -25,7 +25,7 @@ import numpy as np
 from live.body.ik import BodyTargets
 from live.body.rig import Rig
 from live.motion.gestures import RhythmState, left_hand, nods, settle_tail, sways
-from live.motion.keyframes import KIND_NAMES, Keyframes, Kind, plan_keyframes, rescaled
+from live.motion.keyframes import KIND_NAMES, Keyframes, Kind, narrowed, plan_keyframes, rescaled
 from live.motion.params import MotionParams
 from live.motion.reach import BodyFrame, body_frame, curve_in_reach, fit_factor
 from live.motion.speed_profiles import End, Start, profiles
@@ -34,8 +34,12 @@ from live.motion.trajectory import Leave, Shape, ShapeParams, chain_controls, sh
 from live.segmentation.dp import Segment
 
 MIN_LEAD_S = 0.002    # a lead-in shorter than this is dropped: the first keyframe is the hand
-HOLD_SHARE = 0.3      # the hold after a beat takes at most this share of the next piece
+HOLD_SHARE = 0.5      # the hold after a beat takes at most this share of the next piece
 MIN_FACTOR = 0.02     # below this y factor a trajectory's reach problem is in x: shrink instead
+MIN_AMPLITUDE = 0.05  # the smallest a segment is played to meet the speed limits
+AMP_STEPS = 5         # bisection steps of that amplitude below the first guess (3%)
+AMP_SAFETY = 0.97     # the first guess: the limit's ratio to the peak, a little under
+SPEED_FPS = 240.0     # the speed limits are checked at this sampling rate
 
 # Per keyframe kind: (shape, how the piece into it ends, how the next one starts).
 KIND_MOTION = {
@@ -145,60 +149,63 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
     arm = frame.arm
     sp = ShapeParams(params.l1 * arm, params.l2 * arm, params.bounce, params.v_max * arm)
 
-    def build(factor: float):
+    def build(factor: float, shape: ShapeParams = sp, width: float = 1.0):
         k = rescaled(kf, frame, factor) if factor != 1.0 else kf
-        return (k,) + _controls(q0, t0, k, table, first, direction, sp, skip_lead)
+        k = narrowed(k, frame, width) if width != 1.0 else k
+        return (k,) + _controls(q0, t0, k, table, first, direction, shape, skip_lead)
 
     # Figure 8, lines 12-14: a trajectory out of reach rescales the segment's y.
     factor = fit_factor(lambda f: curve_in_reach(build(f)[1], frame.shoulder, frame.radius),
                         lo=MIN_FACTOR)
-    kf2, ctrl, times, leaves = build(factor)
-    if skip_lead:
-        kf2 = _with_first(kf2, q0)
-    shrunk = False
-    if not curve_in_reach(ctrl, frame.shoulder, frame.radius):
-        # Out of reach in x (a tangent overshooting the sweep): straighten the
-        # offending pieces just enough, which always works (the sphere is convex).
-        bad = _outside(ctrl, frame)
-        g = fit_factor(lambda g: curve_in_reach(shrink_toward_chords(ctrl, bad, g),
-                                                frame.shoulder, frame.radius))
-        ctrl = shrink_toward_chords(ctrl, bad, g)
-        shrunk = True
+    hold_s = params.beat_hold_s
 
-    n = len(ctrl)
+    def part(amp: float):
+        """The right hand's pieces with the segment's amplitude (heights and
+        the V's lengths) scaled by ``amp``."""
+        shape = ShapeParams(sp.l1 * amp, sp.l2 * amp, sp.bounce, sp.v_max)
+        kf2, ctrl, times, leaves = build(factor * amp, shape, amp)
+        if skip_lead:
+            kf2 = _with_first(kf2, q0)
+        shrunk = False
+        if not curve_in_reach(ctrl, frame.shoulder, frame.radius):
+            # Out of reach in x (a tangent overshooting the sweep): straighten the
+            # offending pieces just enough, which always works (the sphere is convex).
+            bad = _outside(ctrl, frame)
+            g = fit_factor(lambda g: curve_in_reach(shrink_toward_chords(ctrl, bad, g),
+                                                    frame.shoulder, frame.radius))
+            ctrl = shrink_toward_chords(ctrl, bad, g)
+            shrunk = True
+        right = _right_pieces(ctrl, times, kf2, table, skip_lead, start_kind, state.at_beat
+                              and turn, hold_s, frame, params, q0)
+        return kf2, ctrl, leaves, right, shrunk
+
+    kf2, ctrl, leaves, right, shrunk = part(1.0)
+    # Human speeds: a segment whose wrist would move faster than the limits
+    # (bursts of short notes with leaps) is played smaller, never faster or shifted.
+    check = _speed_check(kf2, t0, params, hold_s)
+    room = check(right)
+    if room < 1.0:
+        # Peaks grow about linearly with the amplitude (plus the sweep's own x
+        # motion, which does not scale): guess by the ratio, refine along the
+        # line through both tries, bisect below only if that is not enough.
+        guess = max(MIN_AMPLITUDE, room * AMP_SAFETY)
+        cand = part(guess)
+        room_g = check(cand[3])
+        amp = guess
+        if room_g >= 1.0 and guess < 1.0:
+            beta = (1.0 / room - 1.0 / room_g) / (1.0 - guess)
+            if beta > 0.0:
+                line = AMP_SAFETY * (1.0 - (1.0 / room - beta)) / beta
+                if guess < line < 1.0:
+                    better = part(line)
+                    if check(better[3]) >= 1.0:
+                        cand, amp = better, line
+        elif room_g < 1.0:
+            amp = fit_factor(lambda a: check(part(a * guess)[3]) >= 1.0,
+                             lo=MIN_AMPLITUDE / guess, steps=AMP_STEPS) * guess
+            cand = part(amp)
+        kf2, ctrl, leaves, right, shrunk = cand
     off = 0 if skip_lead else 1
-    starts = np.full(n, int(Start.FROM_REST))
-    ends = np.full(n, int(End.SETTLE))             # the last piece settles at the sweep's end
-    starts[0] = start_kind
-    for k, (_, end_kind, next_start) in enumerate(table):
-        if off + k - 1 >= 0:
-            ends[off + k - 1] = end_kind
-        if off + k < n:
-            starts[off + k] = next_start
-    if skip_lead:
-        starts[0] = start_kind                     # K_0 is the hand: it sets off as before
-    prof = profiles(starts, ends, params.stop_fraction, params.accel)
-    # The provisional tail back to the ready pose, after the segment's end.
-    back = np.stack([kf2.end_point, kf2.end_point + (frame.neutral_right - kf2.end_point) / 3,
-                     frame.neutral_right - (frame.neutral_right - kf2.end_point) / 3,
-                     frame.neutral_right])
-    # The ictus: after a beat the hand rests a moment (a still piece) before it
-    # sets off, so the stop reads as one even when the next note is very close.
-    after_beat = np.zeros(n, dtype=bool)
-    after_beat[0] = state.at_beat and turn
-    for k in range(len(kf2)):
-        if off + k < n and kf2.kinds[k] == Kind.BEAT:
-            after_beat[off + k] = True
-    hold = np.where(after_beat, np.minimum(params.beat_hold_s,
-                                           HOLD_SHARE * (times[1:] - times[:-1])), 0.0)
-    still = np.repeat(ctrl[:, :1], 4, axis=1)
-    calm = profiles([Start.FROM_REST], [End.SETTLE], 0.1, 1.0)[0]
-    t_a = np.concatenate([times[:-1], times[:-1] + hold, [kf2.end_time]])
-    t_b = np.concatenate([times[:-1] + hold, times[1:], [kf2.end_time + params.ease_s]])
-    order = np.argsort(t_a, kind="stable")
-    right = make_pieces(t_a[order], t_b[order],
-                        np.concatenate([still, ctrl, back[None]])[order],
-                        np.vstack([np.tile(calm, (n, 1)), prof, calm[None]])[order], q0)
 
     beats = [(n_.onset_s, n_.intensity) for n_ in notes if n_.is_beat]
     nod_t, nod_v, rhythm = nods(beats, state.rhythm, params)
@@ -219,6 +226,70 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
         free_s=segment.end_s, ready=frame.neutral_right,
         direction=-direction, rhythm=rhythm, segments=state.segments + 1)
     return plan, new_state
+
+
+def _right_pieces(ctrl: np.ndarray, times: np.ndarray, kf2: Keyframes, table: Sequence[tuple],
+                  skip_lead: bool, start_kind: Start, held: bool, hold_s: float,
+                  frame: BodyFrame, params: MotionParams, q0: np.ndarray) -> Pieces:
+    n = len(ctrl)
+    off = 0 if skip_lead else 1
+    starts = np.full(n, int(Start.FROM_REST))
+    ends = np.full(n, int(End.SETTLE))             # the last piece settles at the sweep's end
+    starts[0] = start_kind
+    for k, (_, end_kind, next_start) in enumerate(table):
+        if off + k - 1 >= 0:
+            ends[off + k - 1] = end_kind
+        if off + k < n:
+            starts[off + k] = next_start
+    if skip_lead:
+        starts[0] = start_kind                     # K_0 is the hand: it sets off as before
+    prof = profiles(starts, ends, params.stop_fraction, params.accel)
+    # The provisional tail back to the ready pose, after the segment's end.
+    back = np.stack([kf2.end_point, kf2.end_point + (frame.neutral_right - kf2.end_point) / 3,
+                     frame.neutral_right - (frame.neutral_right - kf2.end_point) / 3,
+                     frame.neutral_right])
+    # The ictus: after a beat the hand rests (a still piece) before it sets off
+    # from rest, ``beat_hold_s`` (two output frames), so a viewer sampling at
+    # the output rate sees the stop even when the next note is very close.
+    after_beat = np.zeros(n, dtype=bool)
+    after_beat[0] = held
+    for k in range(len(kf2)):
+        if off + k < n and kf2.kinds[k] == Kind.BEAT:
+            after_beat[off + k] = True
+    hold = np.where(after_beat, np.minimum(hold_s, HOLD_SHARE * (times[1:] - times[:-1])), 0.0)
+    still = np.repeat(ctrl[:, :1], 4, axis=1)
+    calm = profiles([Start.FROM_REST], [End.SETTLE], 0.1, 1.0)[0]
+    t_a = np.concatenate([times[:-1], times[:-1] + hold, [kf2.end_time]])
+    t_b = np.concatenate([times[:-1] + hold, times[1:], [kf2.end_time + params.ease_s]])
+    order = np.argsort(t_a, kind="stable")
+    return make_pieces(t_a[order], t_b[order],
+                       np.concatenate([still, ctrl, back[None]])[order],
+                       np.vstack([np.tile(calm, (n, 1)), prof, calm[None]])[order], q0)
+
+
+def _speed_check(kf: Keyframes, t0: float, params: MotionParams,
+                 hold_s: float) -> Callable[[Pieces], float]:
+    """How much room pieces leave under the limits: the smaller of
+    ``wrist_speed_max`` over the peak wrist speed and ``wrist_accel_max`` over
+    the peak acceleration outside the fall into each beat (the ictus,
+    ``ictus_brake_s``), sampled at SPEED_FPS from ``t0`` to the segment's end
+    (>= 1: within the limits)."""
+    dt = 1.0 / SPEED_FPS
+    times = np.arange(t0, kf.end_time + dt, dt)
+    beats = kf.times[kf.kinds == Kind.BEAT]
+    mid = times[1:-1]
+    brake = np.zeros(len(mid), dtype=bool)
+    for tb in beats:
+        brake |= (mid > tb - params.ictus_brake_s) & (mid < tb + hold_s + dt)
+
+    def check(right: Pieces) -> float:
+        p = right.sample(times)
+        v = np.linalg.norm(np.diff(p, axis=0), axis=-1) / dt
+        acc = np.linalg.norm(p[2:] - 2.0 * p[1:-1] + p[:-2], axis=-1)[~brake] / (dt * dt)
+        peak_a = float(acc.max()) if len(acc) else 0.0
+        return min(params.wrist_speed_max / max(float(v.max()), 1e-9),
+                   params.wrist_accel_max / max(peak_a, 1e-9))
+    return check
 
 
 def _with_first(kf: Keyframes, q0: np.ndarray) -> Keyframes:
