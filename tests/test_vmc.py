@@ -12,12 +12,11 @@ import time
 
 import numpy as np
 import pytest
-from live.output.osc import osc_message, pack_bundles
 
 from live.body.rig import Pose, load_rig, rest_pose
 from live.output.osc_plain import PlainOscEncoder, quat_to_euler_zxy
 from live.output.sinks import VmcSink
-from live.output.vmc import VmcEncoder
+from live.output.vmc import VmcEncoder, osc_message, pack_bundles
 from tests.oscwire import decode  # the independent OSC 1.0 decoder the tests share
 
 

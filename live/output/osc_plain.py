@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from live.output.osc import DEFAULT_BUNDLE_LIMIT, osc_message, osc_string, pack_bundles
+from live.output.vmc import DEFAULT_BUNDLE_LIMIT, osc_message, osc_string, pack_bundles
 
 ROTATION_MODES = ("quat", "euler", "both")
 

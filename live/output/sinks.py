@@ -42,9 +42,8 @@ import numpy as np
 
 from live.errors import PortError
 from live.midi.file_player import DEFAULT_MIN_GAP_S, release_messages
-from live.output.osc import DEFAULT_BUNDLE_LIMIT
 from live.output.osc_plain import PlainOscEncoder
-from live.output.vmc import VmcEncoder
+from live.output.vmc import DEFAULT_BUNDLE_LIMIT, VmcEncoder
 
 log = logging.getLogger(__name__)
 
