@@ -14,6 +14,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from live.midi.notes import Note
+from live.motion.durations import longer, shorter
 from live.motion.params import MotionParams
 from live.motion.reach import BodyFrame, left_dropped, left_extended
 from live.motion.speed_profiles import End, Start, profile
@@ -43,8 +44,10 @@ def inter_onset(notes: tuple[Note, ...]) -> list[float | None]:
 
 
 def is_staccato(note: Note, ioi: float | None, params: MotionParams) -> bool:
-    return (not note.is_rest and ioi is not None and note.duration <= params.long_note
-            and note.duration_s < params.staccato_ratio * ioi)
+    # Compared in sixteenths on the tick grid: an eighth under a quarter's
+    # interval at ratio 0.5 is exactly half, not staccato, whatever the float noise.
+    return (not note.is_rest and ioi is not None and not longer(note.duration, params.long_note)
+            and shorter(note.duration, params.staccato_ratio * ioi / note.sixteenth_s))
 
 
 def staccato_timing(note: Note, ioi: float | None,
@@ -65,7 +68,7 @@ def long_runs(notes: tuple[Note, ...], params: MotionParams) -> list[tuple[float
     """(start, end, intensity) of each run of consecutive long notes."""
     runs: list[tuple[float, float, int]] = []
     for note in notes:
-        if note.is_rest or note.duration <= params.long_note:
+        if note.is_rest or not longer(note.duration, params.long_note):
             continue
         if runs and note.onset_s - runs[-1][1] <= MERGE_GAP_S:
             runs[-1] = (runs[-1][0], note.end_s, runs[-1][2])
