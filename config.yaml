@@ -73,6 +73,8 @@ motion:
   ictus_brake_s: 0.12       # the fall into a beat and its stop (the ictus) may accelerate harder than wrist_accel_max
   wrist_speed_max: 3.0      # wrist speed limit (m/s): a segment that would move faster is played smaller
   wrist_accel_max: 50.0     # wrist acceleration limit (m/s^2) outside the ictus: likewise
+  wrist_follow: 1.0         # living wrists: the hand bends toward where its motion of wrist_lag_s ago would carry it (0: rigid); follow-through after an ictus, relaxed in legato
+  wrist_lag_s: 0.1          # the lag of that follow-through (seconds)
   ease_s: 0.6               # time to ease into or out of the neutral ready pose
   neutral_gap_s: 2.5        # a silence between segments longer than this returns the body to the ready pose
   long_note: 4.0            # a note longer than this (sixteenths) extends the left hand outward

@@ -9,6 +9,7 @@ name: child
 description: child, 1.2 m
 limits:
   elbow_flexion_deg: [0, 145]     # 0 = straight; the elbow never hyperextends
+  wrist_bend_deg: 40             # the hand bends off the forearm's line at most this far
 # Body volume (capsule radii, m): what the arms are kept out of (live/body/contact.py).
 # Any radius left out is derived from the rig's own lengths.
 body:

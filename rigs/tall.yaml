@@ -8,6 +8,7 @@ name: tall
 description: tall adult, 1.95 m
 limits:
   elbow_flexion_deg: [0, 150]     # 0 = straight; the elbow never hyperextends
+  wrist_bend_deg: 40             # the hand bends off the forearm's line at most this far
 # Body volume (capsule radii, m): what the arms are kept out of (live/body/contact.py).
 # Any radius left out is derived from the rig's own lengths.
 body:

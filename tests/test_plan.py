@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from live.body.rig import load_rig
+from live.motion.durations import longer
 from live.motion.keyframes import Kind
 from live.motion.params import MotionParams
 from live.motion.planner import MotionPlan, MotionState, plan_segment, plan_song
@@ -92,7 +93,7 @@ def test_wrists_never_leave_reach(piece, rig):
 def test_left_hand_extends_during_long_notes(piece, rig):
     P = planned(piece, rig)
     frame = body_frame(P.rig, P.params)
-    long_notes = [n for n in P.song.notes if not n.is_rest and n.duration > P.params.long_note]
+    long_notes = [n for n in P.song.notes if not n.is_rest and longer(n.duration, P.params.long_note)]
     assert long_notes
     mids = [n.onset_s + 0.5 * n.duration_s for n in long_notes]
     left = P.joint(mids, "l_wrist")
@@ -102,7 +103,7 @@ def test_left_hand_extends_during_long_notes(piece, rig):
     # and between gestures it rests at home: just before each long note starts
     quiet = [n.onset_s - 1e-3 for n in long_notes
              if not any(m.onset_s < n.onset_s - 1e-3 < m.end_s + 0.5 for m in P.song.notes
-                        if m is not n and (m.duration > P.params.long_note or m.duration < 2))]
+                        if m is not n and (longer(m.duration, P.params.long_note) or m.duration < 2))]
     if quiet:
         assert np.abs(P.joint(quiet, "l_wrist") - frame.home_left).max() < 1e-6
 

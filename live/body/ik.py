@@ -61,6 +61,9 @@ class BodyTargets:
     left_wrist: np.ndarray
     torso: np.ndarray
     head: np.ndarray
+    # (..., 2, 3) right, left: where each hand's motion would carry it (m; the
+    # follow-through): the hand bends toward it off the forearm's line. None: straight.
+    hands: np.ndarray | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,6 +86,8 @@ class _ArmConstants:
     torso: np.ndarray      # (2, 2, 3) the torso capsule's axis ends, relative to each shoulder
     need: float            # elbow to torso axis distance that clears (radii + margin)
     outward: np.ndarray    # (2, 3) unit x away from the midline, per side
+    fore_dir: np.ndarray   # (2, 3) rest forearm direction (elbow -> wrist)
+    hand: np.ndarray       # (2,) hand lengths (wrist -> end site)
 
 
 _CACHE: weakref.WeakKeyDictionary[Rig, _ArmConstants] = weakref.WeakKeyDictionary()
@@ -145,7 +150,10 @@ def _constants(rig: Rig) -> _ArmConstants:
         joints=np.array([r["joint"] for r in rows], dtype=int),
         spine=(rig.index("vl5"), rig.index("skullbase")),
         torso=_torso_axis(rig), need=rig.volume.torso_radius + rig.volume.upper_arm_radius
-        + ELBOW_MARGIN, outward=np.array([[_OUTWARD[s], 0.0, 0.0] for s in _SIDES]))
+        + ELBOW_MARGIN, outward=np.array([[_OUTWARD[s], 0.0, 0.0] for s in _SIDES]),
+        fore_dir=np.array([_unit(rig.offsets[rig.joint(s, "wrist")]) for s in _SIDES]),
+        hand=np.array([max(0.02, float(np.linalg.norm(rig.end_sites[rig.joint(s, "wrist")]
+                                                          or (0.1, 0.0, 0.0)))) for s in _SIDES]))
     if any(rig.index(f"{s[0]}_elbow") != j + 1 for s, j in zip(_SIDES, consts.joints, strict=True)):
         raise AssertionError("LOA1 order puts each elbow right after its shoulder")
     _CACHE[rig] = consts
@@ -204,11 +212,38 @@ def solve_pose(rig: Rig, targets: BodyTargets, root_position: np.ndarray | None 
     rot[..., c.spine, :] = quat_from_rotvec(spin)
     rot[..., c.joints, :] = shoulder_q
     rot[..., c.joints + 1, :] = elbow_q
+    if targets.hands is not None:
+        rot[..., c.joints + 2, :] = _wrists(c, rig, shoulder_q, elbow_q, targets.hands)
     if root_position is None:
         root = np.broadcast_to(rig.offsets[0], lead + (3,)).copy()
     else:
         root = np.broadcast_to(np.asarray(root_position, dtype=float), lead + (3,)).copy()
     return Pose(root, rot)
+
+
+def _wrists(c: _ArmConstants, rig: Rig, shoulder_q: np.ndarray, elbow_q: np.ndarray,
+            lead: np.ndarray) -> np.ndarray:
+    """Local wrist rotations (..., 2, 4): each hand turned from the forearm's
+    line toward ``lead`` (its part across the forearm), by atan(|lead| / hand
+    length), at most the rig's wrist_bend."""
+    fore = quat_multiply(shoulder_q, elbow_q)            # forearm frame, in vl5's
+    u = _rotate(fore, c.fore_dir)                        # forearm direction
+    lead = np.asarray(lead, dtype=float)
+    across = lead - np.sum(lead * u, axis=-1, keepdims=True) * u
+    size = np.linalg.norm(across, axis=-1)
+    angle = np.minimum(np.arctan(size / c.hand), rig.wrist_bend)
+    axis = np.cross(u, across) / np.maximum(size, _TINY)[..., None]
+    # the turn in vl5's frame, carried into the forearm's: conj(F) * R * F
+    local_axis = _rotate(fore * np.array([-1.0, -1.0, -1.0, 1.0]), axis)
+    half = 0.5 * angle
+    return np.concatenate([local_axis * np.sin(half)[..., None], np.cos(half)[..., None]], axis=-1)
+
+
+def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Vectors v (..., 3) turned by unit quaternions q (..., 4), (x, y, z, w)."""
+    u, w = q[..., :3], q[..., 3:]
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)
 
 
 def _solve_arms(c: _ArmConstants, reach: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -60,7 +60,8 @@ HUMAN_BODY_BONES = frozenset([
 _SIDES = {"l": "l", "left": "l", "r": "r", "right": "r"}
 _TOP_KEYS = frozenset({"name", "description", "limits", "joints", "body"})
 _JOINT_KEYS = frozenset({"name", "parent", "offset", "unity", "end_site"})
-_LIMIT_KEYS = frozenset({"elbow_flexion_deg"})
+_LIMIT_KEYS = frozenset({"elbow_flexion_deg", "wrist_bend_deg"})
+_DEFAULT_WRIST_DEG = 40.0   # how far a hand bends off the forearm's line, any direction
 _DEFAULT_ELBOW_DEG = (0.0, 150.0)
 _MIN_ARM_BONE = 0.01  # metres; the arm IK divides by these lengths
 # Body volume defaults as shares of the rig's own lengths (an adult's proportions):
@@ -108,6 +109,7 @@ class Rig:
     elbow_flexion: tuple[float, float] = (math.radians(0.0), math.radians(150.0))
     source: str = ""
     volume_radii: dict[str, float] | None = None   # the YAML's body: values; the rest derived
+    wrist_bend: float = math.radians(_DEFAULT_WRIST_DEG)   # radians, limits.wrist_bend_deg
 
     def __len__(self) -> int:
         return len(self.joints)
@@ -445,7 +447,8 @@ def _build(data: Any, path: Path) -> Rig:
                parents=LOA1_PARENT_INDEX,
                offsets=np.array(offsets), unity_bones=tuple(bones),
                end_sites=tuple(ends), elbow_flexion=_limits(data.get("limits")),
-               source=str(path), volume_radii=_body(data.get("body")))
+               source=str(path), volume_radii=_body(data.get("body")),
+               wrist_bend=_wrist_limit(data.get("limits")))
 
 
 def _body(body: Any) -> dict[str, float] | None:
@@ -490,6 +493,14 @@ def _check_tree(by_name: dict[str, dict[str, Any]]) -> None:
         if by_name[jn].get("parent") != LOA1_PARENT[jn]:
             raise _Bad(f"joint {jn}: parent must be {LOA1_PARENT[jn]} in H-Anim LOA1, "
                        f"not {by_name[jn].get('parent')}")
+
+
+def _wrist_limit(limits: Any) -> float:
+    deg = (limits or {}).get("wrist_bend_deg", _DEFAULT_WRIST_DEG) if isinstance(limits, dict) \
+        else _DEFAULT_WRIST_DEG
+    if isinstance(deg, bool) or not isinstance(deg, (int, float)) or not 0.0 <= deg <= 80.0:
+        raise _Bad(f"limits.wrist_bend_deg must be a number of degrees in [0, 80], got {deg!r}")
+    return math.radians(float(deg))
 
 
 def _limits(limits: Any) -> tuple[float, float]:

@@ -183,6 +183,8 @@ SCHEMA.update({
     "motion.ictus_brake_s": Float(0.0, 0.2),
     "motion.wrist_speed_max": Float(0.5, 20.0),
     "motion.wrist_accel_max": Float(5.0, 1000.0),
+    "motion.wrist_follow": Float(0.0, 3.0),
+    "motion.wrist_lag_s": Float(0.02, 0.4),
     "motion.ease_s": Float(0.05, 5.0),
     "motion.neutral_gap_s": Float(0.1, 60.0),
     "motion.long_note": Float(1.0, 64.0),

@@ -43,6 +43,9 @@ class MotionParams:
     ictus_brake_s: float = 0.12   # the fall into a beat and its stop may exceed wrist_accel_max
     wrist_speed_max: float = 3.0  # m/s: a faster segment is played smaller
     wrist_accel_max: float = 50.0  # m/s^2, outside the ictus's braking
+    # living wrists
+    wrist_follow: float = 1.0     # the hand bends toward its motion's lead (0: rigid)
+    wrist_lag_s: float = 0.1      # the lag that lead is taken over
     # the neutral ready pose
     ease_s: float = 0.6
     neutral_gap_s: float = 2.5

@@ -34,9 +34,10 @@ from live.motion.trajectory import Leave, Shape, ShapeParams, chain_controls, sh
 from live.segmentation.dp import Segment
 
 MIN_LEAD_S = 0.002    # a lead-in shorter than this is dropped: the first keyframe is the hand
-HOLD_SHARE = 0.5      # the hold after a beat takes at most this share of the next piece
+HOLD_SHARE = 0.7      # the hold after a beat takes at most this share of the next piece
 MIN_FACTOR = 0.02     # below this y factor a trajectory's reach problem is in x: shrink instead
 MIN_AMPLITUDE = 0.05  # the smallest a segment is played to meet the speed limits
+MIN_WIDTH = 0.6       # ... but its sweep keeps this share of its width: the alternation reads
 AMP_STEPS = 5         # bisection steps of that amplitude below the first guess (3%)
 AMP_SAFETY = 0.97     # the first guess: the limit's ratio to the peak, a little under
 SPEED_FPS = 240.0     # the speed limits are checked at this sampling rate
@@ -163,7 +164,7 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
         """The right hand's pieces with the segment's amplitude (heights and
         the V's lengths) scaled by ``amp``."""
         shape = ShapeParams(sp.l1 * amp, sp.l2 * amp, sp.bounce, sp.v_max)
-        kf2, ctrl, times, leaves = build(factor * amp, shape, amp)
+        kf2, ctrl, times, leaves = build(factor * amp, shape, max(MIN_WIDTH, amp))
         if skip_lead:
             kf2 = _with_first(kf2, q0)
         shrunk = False
@@ -319,6 +320,7 @@ class MotionPlan:
     left: Timeline
     nod: Timeline
     sway: Timeline
+    follow: tuple[float, float] = (0.0, 0.1)   # wrist_follow, wrist_lag_s of the latest params
     _pivot_xy: tuple[float, float] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -332,13 +334,14 @@ class MotionPlan:
             return Timeline((make_pieces([], [], np.zeros((0, 4, 3)), np.zeros((0, 4)), p),))
         zero = Timeline((Extremes(np.array([-1e9]), np.array([0.0])),))
         return cls(rig, frame.pivot, (), still(frame.neutral_right), still(frame.home_left),
-                   zero, zero)
+                   zero, zero, (params.wrist_follow, params.wrist_lag_s))
 
     def appended(self, plan: SegmentPlan) -> MotionPlan:
         """This plan with one more segment; it rules from its parts' starts on."""
         left = self.left.appended(plan.left) if len(plan.left) else self.left
         return MotionPlan(self.rig, self.pivot, self.plans + (plan,), self.right.appended(plan.right),
-                          left, self.nod.appended(plan.nod), self.sway.appended(plan.sway))
+                          left, self.nod.appended(plan.nod), self.sway.appended(plan.sway),
+                          (plan.params.wrist_follow, plan.params.wrist_lag_s))
 
     def since(self, t: float) -> MotionPlan:
         """Drop the oldest segment plans whose every part is over or superseded
@@ -385,8 +388,33 @@ class MotionPlan:
         dx, dy, lx, ly = x - px, y - py, lx - px, ly - py
         rows = np.array(((px + c * dx + s * dy, py - s * dx + c * dy, z),
                          (px + c * lx + s * ly, py - s * lx + c * ly, lz),
-                         (0.0, 0.0, roll), (nod, 0.0, 0.0)))   # one numpy call, four views
-        return BodyTargets(rows[0], rows[1], rows[2], rows[3])
+                         (0.0, 0.0, roll), (nod, 0.0, 0.0))
+                        + self._leads_one(t))                 # one numpy call, all views
+        return BodyTargets(rows[0], rows[1], rows[2], rows[3], rows[4:6])
+
+    def _leads_one(self, t: float) -> tuple:
+        """Each hand's follow-through (see ``_leads``), in plain floats."""
+        gain, lag = self.follow
+        if gain == 0.0:
+            return ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+        out = []
+        for line in (self.right, self.left):
+            a, b, c = line.sample_one(t), line.sample_one(t - lag), line.sample_one(t - 2.0 * lag)
+            out.append(tuple(gain * (2.0 * b[i] - c[i] - a[i]) for i in range(3)))
+        return tuple(out)
+
+    def _leads(self, times: np.ndarray) -> np.ndarray:
+        """Living wrists: each hand (n, 2, 3) leads toward where its motion of a
+        lag ago would have carried it: 2 p(t - lag) - p(t - 2 lag) - p(t), zero
+        at steady speed (relaxed in legato), onward just after a sudden stop (the
+        follow-through of an ictus), trailing as the hand speeds up."""
+        gain, lag = self.follow
+        if gain == 0.0:
+            return np.zeros(times.shape + (2, 3))
+        def lead(line):
+            return gain * (2.0 * line.sample(times - lag) - line.sample(times - 2.0 * lag)
+                           - line.sample(times))
+        return np.stack([lead(self.right), lead(self.left)], axis=-2)
 
     def sample_many(self, times: np.ndarray) -> BodyTargets:
         """Body targets (n, 3) at many times at once (offline)."""
@@ -398,7 +426,7 @@ class MotionPlan:
         zeros = np.zeros_like(times)
         return BodyTargets(back(self.right.sample(times)), back(self.left.sample(times)),
                            np.stack([zeros, zeros, roll], axis=-1),
-                           np.stack([nod, zeros, zeros], axis=-1))
+                           np.stack([nod, zeros, zeros], axis=-1), self._leads(times))
 
     def world_right(self, times: np.ndarray) -> np.ndarray:
         """The planned right wrist (character frame, before the sway turn-back)."""

@@ -1,0 +1,56 @@
+"""Human speeds and an ictus a 60 fps viewer sees, on real pieces and every
+rig, checked on the solved pose through forward kinematics."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from live.motion.keyframes import Kind
+from tests.motion_support import PIECES, RIGS, planned
+
+HIGH_FPS = 240.0
+VIEW_FPS = 60.0
+PRESETS = (None, "large_l1", "classical", "country", "jazz")
+
+
+def _wrist(P, fps):
+    t = np.arange(0.0, P.song.duration_s + 0.5, 1.0 / fps)
+    return t, P.joint(t, "r_wrist")
+
+
+def _beats(P):
+    return np.array([t for sp in P.plan.plans
+                     for t, k in zip(sp.keyframes.times, sp.keyframes.kinds, strict=True)
+                     if k == Kind.BEAT])
+
+
+@pytest.mark.parametrize("piece", list(PIECES))
+@pytest.mark.parametrize("preset", PRESETS)
+def test_wrist_speed_and_acceleration_stay_human(piece, preset):
+    P = planned(piece, "adult", preset)
+    t, w = _wrist(P, HIGH_FPS)
+    dt = 1.0 / HIGH_FPS
+    v = np.linalg.norm(np.diff(w, axis=0), axis=-1) / dt
+    assert v.max() <= P.params.wrist_speed_max * 1.02, (v.max(), t[v.argmax()])
+    acc = np.linalg.norm(w[2:] - 2 * w[1:-1] + w[:-2], axis=-1) / dt ** 2
+    ictus = np.zeros(len(acc), dtype=bool)
+    for tb in _beats(P):
+        ictus |= (t[1:-1] > tb - P.params.ictus_brake_s) & (t[1:-1] < tb + P.params.beat_hold_s + dt)
+    over = acc[~ictus] > P.params.wrist_accel_max
+    assert over.mean() < 0.005, over.mean()
+
+
+@pytest.mark.parametrize("piece,rig", [(p, r) for p in PIECES for r in RIGS])
+def test_the_beat_stop_is_seen_at_60_fps(piece, rig):
+    """Sampled on a 60 fps grid (any phase), some frame step at the beat moves
+    the wrist under a tenth of the approach's (or 2 cm/s): at 95% of beats."""
+    P = planned(piece, rig)
+    beats = _beats(P)
+    seen = []
+    for phase in (0.0, 0.37):
+        for tb in beats:
+            grid = (np.floor(tb * VIEW_FPS) + phase + np.arange(-3, 4)) / VIEW_FPS
+            w = P.joint(grid, "r_wrist")
+            v = np.linalg.norm(np.diff(w, axis=0), axis=-1) * VIEW_FPS
+            seen.append(v[2:5].min() < max(0.02, 0.1 * v[:2].max()))
+    assert np.mean(seen) >= 0.95, np.mean(seen)
