@@ -73,7 +73,8 @@ def test_sweep_direction_alternates_between_segments(piece, rig):
     assert all(a == -b for a, b in zip(dirs, dirs[1:], strict=False))
     for sp in P.plan.plans:
         x0, x1 = P.joint([sp.start_s, sp.end_s], "r_wrist")[:, 0]
-        assert (x1 - x0) * sp.direction > 0.5 * frame.x_scale
+        # a segment played smaller for the speed limits keeps 30% of its sweep
+        assert (x1 - x0) * sp.direction > 0.25 * frame.x_scale
 
 
 @pytest.mark.parametrize("piece,rig", CASES)
