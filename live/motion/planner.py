@@ -35,12 +35,14 @@ from live.segmentation.dp import Segment
 
 MIN_LEAD_S = 0.002    # a lead-in shorter than this is dropped: the first keyframe is the hand
 HOLD_SHARE = 0.7      # the hold after a beat takes at most this share of the next piece
+PEAK_RATIO = 2.5      # a piece's peak speed over its mean (beat profiles brake hard)
 MIN_FACTOR = 0.02     # below this y factor a trajectory's reach problem is in x: shrink instead
 MIN_AMPLITUDE = 0.05  # the smallest a segment is played to meet the speed limits
 MIN_WIDTH = 0.3       # ... but its sweep keeps this share of its width: the alternation reads
 AMP_STEPS = 5         # bisection steps of that amplitude below the first guess (3%)
 AMP_SAFETY = 0.97     # the first guess: the limit's ratio to the peak, a little under
 SPEED_FPS = 240.0     # the speed limits are checked at this sampling rate
+LIMIT_SHARE = 0.93    # ... against this share of them: other sampling phases and the sway add a little
 
 # Per keyframe kind: (shape, how the piece into it ends, how the next one starts).
 KIND_MOTION = {
@@ -257,7 +259,12 @@ def _right_pieces(ctrl: np.ndarray, times: np.ndarray, kf2: Keyframes, table: Se
     for k in range(len(kf2)):
         if off + k < n and kf2.kinds[k] == Kind.BEAT:
             after_beat[off + k] = True
-    hold = np.where(after_beat, np.minimum(hold_s, HOLD_SHARE * (times[1:] - times[:-1])), 0.0)
+    dur = times[1:] - times[:-1]
+    # ... but never so long that the move left after it must outrun the speed
+    # limit (its peak is about PEAK_RATIO times its mean speed).
+    move = PEAK_RATIO * np.linalg.norm(ctrl[:, 3] - ctrl[:, 0], axis=-1) / params.wrist_speed_max
+    hold = np.where(after_beat, np.clip(np.minimum(hold_s, HOLD_SHARE * dur), 0.0,
+                                        np.maximum(0.0, dur - move)), 0.0)
     still = np.repeat(ctrl[:, :1], 4, axis=1)
     calm = profiles([Start.FROM_REST], [End.SETTLE], 0.1, 1.0)[0]
     t_a = np.concatenate([times[:-1], times[:-1] + hold, [kf2.end_time]])
@@ -288,8 +295,8 @@ def _speed_check(kf: Keyframes, t0: float, params: MotionParams,
         v = np.linalg.norm(np.diff(p, axis=0), axis=-1) / dt
         acc = np.linalg.norm(p[2:] - 2.0 * p[1:-1] + p[:-2], axis=-1)[~brake] / (dt * dt)
         peak_a = float(acc.max()) if len(acc) else 0.0
-        return min(params.wrist_speed_max / max(float(v.max()), 1e-9),
-                   params.wrist_accel_max / max(peak_a, 1e-9))
+        return LIMIT_SHARE * min(params.wrist_speed_max / max(float(v.max()), 1e-9),
+                                 params.wrist_accel_max / max(peak_a, 1e-9))
     return check
 
 
