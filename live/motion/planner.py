@@ -35,6 +35,7 @@ from live.segmentation.dp import Segment
 
 MIN_LEAD_S = 0.002    # a lead-in shorter than this is dropped: the first keyframe is the hand
 HOLD_SHARE = 0.7      # the hold after a beat takes at most this share of the next piece
+MIN_HOLD_S, MIN_HOLD_SHARE = 0.01, 0.3   # the shortest hold at a beat, whatever the speed
 PEAK_RATIO = 2.5      # a piece's peak speed over its mean (beat profiles brake hard)
 MIN_FACTOR = 0.02     # below this y factor a trajectory's reach problem is in x: shrink instead
 MIN_AMPLITUDE = 0.05  # the smallest a segment is played to meet the speed limits
@@ -263,8 +264,9 @@ def _right_pieces(ctrl: np.ndarray, times: np.ndarray, kf2: Keyframes, table: Se
     # ... but never so long that the move left after it must outrun the speed
     # limit (its peak is about PEAK_RATIO times its mean speed).
     move = PEAK_RATIO * np.linalg.norm(ctrl[:, 3] - ctrl[:, 0], axis=-1) / params.wrist_speed_max
-    hold = np.where(after_beat, np.clip(np.minimum(hold_s, HOLD_SHARE * dur), 0.0,
-                                        np.maximum(0.0, dur - move)), 0.0)
+    hold = np.minimum(np.minimum(hold_s, HOLD_SHARE * dur), np.maximum(0.0, dur - move))
+    # at least a moment, so the stop reads even at 240 fps
+    hold = np.where(after_beat, np.maximum(hold, np.minimum(MIN_HOLD_S, MIN_HOLD_SHARE * dur)), 0.0)
     still = np.repeat(ctrl[:, :1], 4, axis=1)
     calm = profiles([Start.FROM_REST], [End.SETTLE], 0.1, 1.0)[0]
     t_a = np.concatenate([times[:-1], times[:-1] + hold, [kf2.end_time]])
