@@ -176,3 +176,12 @@ def test_render_writes_a_video_with_sound_of_the_right_length(tmp_path):
     assert streams["video"]["codec_name"] == "h264"
     assert int(streams["video"]["nb_frames"]) == frames
     assert float(streams["audio"]["duration"]) == pytest.approx(frames / 12, abs=0.15)
+
+
+def test_json_reports_what_the_contact_checks_did(demo_render):
+    doc = json.loads((demo_render / "demo.json").read_text())
+    contact = doc["contact"]
+    assert contact["frames_penetrating_1cm"] == 0 and contact["max_penetration_m"] < 0.01
+    assert contact["moved_keyframes"] >= 0
+    # the demo's sweep crosses in front of the chest: the right elbow is swung out there
+    assert 0 < contact["elbow_turned_frames"]["right"] < doc["frames"]

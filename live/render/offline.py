@@ -30,8 +30,6 @@ class Rendered:
     pose: Pose                 # (frames, n) local rotations, root
     positions: np.ndarray      # (frames, n, 3) FK joint positions, character frame
     head_top: np.ndarray       # (frames, 3) the head's end site (shows nods)
-    penetration: np.ndarray    # (frames,) deepest arm-body or arm-arm overlap (m; < 0: clear)
-    elbow_turn: np.ndarray     # (frames, 2) the contact check's elbow swivel, right, left (rad)
 
 
 def frame_count(duration_s: float, fps: float) -> int:
@@ -52,22 +50,17 @@ def render_plan(plan: MotionPlan, rig: Rig, times: np.ndarray,
     root = np.empty((n, 3))
     pos = np.empty((n, len(rig), 3))
     top = np.empty((n, 3))
-    depth = np.empty(n)
-    turn = np.empty((n, 2))
     head = rig.index("skullbase")
     tip = np.asarray(rig.end_sites[head] or (0.0, 0.0, 0.0), dtype=float)
     for a in range(0, n, CHUNK):
         b = min(n, a + CHUNK)
-        targets = plan.sample_many(times[a:b])
-        pose = solve_pose(rig, targets)
+        pose = solve_pose(rig, plan.sample_many(times[a:b]))
         fk = forward_kinematics(rig, pose)
-        depth[a:b] = arm_penetration(rig, fk.positions, fk.rotations)
-        turn[a:b] = elbow_turns(rig, targets)
         rot[a:b], root[a:b], pos[a:b] = pose.rotations, pose.root_position, fk.positions
         top[a:b] = fk.positions[:, head] + Rotation.from_quat(fk.rotations[:, head]).apply(tip)
         if progress is not None:
             progress(b, n)
-    return Rendered(times, plan, Pose(root, rot), pos, top, depth, turn)
+    return Rendered(times, plan, Pose(root, rot), pos, top)
 
 
 def render_song(segments: Sequence[Segment], rig: Rig, params: MotionParams,
@@ -85,20 +78,30 @@ def trace(rendered: Rendered, rig: Rig, decimals: int = 5) -> dict[str, Any]:
         "right_wrist": rows(rendered.positions[:, rig.index("r_wrist")]),
         "left_wrist": rows(rendered.positions[:, rig.index("l_wrist")]),
         "head": rows(rendered.head_top),
-        "contact": contact_stats(rendered),
+        "contact": contact_stats(rendered, rig),
     }
 
 
 TURNED_RAD = np.radians(1.0)    # an elbow swivel this large counts as a moved elbow
 
 
-def contact_stats(rendered: Rendered) -> dict[str, Any]:
+def contact_stats(rendered: Rendered, rig: Rig) -> dict[str, Any]:
     """What the contact checks did: keyframes moved off the torso (planner),
-    frames whose elbow the IK swung out, and the deepest overlap left."""
-    turned = np.abs(rendered.elbow_turn) > TURNED_RAD
+    frames whose elbow the IK swung out, and the deepest overlap left (for
+    reports only, so computed here rather than in every render)."""
+    n = len(rendered.times)
+    depth = np.empty(n)
+    turn = np.empty((n, 2))
+    for a in range(0, n, CHUNK):
+        b = min(n, a + CHUNK)
+        pose = Pose(rendered.pose.root_position[a:b], rendered.pose.rotations[a:b])
+        fk = forward_kinematics(rig, pose)
+        depth[a:b] = arm_penetration(rig, fk.positions, fk.rotations)
+        turn[a:b] = elbow_turns(rig, rendered.plan.sample_many(rendered.times[a:b]))
+    turned = np.abs(turn) > TURNED_RAD
     return {
         "moved_keyframes": int(sum(p.moved_targets for p in rendered.plan.plans)),
         "elbow_turned_frames": {"right": int(turned[:, 0].sum()), "left": int(turned[:, 1].sum())},
-        "max_penetration_m": round(float(rendered.penetration.max()), 5),
-        "frames_penetrating_1cm": int((rendered.penetration > 0.01).sum()),
+        "max_penetration_m": round(float(depth.max()), 5),
+        "frames_penetrating_1cm": int((depth > 0.01).sum()),
     }
