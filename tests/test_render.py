@@ -192,3 +192,12 @@ def test_plot_without_matplotlib_is_one_line(tmp_path):
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and "live-motion[plot]" in lines[0], done.stderr
     assert not (tmp_path / "x.bvh").exists()
+
+
+def test_json_reports_what_the_contact_checks_did(demo_render):
+    doc = json.loads((demo_render / "demo.json").read_text())
+    contact = doc["contact"]
+    assert contact["frames_penetrating_1cm"] == 0 and contact["max_penetration_m"] < 0.01
+    assert contact["moved_keyframes"] >= 0
+    # the demo's sweep crosses in front of the chest: the right elbow is swung out there
+    assert 0 < contact["elbow_turned_frames"]["right"] < doc["frames"]

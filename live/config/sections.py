@@ -197,16 +197,20 @@ class MotionSection(Section):
         0.92, Float(0.5, 1.0),
         "reach sphere radius around the shoulder, as a share of the arm's length")
     plane_depth: float = setting(
-        0.5, Float(0.2, 0.8),
+        0.6, Float(0.2, 0.8),
         "the right hand's working plane lies this far in front of the shoulder (arm lengths)")
+    forward_curve: float = setting(
+        1.0, Float(0.0, 3.0),
+        "inward of the shoulder the plane curves forward by this x (inward distance)^2 / arm: "
+        "the hand passes in front of the chest")
     mid_height: float = setting(
         -0.15, Float(-0.6, 0.3),
         "where a segment's median pitch sits, relative to the shoulder's height (arm lengths)")
     inward: float = setting(
-        0.15, Float(-0.3, 0.4),
+        0.0, Float(-0.3, 0.4),
         "centre of the sweep, moved from the shoulder toward the body's midline (arm lengths)")
     sweep: float = setting(
-        0.8, Float(0.1, 1.0),
+        0.7, Float(0.1, 1.0),
         "x_scale: share of the reachable width at mid height that one segment sweeps")
     y_scale: float = setting(
         0.03, Float(0.0, 0.2),
@@ -233,8 +237,24 @@ class MotionSection(Section):
         0.6, Float(0.0, 1.0),
         "starting speed into a beat, as a share of the piece's mean speed (then it accelerates)")
     beat_hold_s: float = setting(
-        0.015, Float(0.0, 0.2),
-        "the hand rests this long at a beat before it sets off (at most 30% of the next note)")
+        0.034, Float(0.0, 0.2),
+        "the hand rests this long at a beat before it sets off (at most half the next note): "
+        "two frames of live.fps 60, so a viewer at that rate sees the stop")
+    ictus_brake_s: float = setting(
+        0.12, Float(0.0, 0.2),
+        "the fall into a beat and its stop (the ictus) may accelerate harder than wrist_accel_max")
+    wrist_speed_max: float = setting(
+        3.0, Float(0.5, 20.0),
+        "wrist speed limit (m/s): a segment that would move faster is played smaller")
+    wrist_accel_max: float = setting(
+        50.0, Float(5.0, 1000.0),
+        "wrist acceleration limit (m/s^2) outside the ictus: likewise")
+    wrist_follow: float = setting(
+        1.0, Float(0.0, 3.0),
+        "living wrists: the hand bends toward where its motion of wrist_lag_s ago would carry it "
+        "(0: rigid); follow-through after an ictus, relaxed in legato")
+    wrist_lag_s: float = setting(
+        0.1, Float(0.02, 0.4), "the lag of that follow-through (seconds)")
     # the neutral ready pose
     ease_s: float = setting(
         0.6, Float(0.05, 5.0), "time to ease into or out of the neutral ready pose")

@@ -13,7 +13,8 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from live.body.ik import solve_pose
+from live.body.contact import arm_penetration
+from live.body.ik import elbow_turns, solve_pose
 from live.body.rig import Pose, Rig, forward_kinematics
 from live.motion.params import MotionParams
 from live.motion.planner import MotionPlan, plan_song
@@ -77,4 +78,30 @@ def trace(rendered: Rendered, rig: Rig, decimals: int = 5) -> dict[str, Any]:
         "right_wrist": rows(rendered.positions[:, rig.index("r_wrist")]),
         "left_wrist": rows(rendered.positions[:, rig.index("l_wrist")]),
         "head": rows(rendered.head_top),
+        "contact": contact_stats(rendered, rig),
+    }
+
+
+TURNED_RAD = np.radians(1.0)    # an elbow swivel this large counts as a moved elbow
+
+
+def contact_stats(rendered: Rendered, rig: Rig) -> dict[str, Any]:
+    """What the contact checks did: keyframes moved off the torso (planner),
+    frames whose elbow the IK swung out, and the deepest overlap left (for
+    reports only, so computed here rather than in every render)."""
+    n = len(rendered.times)
+    depth = np.empty(n)
+    turn = np.empty((n, 2))
+    for a in range(0, n, CHUNK):
+        b = min(n, a + CHUNK)
+        pose = Pose(rendered.pose.root_position[a:b], rendered.pose.rotations[a:b])
+        fk = forward_kinematics(rig, pose)
+        depth[a:b] = arm_penetration(rig, fk.positions, fk.rotations)
+        turn[a:b] = elbow_turns(rig, rendered.plan.sample_many(rendered.times[a:b]))
+    turned = np.abs(turn) > TURNED_RAD
+    return {
+        "moved_keyframes": int(sum(p.moved_targets for p in rendered.plan.plans)),
+        "elbow_turned_frames": {"right": int(turned[:, 0].sum()), "left": int(turned[:, 1].sum())},
+        "max_penetration_m": round(float(depth.max()), 5),
+        "frames_penetrating_1cm": int((depth > 0.01).sum()),
     }
