@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from live.body.rig import Rig
+from live.body.rotations import cross
 
 _EPS = 1e-12
 HEAD_CENTRE = 0.55      # the head capsule ends this share of the way to the head top
@@ -49,8 +50,8 @@ def segment_distance(p0: np.ndarray, p1: np.ndarray, q0: np.ndarray,
 def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Fixed vector v (3,) turned by unit quaternions q (..., 4), (x, y, z, w)."""
     u, w = q[..., :3], q[..., 3:]
-    t = 2.0 * np.cross(u, v)
-    return v + w * t + np.cross(u, t)
+    t = 2.0 * cross(u, v)
+    return v + w * t + cross(u, t)
 
 
 @dataclass(frozen=True, slots=True)

@@ -36,7 +36,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from live.body.rig import Pose, Rig
-from live.body.rotations import quat_from_rotvec, quat_multiply
+from live.body.rotations import cross, quat_from_rotvec, quat_multiply
 
 _SIDES = ("right", "left")   # the stacking order of the two arms below
 _OUTWARD = {"right": -1.0, "left": 1.0}   # sign of x away from the body's midline
@@ -100,9 +100,9 @@ def _unit(v: np.ndarray) -> np.ndarray:
 
 def _transport(a: np.ndarray, b: np.ndarray, v: np.ndarray) -> np.ndarray:
     """v rotated by the minimal rotation taking unit a to unit b."""
-    c = np.cross(a, b)
-    cv = np.cross(c, v)
-    return v + cv + np.cross(c, cv) / (1.0 + a @ b)
+    c = cross(a, b)
+    cv = cross(c, v)
+    return v + cv + cross(c, cv) / (1.0 + a @ b)
 
 
 def _constants(rig: Rig) -> _ArmConstants:
@@ -119,7 +119,7 @@ def _constants(rig: Rig) -> _ArmConstants:
         a, b = float(np.linalg.norm(off_u)), float(np.linalg.norm(off_f))
         u0, v0 = off_u / a, off_f / b
         n0 = _unit(off_u + off_f)
-        bend = np.cross(u0, v0)
+        bend = cross(u0, v0)
         if np.linalg.norm(bend) > 1e-6:
             # A bent rest arm: the elbow leans off the shoulder-wrist line toward u0.
             p0 = _unit(u0 - (u0 @ n0) * n0)
@@ -129,13 +129,13 @@ def _constants(rig: Rig) -> _ArmConstants:
             back = np.array([0.0, 0.0, -1.0])
             p0 = _unit(back - (back @ n0) * n0)
             rest_flex = 0.0
-        h0 = np.cross(p0, n0)
+        h0 = cross(p0, n0)
         p_ref = _transport(n0, u_ref, p0)
-        h_ref = np.cross(p_ref, u_ref)
+        h_ref = cross(p_ref, u_ref)
         # Shoulder rotation = transport(u_ref -> n) * swing(h_ref, -alpha) * fix,
         # fix taking the rest arm frame [u0, h0, u0 x h0] to the reference frame.
         g_ref = np.column_stack([u_ref, h_ref, p_ref])
-        f0 = np.column_stack([u0, h0, np.cross(u0, h0)])
+        f0 = np.column_stack([u0, h0, cross(u0, h0)])
         rows.append(dict(
             shoulder=rig.rest_positions[sh] - rig.rest_positions[0], ray=u_ref, upper=a, fore=b,
             d_min=math.sqrt(a * a + b * b + 2 * a * b * math.cos(hi)),
@@ -233,7 +233,7 @@ def _wrists(c: _ArmConstants, rig: Rig, shoulder_q: np.ndarray, elbow_q: np.ndar
     across = lead - np.sum(lead * u, axis=-1, keepdims=True) * u
     size = np.linalg.norm(across, axis=-1)
     angle = np.minimum(np.arctan(size / c.hand), rig.wrist_bend)
-    axis = np.cross(u, across) / np.maximum(size, _TINY)[..., None]
+    axis = cross(u, across) / np.maximum(size, _TINY)[..., None]
     # the turn in vl5's frame, carried into the forearm's: conj(F) * R * F
     local_axis = _rotate(fore * np.array([-1.0, -1.0, -1.0, 1.0]), axis)
     half = 0.5 * angle
@@ -243,8 +243,8 @@ def _wrists(c: _ArmConstants, rig: Rig, shoulder_q: np.ndarray, elbow_q: np.ndar
 def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Vectors v (..., 3) turned by unit quaternions q (..., 4), (x, y, z, w)."""
     u, w = q[..., :3], q[..., 3:]
-    t = 2.0 * np.cross(u, v)
-    return v + w * t + np.cross(u, t)
+    t = 2.0 * cross(u, v)
+    return v + w * t + cross(u, t)
 
 
 def _solve_arms(c: _ArmConstants, reach: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -266,7 +266,7 @@ def _solve_arms(c: _ArmConstants, reach: np.ndarray) -> tuple[np.ndarray, np.nda
     # Shoulder: minimal rotation from the reference ray to n (singular only at
     # _SINGULAR, kept finite there), then the swing that opens the elbow angle.
     w = 1.0 + np.sum(n * c.ray, axis=-1)
-    axis = np.cross(c.ray, n)
+    axis = cross(c.ray, n)
     degenerate = (w < _TINY)[..., None]
     transport = np.where(degenerate, np.concatenate([c.hinge_ref, np.zeros((2, 1))], axis=-1),
                          np.concatenate([axis, w[..., None]], axis=-1))
@@ -286,7 +286,7 @@ def _arm_directions(c: _ArmConstants, reach: np.ndarray):
     a, b = c.upper, c.fore
     cos_alpha = np.clip((a * a + d * d - b * b) / (2 * a * d), -1.0, 1.0)
     w = 1.0 + np.sum(n * c.ray, axis=-1)
-    return n, w, np.cross(c.ray, n), (w < _TINY)[..., None], cos_alpha
+    return n, w, cross(c.ray, n), (w < _TINY)[..., None], cos_alpha
 
 
 def elbow_turns(rig: Rig, targets: BodyTargets) -> np.ndarray:
@@ -305,7 +305,7 @@ def _swivel_angle(c: _ArmConstants, n: np.ndarray, w: np.ndarray, axis: np.ndarr
     and away from it (0 for elbows already clear)."""
     # The field's elbow direction p: the reference one transported to n.
     ref = _transport_ref(c, n, w, axis, degenerate)
-    q = np.cross(n, ref)
+    q = cross(n, ref)
     a = c.upper
     along = (a * cos_alpha)[..., None] * n
     rho = (a * np.sqrt(np.maximum(0.0, 1.0 - cos_alpha * cos_alpha)))[..., None]
@@ -337,9 +337,9 @@ def _transport_ref(c: _ArmConstants, n: np.ndarray, w: np.ndarray, axis: np.ndar
                    degenerate: np.ndarray) -> np.ndarray:
     """The field's elbow direction at n: the reference one (p_ref, perpendicular
     to the reference ray) carried by the minimal rotation from the ray to n."""
-    p_ref = np.cross(c.ray, c.hinge_ref)
-    cv = np.cross(axis, p_ref)
-    p = p_ref + cv + np.cross(axis, cv) / np.where(degenerate, 1.0, w[..., None])
+    p_ref = cross(c.ray, c.hinge_ref)
+    cv = cross(axis, p_ref)
+    p = p_ref + cv + cross(axis, cv) / np.where(degenerate, 1.0, w[..., None])
     p = np.where(degenerate, -p_ref, p)
     p -= np.sum(p * n, axis=-1, keepdims=True) * n
     return p / np.maximum(np.linalg.norm(p, axis=-1, keepdims=True), _TINY)

@@ -14,6 +14,22 @@ import numpy as np
 Floats = Sequence[float] | np.ndarray   # one quaternion or vector, as floats or an array
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross`` of (..., 3) vectors, the same sums, without its axis
+    bookkeeping: for the few vectors of one frame that costs ten times the
+    arithmetic, and the IK takes a dozen cross products a frame."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    x = a1 * b2 - a2 * b1
+    out = np.empty(x.shape + (3,))
+    out[..., 0] = x
+    out[..., 1] = a2 * b0 - a0 * b2
+    out[..., 2] = a0 * b1 - a1 * b0
+    return out
+
+
 def quat_from_rotvec(v: np.ndarray) -> np.ndarray:
     """Quaternions (..., 4) of rotation vectors (axis * angle, radians) (..., 3)."""
     v = np.asarray(v, dtype=float)
