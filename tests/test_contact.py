@@ -62,7 +62,7 @@ PRESETS = (None, "e1", "e2", "large_l1", "small_l1", "classical", "country", "ja
 
 
 def _worst(piece, rig, preset):
-    from tests.motion_support import planned
+    from tests.support.motion_support import planned
     p = planned(piece, rig, preset)
     times = np.arange(0.0, p.song.duration_s + 1.0, 1.0 / 60.0)
     pos, rot = p.fk(times)

@@ -104,7 +104,7 @@ def test_notated_durations_decide_on_the_tick_grid():
 
 @pytest.mark.parametrize("piece", ["demo", "folk"])
 def test_equal_notated_values_get_equal_gestures_on_real_pieces(piece):
-    from tests.motion_support import song
+    from tests.support.motion_support import song
     s, _ = song(piece)
     pitched = [n for n in s.notes if not n.is_rest]
     grid = {round(n.duration * 96) / 96 for n in pitched}     # values, finer than the tolerance

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from live.motion.keyframes import Kind
-from tests.motion_support import PIECES, RIGS, planned
+from tests.support.motion_support import PIECES, RIGS, planned
 
 HIGH_FPS = 240.0
 VIEW_FPS = 60.0

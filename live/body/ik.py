@@ -126,8 +126,8 @@ def _constants(rig: Rig) -> _ArmConstants:
             rest_flex = math.atan2(float(np.linalg.norm(bend)), float(u0 @ v0))
         else:
             # A straight (T-pose) arm: elbow back, so the forearm hinges to the front.
-            back = np.array([0.0, 0.0, -1.0])
-            p0 = _unit(back - (back @ n0) * n0)
+            behind = np.array([0.0, 0.0, -1.0])
+            p0 = _unit(behind - (behind @ n0) * n0)
             rest_flex = 0.0
         h0 = cross(p0, n0)
         p_ref = _transport(n0, u_ref, p0)
@@ -279,7 +279,8 @@ def _solve_arms(c: _ArmConstants, reach: np.ndarray) -> tuple[np.ndarray, np.nda
     return quat_multiply(shoulder, c.frame_fix), elbow
 
 
-def _arm_directions(c: _ArmConstants, reach: np.ndarray):
+def _arm_directions(c: _ArmConstants, reach: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     dist = np.linalg.norm(reach, axis=-1)
     n = np.where((dist > _TINY)[..., None], reach / np.maximum(dist, _TINY)[..., None], c.rest_dir)
     d = np.clip(dist, c.d_min, c.d_max)

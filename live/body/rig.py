@@ -427,7 +427,7 @@ def _body(body: Any) -> dict[str, float] | None:
     return out
 
 
-def _no_extra(mapping: dict, allowed: frozenset[str], where: str) -> None:
+def _no_extra(mapping: dict[Any, Any], allowed: frozenset[str], where: str) -> None:
     extra = sorted(set(map(str, mapping)) - allowed)
     if extra:
         raise _Bad(f"{where}unknown key {extra[0]!r} (allowed: {', '.join(sorted(allowed))})")

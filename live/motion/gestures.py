@@ -54,7 +54,7 @@ def staccato_timing(note: Note, ioi: float | None,
                     params: MotionParams) -> tuple[float, float, float] | None:
     """(drop end, return start, return end) of a staccato gesture, or None if
     the note is not staccato or the next onset leaves no time to come back."""
-    if not is_staccato(note, ioi, params):
+    if ioi is None or not is_staccato(note, ioi, params):
         return None
     lo, hi = STACCATO_DROP_S
     down_end = note.onset_s + min(hi, max(lo, note.duration_s))
@@ -84,7 +84,7 @@ def _straight(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def left_hand(notes: tuple[Note, ...], frame: BodyFrame, params: MotionParams) -> Pieces:
     """The left wrist's pieces for one segment (all start and end at home)."""
     home = frame.home_left
-    moves: list[tuple[float, float, np.ndarray, np.ndarray, tuple]] = []
+    moves: list[tuple[float, float, np.ndarray, np.ndarray, tuple[float, ...]]] = []
     calm = profile(Start.FROM_REST, End.SETTLE)
     for start, end, intensity in long_runs(notes, params):
         ext = left_extended(frame, params, 0.6 + 0.4 * intensity / 120.0)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
@@ -94,7 +95,7 @@ class SegmentPlan:
     sway: Extremes
     params: MotionParams
 
-    def keyframe_records(self) -> list[dict]:
+    def keyframe_records(self) -> list[dict[str, Any]]:
         kf = self.keyframes
         return [{"t": round(float(t), 6), "x": round(float(p[0]), 6), "y": round(float(p[1]), 6),
                  "z": round(float(p[2]), 6), "note_index": self.note_start + k,
@@ -117,7 +118,7 @@ def _lead_in(segment: Segment, state: MotionState, frame: BodyFrame,
     return state.hand, state.time_s, state.leave, state.start, True
 
 
-def _controls(q0: np.ndarray, t0: float, kf: Keyframes, motion: Sequence[tuple],
+def _controls(q0: np.ndarray, t0: float, kf: Keyframes, motion: Sequence[tuple[Any, ...]],
               first: Leave, direction: int, sp: ShapeParams,
               skip_lead: bool) -> tuple[np.ndarray, np.ndarray, list[Leave]]:
     points = np.vstack([q0[None], kf.points, kf.end_point[None]])
@@ -153,7 +154,7 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
     arm = frame.arm
     sp = ShapeParams(params.l1 * arm, params.l2 * arm, params.bounce, params.v_max * arm)
 
-    def build(factor: float, shape: ShapeParams = sp, width: float = 1.0):
+    def build(factor: float, shape: ShapeParams = sp, width: float = 1.0) -> tuple[Any, ...]:
         k = rescaled(kf, frame, factor) if factor != 1.0 else kf
         k = narrowed(k, frame, width) if width != 1.0 else k
         return (k,) + _controls(q0, t0, k, table, first, direction, shape, skip_lead)
@@ -163,7 +164,7 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
                         lo=MIN_FACTOR)
     hold_s = params.beat_hold_s
 
-    def part(amp: float):
+    def part(amp: float) -> tuple[Any, ...]:
         """The right hand's pieces with the segment's amplitude (heights and
         the V's lengths) scaled by ``amp``."""
         shape = ShapeParams(sp.l1 * amp, sp.l2 * amp, sp.bounce, sp.v_max)
@@ -232,7 +233,7 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
     return plan, new_state
 
 
-def _right_pieces(ctrl: np.ndarray, times: np.ndarray, kf2: Keyframes, table: Sequence[tuple],
+def _right_pieces(ctrl: np.ndarray, times: np.ndarray, kf2: Keyframes, table: Sequence[tuple[Any, ...]],
                   skip_lead: bool, start_kind: Start, held: bool, hold_s: float,
                   frame: BodyFrame, params: MotionParams, q0: np.ndarray) -> Pieces:
     n = len(ctrl)
@@ -268,7 +269,7 @@ def _right_pieces(ctrl: np.ndarray, times: np.ndarray, kf2: Keyframes, table: Se
     # at least a moment, so the stop reads even at 240 fps
     hold = np.where(after_beat, np.maximum(hold, np.minimum(MIN_HOLD_S, MIN_HOLD_SHARE * dur)), 0.0)
     still = np.repeat(ctrl[:, :1], 4, axis=1)
-    calm = profiles([Start.FROM_REST], [End.SETTLE], 0.1, 1.0)[0]
+    calm = profiles(np.array([Start.FROM_REST]), np.array([End.SETTLE]), 0.1, 1.0)[0]
     t_a = np.concatenate([times[:-1], times[:-1] + hold, [kf2.end_time]])
     t_b = np.concatenate([times[:-1] + hold, times[1:], [kf2.end_time + params.ease_s]])
     order = np.argsort(t_a, kind="stable")
@@ -339,7 +340,7 @@ class MotionPlan:
     def empty(cls, rig: Rig, params: MotionParams) -> MotionPlan:
         """A plan with no segments yet: the body holds its ready pose."""
         frame = body_frame(rig, params)
-        def still(p):
+        def still(p: np.ndarray) -> Timeline:
             return Timeline((make_pieces([], [], np.zeros((0, 4, 3)), np.zeros((0, 4)), p),))
         zero = Timeline((Extremes(np.array([-1e9]), np.array([0.0])),))
         return cls(rig, frame.pivot, (), still(frame.neutral_right), still(frame.home_left),
@@ -401,7 +402,7 @@ class MotionPlan:
                         + self._leads_one(t))                 # one numpy call, all views
         return BodyTargets(rows[0], rows[1], rows[2], rows[3], rows[4:6])
 
-    def _leads_one(self, t: float) -> tuple:
+    def _leads_one(self, t: float) -> tuple[tuple[float, ...], ...]:
         """Each hand's follow-through (see ``_leads``), in plain floats."""
         gain, lag = self.follow
         if gain == 0.0:
@@ -420,7 +421,7 @@ class MotionPlan:
         gain, lag = self.follow
         if gain == 0.0:
             return np.zeros(times.shape + (2, 3))
-        def lead(line):
+        def lead(line: Timeline) -> np.ndarray:
             return gain * (2.0 * line.sample(times - lag) - line.sample(times - 2.0 * lag)
                            - line.sample(times))
         return np.stack([lead(self.right), lead(self.left)], axis=-2)
@@ -430,7 +431,7 @@ class MotionPlan:
         times = np.asarray(times, dtype=float)
         roll = self.sway.sample(times)
         nod = self.nod.sample(times)
-        def back(p):
+        def back(p: np.ndarray) -> np.ndarray:
             return self.pivot + _rotate_z(p - self.pivot, -roll)
         zeros = np.zeros_like(times)
         return BodyTargets(back(self.right.sample(times)), back(self.left.sample(times)),
@@ -441,7 +442,7 @@ class MotionPlan:
         """The planned right wrist (character frame, before the sway turn-back)."""
         return self.right.sample(np.asarray(times, dtype=float))
 
-    def keyframes(self) -> list[dict]:
+    def keyframes(self) -> list[dict[str, Any]]:
         return [k for p in self.plans for k in p.keyframe_records()]
 
 

@@ -8,6 +8,7 @@ character's left), in metres; params give lengths in arm lengths.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -173,7 +174,7 @@ def scale_y(points: np.ndarray, y_mid: float, factor: float,
     return out
 
 
-def fit_factor(inside, lo: float = 0.0, steps: int = 18) -> float:
+def fit_factor(inside: Callable[[float], bool], lo: float = 0.0, steps: int = 18) -> float:
     """The largest factor in [lo, 1] for which ``inside(factor)`` holds, by
     bisection (every reach test here is monotone in the y factor: points move
     toward mid height, which the sweep's geometry keeps in reach)."""
