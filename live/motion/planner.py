@@ -298,7 +298,8 @@ def _speed_check(kf: Keyframes, t0: float, params: MotionParams,
         v = np.linalg.norm(np.diff(p, axis=0), axis=-1) / dt
         acc = np.linalg.norm(p[2:] - 2.0 * p[1:-1] + p[:-2], axis=-1)[~brake] / (dt * dt)
         peak_a = float(acc.max()) if len(acc) else 0.0
-        return LIMIT_SHARE * min(params.wrist_speed_max / max(float(v.max()), 1e-9),
+        peak_v = float(v.max()) if len(v) else 0.0   # a segment shorter than one sample
+        return LIMIT_SHARE * min(params.wrist_speed_max / max(peak_v, 1e-9),
                                  params.wrist_accel_max / max(peak_a, 1e-9))
     return check
 

@@ -30,7 +30,7 @@ from live.segmentation.online import OnlineSegmenter
 
 log = logging.getLogger(__name__)
 
-PLAN_MARGIN_S = 0.05   # commit a segment this long before the render clock reaches it
+PLAN_MARGIN_S = 0.2    # commit a segment this long before the render clock reaches it: planning one (the speed fit) can take 0.1 s here
 KEEP_PAST_S = 30.0     # plan history kept behind the render clock (the view's trail)
 MAX_EVENTS = 4096      # musical events of planned segments not yet handed to the sinks
 
