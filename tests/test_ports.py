@@ -11,6 +11,7 @@ import pytest
 from live import cli
 from live.errors import PortError
 from live.midi import ports
+from live.midi.arrival import ArrivalClock
 from tests.support.jack import wait_until
 
 NO_ALSA = not os.path.exists(ports.ALSA_SEQ_DEVICE)
@@ -110,6 +111,41 @@ def test_stamped_queue_stamps_and_never_raises():
     assert q.failures == 1
     assert [(s.time, s.message) for s in q.drain()] == [(1.0, a), (2.0, b), (3.0, a)]
     assert q.drain() == [] and q.get(timeout=0.01) is None
+
+
+def stamps_for(polls: list[tuple[float, float, float]]) -> list[float]:
+    """Stamps an ArrivalClock gives for (rtmidi delta, seen, last empty poll) triples."""
+    clock, out = ArrivalClock(), []
+    for delta, seen, empty in polls:
+        clock, stamps = clock.stamps([(delta, seen)], empty)
+        out += stamps
+    return out
+
+
+def test_arrival_stamps_one_poll_as_message_by_message():
+    polls = [(0.0, 10.0008, 9.999), (0.003, 10.0032, 9.999), (0.007, 10.0105, 9.999)]
+    _, together = ArrivalClock().stamps([(d, seen) for d, seen, _ in polls], 9.999)
+    assert together == stamps_for(polls)
+
+
+def test_arrival_keeps_the_tightest_poll_delay():
+    # true arrivals 10.000, 10.003, 10.010, 10.0101; seen 0.8, 0.2, 0.5 and 0.4 ms later
+    polls = [(0.0, 10.0008, 9.999), (0.003, 10.0032, 10.001),
+             (0.007, 10.0105, 10.009), (0.0001, 10.0105, 10.009)]
+    got = stamps_for(polls)
+    # 0.8 ms late until a message seen sooner (0.2 ms) sets the offset for the rest
+    assert got == pytest.approx([10.0008, 10.0032, 10.0102, 10.0103], abs=1e-9)
+    assert all(stamp <= seen for stamp, (_, seen, _) in zip(got, polls, strict=True))
+
+
+def test_arrival_never_before_the_queue_was_seen_empty_nor_going_back():
+    # the clocks drift: by the deltas the third would have come before the poll
+    # that found the ring empty at 11.0, so it is placed at that poll
+    got = stamps_for([(0.0, 10.0001, 9.9), (0.5, 10.5001, 10.4), (0.49, 11.0003, 11.0)])
+    assert got == pytest.approx([10.0001, 10.5001, 11.0], abs=1e-9)
+    # a bound that moves the estimate back never makes a stamp earlier than the last
+    got = stamps_for([(0.0, 10.002, 9.9), (0.0, 10.002, 9.9), (0.001, 10.0015, 9.9)])
+    assert got == sorted(got) and got[-1] == pytest.approx(10.002)
 
 
 # --- JACK -----------------------------------------------------------------------

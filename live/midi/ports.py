@@ -6,7 +6,7 @@ API (``api`` is ``'auto'``, ``'jack'`` or ``'alsa'``)::
     list_ports(api)  -> (inputs, outputs)          port names, tuples of str
     open_input(name=None, api, virtual_name=None, callback=None) -> MidiInput
     open_output(name, api, virtual=None)           -> MidiOutput
-    StampedQueue / StampedMessage                  what the input callback fills
+    StampedQueue / StampedMessage                  what an input fills: (stamp, message)
 
 Names match case-insensitively by substring: an exact name wins, then a single
 substring match; none or several give a one-line :class:`PortError` that lists
@@ -14,10 +14,18 @@ the ports there are. Virtual ports belong to the JACK/ALSA client
 ``live-motion`` (a second one becomes ``live-motion-01``), so a virtual output
 ``replay`` is seen by others as the input ``live-motion:replay``.
 
-The input callback runs in rtmidi's thread. mido sets ``msg.time = 0``, so the
-callback stamps the message with ``time.perf_counter()`` on arrival, puts it on
-a :class:`StampedQueue` and does nothing else; it never raises (STYLE §1).
-A worker thread drains the queue.
+An input runs no Python in JACK's process thread: a Python callback there
+takes the GIL for every message, and while it waits for it the client misses
+JACK cycles and loses their MIDI under a flood (where ``jack_midi_dump`` loses
+none). mido's rtmidi backend always installs such a callback, so inputs are
+python-rtmidi ``MidiIn`` ports with none: rtmidi's C++ process callback puts
+each message on its own ring (``INPUT_QUEUE_LIMIT`` deep), and a thread of
+this process (``midi-in``) polls it, sleeping ``POLL_MIN_S`` after a message
+and up to ``POLL_MAX_S`` when idle. Each message is stamped with its arrival
+time on the queue's clock (``time.perf_counter``), rebuilt from rtmidi's
+delta times (live.midi.arrival), and handed on as ``(stamp, message)`` to a
+:class:`StampedQueue` (a plain callable gets the message alone). mido's
+``msg.time`` stays 0: the stamp is the time. A worker thread drains the queue.
 
 Failures of the native layer (no JACK server, no ``/dev/snd/seq``) become one
 line: libjack and alsa-lib print to file descriptor 2 from C, so that
@@ -42,6 +50,7 @@ import mido
 import rtmidi
 
 from live.errors import PortError
+from live.midi.arrival import ArrivalClock
 
 log = logging.getLogger(__name__)
 
@@ -57,8 +66,21 @@ ALSA_SEQ_DEVICE = "/dev/snd/seq"
 # ValueError wrappers around it.
 _NATIVE_ERRORS: tuple[type[BaseException], ...] = (rtmidi.RtMidiError, RuntimeError, OSError, ValueError)
 
+_RT_APIS = {"jack": rtmidi.API_UNIX_JACK, "alsa": rtmidi.API_LINUX_ALSA}
+
 _fd_lock = threading.Lock()
-CALLBACK_DRAIN_S = 0.05   # how long a closing input lets an in-flight callback finish
+# rtmidi's ring of received messages: 13 s of a 5000 messages/s flood if the
+# polling thread stalls (a full ring drops, with a line from RtMidi on fd 2)
+INPUT_QUEUE_LIMIT = 65536
+# The input thread's poll: soon again after a message (a chord or a flood
+# comes in bursts), backing off to POLL_MAX_S when idle. The idle poll bounds
+# the added latency of a lone note (half of it at the median); its 2000
+# wake-ups a second cost the idle daemon about 1% of a core more than 1000.
+POLL_MIN_S = 0.0002
+POLL_MAX_S = 0.0005
+POLL_STOP_S = 5.0         # how long a closing input waits for its thread to deliver what is queued
+ACTIVE_SENSING = 0xFE     # dropped, as mido did (rtmidi is told to keep it: see _open_polled)
+PR_SET_TIMERSLACK = 29
 # How long a closing output waits after its last send: rtmidi's JACK output
 # only queues a message for the next process cycle, and closing the port
 # first loses it (the last all-notes-off and stop, at exit). A few periods.
@@ -271,22 +293,31 @@ class StampedMessage:
 
 
 class StampedQueue:
-    """The input callback: stamps each message on arrival and enqueues it.
+    """Received messages with their arrival times, oldest first.
 
-    Calling the queue (``q(msg)``) is the callback; it does only that and never
-    raises. A worker drains it with :meth:`get` or :meth:`drain`. Unbounded: a
-    message is never lost here (a stalled worker is the worker's problem).
+    An input puts ``(stamp, message)`` with :meth:`put` (stamps on ``clock``);
+    calling the queue (``q(msg)``) stamps the message now (a file player, a
+    test). Neither raises. A worker drains it with :meth:`get` or
+    :meth:`drain`. Unbounded: a message is never lost here (a stalled worker
+    is the worker's problem).
     """
 
     def __init__(self, clock: Callable[[], float] = time.perf_counter) -> None:
         self._queue: queue.SimpleQueue[StampedMessage] = queue.SimpleQueue()
-        self._clock = clock
-        self.failures = 0  # callback calls that could not enqueue (should stay 0)
+        self.clock = clock
+        self.failures = 0  # messages that could not be enqueued (should stay 0)
 
     def __call__(self, message: mido.Message) -> None:
         try:
-            self._queue.put(StampedMessage(self._clock(), message))
-        except Exception:  # noqa: BLE001 - never raise into rtmidi's thread
+            self._queue.put(StampedMessage(self.clock(), message))
+        except Exception:  # noqa: BLE001 - never raise into a source's thread
+            self.failures += 1
+
+    def put(self, stamp: float, message: mido.Message) -> None:
+        """Enqueue a message stamped already (on this queue's clock)."""
+        try:
+            self._queue.put(StampedMessage(stamp, message))
+        except Exception:  # noqa: BLE001 - never raise into the input thread
             self.failures += 1
 
     def get(self, timeout: float | None = None) -> StampedMessage | None:
@@ -345,7 +376,7 @@ class _Port:
         return _orphaned(self.api, self.own, self._server)
 
     def _before_close(self) -> None:
-        """What must happen before the port closes (an input drops its callback)."""
+        """What must happen before a live port closes (an output's last sends)."""
 
     def close(self) -> None:
         if self.closed:
@@ -368,27 +399,115 @@ class _Port:
         return f"<{type(self).__name__} {kind}{self.name!r} ({self.api})>"
 
 
-class MidiInput(_Port):
-    """An open input port. Use as a context manager; :meth:`close` removes the
-    callback before the port closes."""
+class _PolledPort:
+    """A python-rtmidi input with no callback, shaped as mido's port is to
+    :class:`_Port` (``name``, ``closed``, ``close``)."""
 
-    def __init__(self, port: Any, api: str, virtual: bool, callback: Callable[[mido.Message], None],
+    def __init__(self, rt: rtmidi.MidiIn, name: str) -> None:
+        self.rt = rt
+        self.name = name
+        self.closed = False
+
+    def close(self) -> None:
+        if not self.closed:
+            self.closed = True
+            self.rt.close_port()
+            self.rt.delete()
+
+
+def _fine_timer_slack() -> None:
+    """Cut this thread's timer slack to 1 us: Linux's default 50 us would add
+    a quarter to every 0.2 ms poll."""
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL(None).prctl(PR_SET_TIMERSLACK, 1000)
+
+
+class MidiInput(_Port):
+    """An open input port and its polling thread (see the module's notes).
+    Use as a context manager; :meth:`close` stops the thread, delivers what is
+    still queued, then closes the port."""
+
+    def __init__(self, port: _PolledPort, api: str, virtual: bool,
+                 callback: Callable[[mido.Message], None],
                  full_name: str | None = None, own: str | None = None) -> None:
         super().__init__(port, api, virtual, full_name, own)
         self.callback = callback
+        self.arrival = ArrivalClock()
+        self.poll_failures = 0
+        self._polling = True
+        self._thread = threading.Thread(target=self._poll, name="midi-in", daemon=True)
+        self._thread.start()
 
     @property
     def queue(self) -> StampedQueue | None:
-        """The StampedQueue the callback fills, if the callback is one."""
+        """The StampedQueue the port fills, if the callback is one."""
         return self.callback if isinstance(self.callback, StampedQueue) else None
 
-    def _before_close(self) -> None:
-        with contextlib.suppress(*_NATIVE_ERRORS):
-            self._port.callback = None  # stop calls from rtmidi's thread first
-        # A call already under way in JACK's process thread may be waiting for
-        # the GIL; closing now (python-rtmidi keeps the GIL while libjack joins
-        # that thread) would deadlock. Let it finish first.
-        time.sleep(CALLBACK_DRAIN_S)
+    def _poll(self) -> None:
+        _fine_timer_slack()
+        stamped = self.queue
+        clock = stamped.clock if stamped is not None else time.perf_counter
+        get = self._port.rt.get_message
+        wait = POLL_MIN_S
+        empty = clock()
+        while True:
+            # take all there is first, each with the time it was seen; parse after
+            batch: list[tuple[list[int], float, float]] = []
+            while True:
+                before = clock()
+                try:
+                    item = get()
+                except Exception:  # noqa: BLE001 - the thread must outlive any backend error
+                    item = None
+                    self.poll_failures += 1
+                    if self.poll_failures == 1:
+                        log.exception("MIDI input %s: poll failed", self.name)
+                if item is None:
+                    break
+                batch.append((item[0], item[1], clock()))
+            if batch:
+                self.arrival, stamps = self.arrival.stamps([(delta, seen) for _, delta, seen in batch],
+                                                           empty)
+                for (data, _, _), stamp in zip(batch, stamps, strict=True):
+                    self._deliver(stamped, stamp, data)
+                wait = POLL_MIN_S
+            empty = before
+            if not self._polling:
+                return            # stopped, and the ring found empty after that
+            if not batch:
+                time.sleep(wait)
+                wait = min(2 * wait, POLL_MAX_S)
+
+    def _deliver(self, stamped: StampedQueue | None, stamp: float, data: list[int]) -> None:
+        if not data or data[0] == ACTIVE_SENSING:
+            return
+        try:
+            message = mido.Message.from_bytes(data)
+        except ValueError:
+            return                # malformed bytes: dropped, as mido's callback did
+        if stamped is not None:
+            stamped.put(stamp, message)
+        else:
+            self._call(message)
+
+    def _call(self, message: mido.Message) -> None:
+        try:
+            self.callback(message)
+        except Exception:  # noqa: BLE001 - a callback must not stop the input
+            self.poll_failures += 1
+
+    def close(self) -> None:
+        if self.closed:
+            return
+        self._polling = False      # the thread delivers what is queued, then ends
+        if self._thread is not threading.current_thread():
+            self._thread.join(POLL_STOP_S)
+        if self._thread.is_alive():
+            # freeing the port under a poll in progress would crash: keep it
+            log.warning("MIDI input %s: its thread did not stop; the port stays open", self.name)
+            self._abandoned = _abandon(self._port)
+            return
+        super().close()
 
 
 class MidiOutput(_Port):
@@ -434,17 +553,17 @@ def open_input(
     ``name``: substring of an existing input port (None: the first one).
     ``virtual_name``: instead, open a virtual input ``live-motion:NAME`` that a
     DAW or ``live-motion replay --to NAME`` connects to.
-    ``callback`` (rtmidi's thread; must only stamp and enqueue): default a new
-    :class:`StampedQueue`, available as ``port.queue``.
+    ``callback``: a :class:`StampedQueue` (default a new one, available as
+    ``port.queue``) gets ``(stamp, message)``; any other callable the
+    message alone, from the port's ``midi-in`` thread.
     """
     if name is not None and virtual_name is not None:
         raise PortError("give either an input port name or a virtual port name, not both")
-    chosen, backend = _backend(api)
+    chosen = resolve_api(api)
     callback = callback if callback is not None else StampedQueue()
     if virtual_name is not None:
         before = set(list_ports(chosen)[1])
-        port = _open(backend.open_input, chosen, virtual_name, "input", virtual=True,
-                     client_name=CLIENT_NAME, callback=callback)
+        port = _open_polled(chosen, virtual_name, virtual=True)
         full = _new_port_name(before, list_ports(chosen)[1], virtual_name)
         return MidiInput(port, chosen, True, callback, full)
     inputs, _ = list_ports(chosen)
@@ -452,10 +571,37 @@ def open_input(
         raise PortError(f"no {chosen.upper()} MIDI input ports; start your sequencer, "
                         "or open a virtual input for it to connect to")
     target = inputs[0] if name is None else match_port(name, inputs, "input port")
-    # No client_name here: given one, mido opens a *virtual* port even for an input.
     listed = jack_port_names() if chosen == "jack" else None
-    port = _open(backend.open_input, chosen, target, "input", callback=callback)
+    port = _open_polled(chosen, target, virtual=False)
     return MidiInput(port, chosen, False, callback, own=_own_port(listed))
+
+
+def _open_polled(api: str, name: str, virtual: bool) -> _PolledPort:
+    """A python-rtmidi input with no callback: ``name`` an existing port
+    (one rtmidi lists) or, ``virtual``, a port ``live-motion:NAME`` to open.
+    A named port's client keeps python-rtmidi's default name, as through mido."""
+    what = "virtual input" if virtual else "input"
+    try:
+        with _quiet_native_stderr():
+            client = {"name": CLIENT_NAME} if virtual else {}
+            rt = rtmidi.MidiIn(_RT_APIS[api], queue_size_limit=INPUT_QUEUE_LIMIT, **client)
+            try:
+                if virtual:
+                    rt.open_virtual_port(name)
+                else:
+                    names = rt.get_ports()
+                    if name not in names:
+                        raise OSError(f"unknown port {name!r}")
+                    rt.open_port(names.index(name))
+                # Keep every type: rtmidi takes each delta from the event before,
+                # ignored ones included, so dropping any there would lose time.
+                rt.ignore_types(sysex=False, timing=False, active_sense=False)
+            except BaseException:
+                rt.delete()
+                raise
+    except _NATIVE_ERRORS as err:
+        raise PortError(f"cannot open {api.upper()} MIDI {what} {name!r}: {_one_line(err)}") from None
+    return _PolledPort(rt, name)
 
 
 def open_output(name: str, api: str = "auto", virtual: bool | None = None) -> MidiOutput:

@@ -1,9 +1,11 @@
 """Where the daemon's MIDI comes from: a port (named or virtual, reopened when
 it comes back) or a MIDI file played in real time, as a sequencer would.
 
-Every source delivers ``callback(message)`` from its own thread; the callback
-(a ``StampedQueue``) stamps on arrival. Sources never raise into the daemon
-after they started: a vanished port is logged once and retried.
+Every source delivers to a ``StampedQueue`` from its own thread: a file
+source calls it (``q(message)``: stamped as it is played), a port source's
+input thread puts ``(stamp, message)`` with the time each message reached
+JACK or ALSA (live.midi.ports). Sources never raise into the daemon after
+they started: a vanished port is logged once and retried.
 """
 from __future__ import annotations
 

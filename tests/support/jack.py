@@ -3,6 +3,10 @@
     with JackServer() as server:          # jackd -n NAME --no-realtime -d dummy -r 48000 -p 256
         os.environ["JACK_DEFAULT_SERVER"] = server.name
 
+``JackServer(realtime=True)`` runs it with real-time priority instead (its
+clients' process threads get it too), where the machine allows it: a loaded
+machine then cannot make it miss cycles, as it does a server without.
+
 The server gets a unique name, so tests never touch a user's JACK or another
 test run's; it is stopped by its PID (SIGTERM, then SIGKILL), never by name,
 and the kernel kills it if the test process dies without stopping it.
@@ -36,9 +40,10 @@ class JackUnavailable(RuntimeError):
 
 
 class JackServer:
-    def __init__(self, name: str | None = None, timeout: float = 10.0) -> None:
+    def __init__(self, name: str | None = None, timeout: float = 10.0, realtime: bool = False) -> None:
         self.name = name or f"lmtest-{os.getpid()}-{uuid.uuid4().hex[:6]}"
         self.timeout = timeout
+        self.realtime = realtime
         self.proc: subprocess.Popen[bytes] | None = None
         self.log_path = Path(tempfile.gettempdir()) / f"{self.name}.log"
 
@@ -48,7 +53,8 @@ class JackServer:
         env = {**os.environ, "JACK_NO_AUDIO_RESERVATION": "1"}
         with open(self.log_path, "wb") as log:
             self.proc = subprocess.Popen(
-                ["jackd", "-n", self.name, "--no-realtime", "-d", "dummy",
+                ["jackd", "-n", self.name, "--realtime" if self.realtime else "--no-realtime",
+                 "-d", "dummy",
                  "-r", str(SAMPLE_RATE), "-p", str(PERIOD)],
                 stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
                 env=env, start_new_session=True,
