@@ -153,7 +153,7 @@ def test_motion_received_equals_the_offline_render(live_run):
     wrist = rig.index("r_wrist")
     t0 = live_run["report"].t0
     lookahead = live_run["lookahead"]
-    errors, shifts = [], []
+    errors, shifts, when = [], [], []
     for arrival, messages in vmc_frames(live_run["vmc"]):
         file_t = arrival - lookahead - t0        # when this frame's music was played
         # (after the last onset the live run goes on into the silence the file ends with)
@@ -165,11 +165,13 @@ def test_motion_received_equals_the_offline_render(live_run):
         window = offline.positions[max(0, k - 6):k + 3, wrist]
         d = np.linalg.norm(window - live, axis=1)
         errors.append(d.min())
+        when.append(file_t)
         shifts.append(np.argmin(d) + max(0, k - 6) - k)
     errors = np.array(errors)
     assert len(errors) > 400
     assert np.percentile(errors, 99) < 0.005 and errors.max() < 0.02, (
-        f"median {np.median(errors):.4f} p99 {np.percentile(errors, 99):.4f} max {errors.max():.4f}")
+        f"median {np.median(errors):.4f} p99 {np.percentile(errors, 99):.4f} max {errors.max():.4f} "
+        f"at file time {when[int(np.argmax(errors))]:.3f} s")
 
 
 @pytest.mark.jack

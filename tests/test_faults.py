@@ -459,7 +459,7 @@ def test_midi_flood(jack_server, spawn, tmp_path):
     assert sent["rate"] >= 0.97 * rate and sent["send_failures"] == 0
     assert daemon.proc.returncode == 0 and exit_s < EXIT_S and stats["thread_failures"] == 0
     assert fps >= 0.97 * FPS and gap <= MAX_GAP_S
-    # Memory: bounded by the plan history (performer.KEEP_PAST_S = 30 s of plans behind the
+    # Memory: bounded by the plan history (performer.KEEP_PAST_S of plans behind the
     # render clock), which a flood fills at its own rate; level once it is full.
     assert mb(max(rss.values()) - rss_before) < 48
     assert tail_growth < 3.0

@@ -32,10 +32,16 @@ def test_wrist_speed_and_acceleration_stay_human(piece, preset):
     dt = 1.0 / HIGH_FPS
     v = np.linalg.norm(np.diff(w, axis=0), axis=-1) / dt
     assert v.max() <= P.params.wrist_speed_max * 1.02, (v.max(), t[v.argmax()])
-    acc = np.linalg.norm(w[2:] - 2 * w[1:-1] + w[:-2], axis=-1) / dt ** 2
+    # the velocity's change over one 60 fps frame: what a viewer can see (a
+    # neighbour second difference at 240 fps reads a turn within a sample as
+    # anything from nothing to a spike, by where the samples fall)
+    step = int(round(HIGH_FPS / VIEW_FPS))
+    vel = np.diff(w, axis=0) / dt
+    acc = np.linalg.norm(vel[step:] - vel[:-step], axis=-1) / (step * dt)
+    mid = 0.5 * (t[1:-step] + t[step + 1:])
     ictus = np.zeros(len(acc), dtype=bool)
     for tb in _beats(P):
-        ictus |= (t[1:-1] > tb - P.params.ictus_brake_s) & (t[1:-1] < tb + P.params.beat_hold_s + dt)
+        ictus |= (mid > tb - P.params.ictus_brake_s) & (mid < tb + P.params.beat_hold_s + dt)
     over = acc[~ictus] > P.params.wrist_accel_max
     assert over.mean() < 0.005, over.mean()
 

@@ -101,12 +101,18 @@ def rescaled(kf: Keyframes, frame: BodyFrame, factor: float) -> Keyframes:
                      kf.y_factor * factor, kf.moved)
 
 
-def narrowed(kf: Keyframes, frame: BodyFrame, amount: float) -> Keyframes:
-    """The keyframes with the sweep narrowed toward its centre by ``amount``
-    (x order, hence time order across the sweep, kept), back on the working surface."""
+def narrowed(kf: Keyframes, frame: BodyFrame, amount: float,
+             anchor_x: float | None = None) -> Keyframes:
+    """The keyframes with the sweep narrowed by ``amount`` toward ``anchor_x``
+    (default the sweep's centre; the hand's x when it arrives from the last
+    sweep, so a smaller gesture starts where the hand is and its lead-in does
+    not cross the sweep), x order, hence time order across it, kept, back on
+    the working surface."""
+    centre = frame.x_centre if anchor_x is None else anchor_x
+
     def narrow(p: np.ndarray) -> np.ndarray:
         out = np.array(p, dtype=float)
-        out[..., 0] = frame.x_centre + amount * (out[..., 0] - frame.x_centre)
+        out[..., 0] = centre + amount * (out[..., 0] - centre)
         out[..., 2] = frame.depth_at(out[..., 0])
         return out
     return Keyframes(kf.times, narrow(kf.points), kf.kinds, kf.intensity, kf.end_time,

@@ -36,14 +36,16 @@ from live.segmentation.dp import Segment
 
 MIN_LEAD_S = 0.002    # a lead-in shorter than this is dropped: the first keyframe is the hand
 HOLD_SHARE = 0.7      # the hold after a beat takes at most this share of the next piece
-MIN_HOLD_S, MIN_HOLD_SHARE = 0.01, 0.3   # the shortest hold at a beat, whatever the speed
+MIN_HOLD_S, MIN_HOLD_SHARE = 0.017, 0.3  # the shortest hold at a beat (a 60 fps frame), whatever the speed
 PEAK_RATIO = 2.5      # a piece's peak speed over its mean (beat profiles brake hard)
 MIN_FACTOR = 0.02     # below this y factor a trajectory's reach problem is in x: shrink instead
 MIN_AMPLITUDE = 0.05  # the smallest a segment is played to meet the speed limits
 MIN_WIDTH = 0.3       # ... but its sweep keeps this share of its width: the alternation reads
-AMP_STEPS = 5         # bisection steps of that amplitude below the first guess (3%)
+AMP_AIM = 0.985       # the amplitude fit aims its peak at this share of the limit
+AMP_TRIES = 4         # steps down from there if the peak's line missed
 AMP_SAFETY = 0.97     # the first guess: the limit's ratio to the peak, a little under
 SPEED_FPS = 240.0     # the speed limits are checked at this sampling rate
+ACCEL_WINDOW = 4      # ... the acceleration as the velocity's change over this many samples
 LIMIT_SHARE = 0.93    # ... against this share of them: other sampling phases and the sway add a little
 
 # Per keyframe kind: (shape, how the piece into it ends, how the next one starts).
@@ -107,15 +109,28 @@ def _lead_in(segment: Segment, state: MotionState, frame: BodyFrame,
              params: MotionParams) -> tuple[np.ndarray, float, Leave, Start, bool]:
     """Where and when the part starts, how it leaves there, and whether the
     first keyframe is a turn (the hand arrives from the previous sweep)."""
-    start = segment.start_s
-    gap = start - max(state.free_s, state.time_s)
-    if state.hand is None or gap > max(params.neutral_gap_s, 2.0 * params.ease_s):
+    if _from_rest(segment.start_s, state, params):
         # From the ready pose: the previous tail took the hand there.
         ready = frame.neutral_right if state.ready is None else state.ready
-        free = state.free_s + params.ease_s if state.hand is not None else -math.inf
-        return ready, max(start - params.ease_s, free, state.time_s), Leave.straight(), \
+        return ready, part_start(segment.start_s, state, params), Leave.straight(), \
             Start.FROM_REST, False
     return state.hand, state.time_s, state.leave, state.start, True
+
+
+def _from_rest(start_s: float, state: MotionState, params: MotionParams) -> bool:
+    gap = start_s - max(state.free_s, state.time_s)
+    return state.hand is None or gap > max(params.neutral_gap_s, 2.0 * params.ease_s)
+
+
+def part_start(start_s: float, state: MotionState, params: MotionParams) -> float:
+    """When the hand sets off for a segment whose first note is at
+    ``start_s``: an ease before it from the ready pose (not before the last
+    tail has settled), else from the last keyframe. The live performer must
+    plan the segment by then, or its lead-in is cut short."""
+    if not _from_rest(start_s, state, params):
+        return state.time_s
+    free = state.free_s + params.ease_s if state.hand is not None else -math.inf
+    return max(start_s - params.ease_s, free, state.time_s)
 
 
 def _controls(q0: np.ndarray, t0: float, kf: Keyframes, motion: Sequence[tuple[Any, ...]],
@@ -156,7 +171,7 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
 
     def build(factor: float, shape: ShapeParams = sp, width: float = 1.0) -> tuple[Any, ...]:
         k = rescaled(kf, frame, factor) if factor != 1.0 else kf
-        k = narrowed(k, frame, width) if width != 1.0 else k
+        k = narrowed(k, frame, width, float(q0[0]) if turn else None) if width != 1.0 else k
         return (k,) + _controls(q0, t0, k, table, first, direction, shape, skip_lead)
 
     # Figure 8, lines 12-14: a trajectory out of reach rescales the segment's y.
@@ -164,11 +179,13 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
                         lo=MIN_FACTOR)
     hold_s = params.beat_hold_s
 
-    def part(amp: float) -> tuple[Any, ...]:
+    def part(amp: float, width: float | None = None) -> tuple[Any, ...]:
         """The right hand's pieces with the segment's amplitude (heights and
-        the V's lengths) scaled by ``amp``."""
+        the V's lengths) scaled by ``amp``, its sweep's width by ``width``
+        (default: as much, down to MIN_WIDTH)."""
         shape = ShapeParams(sp.l1 * amp, sp.l2 * amp, sp.bounce, sp.v_max)
-        kf2, ctrl, times, leaves = build(factor * amp, shape, max(MIN_WIDTH, amp))
+        kf2, ctrl, times, leaves = build(factor * amp, shape,
+                                         max(MIN_WIDTH, amp) if width is None else width)
         if skip_lead:
             kf2 = _with_first(kf2, q0)
         shrunk = False
@@ -190,26 +207,7 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
     check = _speed_check(kf2, t0, params, hold_s)
     room = check(right)
     if room < 1.0:
-        # Peaks grow about linearly with the amplitude (plus the sweep's own x
-        # motion, which does not scale): guess by the ratio, refine along the
-        # line through both tries, bisect below only if that is not enough.
-        guess = max(MIN_AMPLITUDE, room * AMP_SAFETY)
-        cand = part(guess)
-        room_g = check(cand[3])
-        amp = guess
-        if room_g >= 1.0 and guess < 1.0:
-            beta = (1.0 / room - 1.0 / room_g) / (1.0 - guess)
-            if beta > 0.0:
-                line = AMP_SAFETY * (1.0 - (1.0 / room - beta)) / beta
-                if guess < line < 1.0:
-                    better = part(line)
-                    if check(better[3]) >= 1.0:
-                        cand, amp = better, line
-        elif room_g < 1.0:
-            amp = fit_factor(lambda a: check(part(a * guess)[3]) >= 1.0,
-                             lo=MIN_AMPLITUDE / guess, steps=AMP_STEPS) * guess
-            cand = part(amp)
-        kf2, ctrl, leaves, right, shrunk = cand
+        kf2, ctrl, leaves, right, shrunk = _played_smaller(part, check, room)
     off = 0 if skip_lead else 1
 
     beats = [(n_.onset_s, n_.intensity) for n_ in notes if n_.is_beat]
@@ -231,6 +229,43 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
         free_s=segment.end_s, ready=frame.neutral_right,
         direction=-direction, rhythm=rhythm, segments=state.segments + 1)
     return plan, new_state
+
+
+def _played_smaller(part: Callable[..., tuple[Any, ...]], check: Callable[[Pieces], float],
+                    room: float) -> tuple[Any, ...]:
+    """Pieces at the largest amplitude that keeps the limits, about.
+
+    A piece's peak speed grows about linearly with the amplitude (plus the
+    sweep's own x motion, which does not scale), so the peak over the limit,
+    ``1 / room``, is a line in the amplitude: one try under the first guess
+    gives the line, whose crossing just under the limit is the answer. The
+    answer is a smooth function of the notes (a millisecond of timing moves
+    it a little, never by a step), so the daemon's jittered notes give the
+    offline gesture; only if the line misses does it step down."""
+    over_1 = 1.0 / room
+    guess = max(MIN_AMPLITUDE, room * AMP_SAFETY)
+    over_g = 1.0 / max(check(part(guess)[3]), 1e-9)
+    slope = (over_1 - over_g) / (1.0 - guess) if guess < 1.0 else 0.0
+    amp = guess + (AMP_AIM - over_g) / slope if slope > 1e-9 else guess * AMP_AIM / over_g
+    amp = min(1.0, max(MIN_AMPLITUDE, amp))
+    for _ in range(AMP_TRIES):
+        cand = part(amp)
+        over = 1.0 / max(check(cand[3]), 1e-9)
+        if over <= 1.0:
+            return cand
+        if amp <= MIN_AMPLITUDE:
+            break
+        amp = max(MIN_AMPLITUDE, amp * AMP_AIM / over)
+    # Still too fast at its smallest (a burst of very short notes right after
+    # a turn): the sweep narrows below MIN_WIDTH toward where the hand is.
+    width = MIN_WIDTH
+    for _ in range(AMP_TRIES):
+        width = max(MIN_AMPLITUDE, width * AMP_AIM / over)
+        cand = part(MIN_AMPLITUDE, width)
+        over = 1.0 / max(check(cand[3]), 1e-9)
+        if over <= 1.0 or width <= MIN_AMPLITUDE:
+            break
+    return cand
 
 
 def _right_pieces(ctrl: np.ndarray, times: np.ndarray, kf2: Keyframes, table: Sequence[tuple[Any, ...]],
@@ -284,21 +319,30 @@ def _speed_check(kf: Keyframes, t0: float, params: MotionParams,
     ``wrist_speed_max`` over the peak wrist speed and ``wrist_accel_max`` over
     the peak acceleration outside the fall into each beat (the ictus,
     ``ictus_brake_s``), sampled at SPEED_FPS from ``t0`` to the segment's end
-    (>= 1: within the limits)."""
+    (>= 1: within the limits).
+
+    The acceleration is the change of velocity across ACCEL_WINDOW samples
+    (one 60 fps frame), not a second difference of neighbours: where pieces
+    meet, the velocity may turn within a sample, and a neighbour difference
+    reads that as anything from nothing to a spike depending on where the
+    samples fall, so a millisecond of note timing would change the gesture's
+    size. The windowed change reads the same whatever the phase."""
     dt = 1.0 / SPEED_FPS
     times = np.arange(t0, kf.end_time + dt, dt)
     beats = kf.times[kf.kinds == Kind.BEAT]
-    mid = times[1:-1]
+    w = ACCEL_WINDOW
+    mid = 0.5 * (times[1:-w] + times[w + 1:])       # the windows' centres
     brake = np.zeros(len(mid), dtype=bool)
     for tb in beats:
         brake |= (mid > tb - params.ictus_brake_s) & (mid < tb + hold_s + dt)
 
     def check(right: Pieces) -> float:
         p = right.sample(times)
-        v = np.linalg.norm(np.diff(p, axis=0), axis=-1) / dt
-        acc = np.linalg.norm(p[2:] - 2.0 * p[1:-1] + p[:-2], axis=-1)[~brake] / (dt * dt)
+        v = np.diff(p, axis=0) / dt
+        speed = np.linalg.norm(v, axis=-1)
+        acc = np.linalg.norm(v[w:] - v[:-w], axis=-1)[~brake] / (w * dt)
         peak_a = float(acc.max()) if len(acc) else 0.0
-        peak_v = float(v.max()) if len(v) else 0.0   # a segment shorter than one sample
+        peak_v = float(speed.max()) if len(speed) else 0.0   # a segment shorter than one sample
         return LIMIT_SHARE * min(params.wrist_speed_max / max(peak_v, 1e-9),
                                  params.wrist_accel_max / max(peak_a, 1e-9))
     return check
@@ -378,6 +422,10 @@ class MotionPlan:
         starts where the body is now, so there is no jump."""
         if now <= state.time_s:
             return state
+        if state.hand is None and not self.plans:
+            # Nothing planned yet: the part sets off from the ready pose as it
+            # would offline, only not before ``now``.
+            return replace(state, time_s=now)
         hand = np.array(self.right.sample_one(now))
         rhythm = state.rhythm
         sway = self.sway.sample_one(now)

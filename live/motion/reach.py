@@ -26,6 +26,7 @@ LEFT_OUT = (1.0, 0.0, 0.3)      # direction of a long note's extension (normalis
 CHECK_SAMPLES = 24              # curve points per piece for the trajectory's reach check
 WRIST_MARGIN = 0.05             # arm lengths the wrist keeps clear of the torso, beyond the radii
 MARGIN = 0.995                  # the check's radius share: chords between samples bulge out a little
+FIT_STEPS = 14                  # bisection steps of a fit (to 1/16384 of its range: well under a millimetre)
 
 
 @dataclass(frozen=True, slots=True)
@@ -174,7 +175,7 @@ def scale_y(points: np.ndarray, y_mid: float, factor: float,
     return out
 
 
-def fit_factor(inside: Callable[[float], bool], lo: float = 0.0, steps: int = 18) -> float:
+def fit_factor(inside: Callable[[float], bool], lo: float = 0.0, steps: int = FIT_STEPS) -> float:
     """The largest factor in [lo, 1] for which ``inside(factor)`` holds, by
     bisection (every reach test here is monotone in the y factor: points move
     toward mid height, which the sweep's geometry keeps in reach)."""

@@ -19,6 +19,7 @@ a ``DaemonSnapshot`` (``snapshot()``). All music and motion maths is in
 from __future__ import annotations
 
 import dataclasses
+import functools
 import logging
 import queue
 import sys
@@ -182,6 +183,7 @@ class Daemon:
         performers = build_performers(self.config, o.setup, midi_data, o.lookahead_s, o.bpm)
         for performer in performers:
             station = Station(performer)
+            performer.on_events = functools.partial(self._post_events, station)
             self.stations.append(station)       # first, so close() closes what opens below
             endpoints = _endpoints(performer)
             for kind, factory in SINK_FACTORIES:
@@ -297,7 +299,6 @@ class Daemon:
             now = self.now()
             for station in self.stations:
                 self.stats.segments += len(station.performer.advance(now))
-                self._post_events(station)
             self._apply_requests()
             if now - last_poll >= CONFIG_POLL_S:
                 last_poll = now
@@ -307,7 +308,6 @@ class Daemon:
                 if now >= finish_at and not len(self.queue):
                     for station in self.stations:
                         self.stats.segments += len(station.performer.finish(now))
-                        self._post_events(station)
                     self._finished.set()
 
     def _dispatch(self, t: float, msg: mido.Message) -> None:

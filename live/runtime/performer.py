@@ -15,7 +15,7 @@ from __future__ import annotations
 import collections
 import dataclasses
 import logging
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -23,15 +23,15 @@ from live.body.ik import solve_pose
 from live.body.rig import DEFAULT_RIG, Pose, Rig
 from live.midi.notes import retune_tracker, tracker_from_config
 from live.motion.params import MotionParams
-from live.motion.planner import MotionPlan, MotionState, plan_segment
+from live.motion.planner import MotionPlan, MotionState, part_start, plan_segment
 from live.segmentation.dp import Segment
 from live.segmentation.objective import SegmentParams
 from live.segmentation.online import OnlineSegmenter
 
 log = logging.getLogger(__name__)
 
-PLAN_MARGIN_S = 0.2    # commit a segment this long before the render clock reaches it: planning one (the speed fit) can take 0.1 s here
-KEEP_PAST_S = 30.0     # plan history kept behind the render clock (the view's trail)
+PLAN_MARGIN_S = 0.05   # commit a segment this long before the render clock reaches it
+KEEP_PAST_S = 6.0      # plan history kept behind the render clock: the view's trail (view/feed.py TRAIL_S) and more
 MAX_EVENTS = 4096      # musical events of planned segments not yet handed to the sinks
 
 
@@ -73,6 +73,10 @@ class Performer:
         self.notes_seen = 0
         self.segments_planned = 0
         self.last_segment: Segment | None = None
+        # Called with nothing once a committed segment's cues are in ``events``,
+        # before the segment is planned: its cues go out on time however long
+        # planning takes (the daemon hands them to the sinks from here).
+        self.on_events: Callable[[], None] | None = None
 
     # --- the worker thread ---------------------------------------------------
 
@@ -93,9 +97,7 @@ class Performer:
             # The next segment must be planned before the hand leaves the last
             # keyframe of the one before (its part starts there), not only
             # before its own first note: rule (b) of docs/DESIGN.md §3.2, one step early.
-            due = pending[0].onset_s
-            if self.plan.plans:
-                due = min(due, self.state.time_s)
+            due = part_start(pending[0].onset_s, self.state, self.motion)
             if render + PLAN_MARGIN_S < due:
                 break
             segment = self.segmenter.commit_first(at_rest=self.tracker.idle)
@@ -116,6 +118,18 @@ class Performer:
         return committed
 
     def _plan(self, segment: Segment, render: float) -> None:
+        self.events.append(Event(segment.start_s, "segment",
+                                 (self.segments_planned, segment.end - segment.start,
+                                  segment.end_s - segment.start_s)))
+        for note in segment.notes:
+            if note.is_rest:
+                continue
+            self.events.append(Event(note.onset_s, "note",
+                                     (note.pitch, note.intensity, note.duration_s)))
+            if note.is_beat:
+                self.events.append(Event(note.onset_s, "beat", ()))
+        if self.on_events is not None:
+            self.on_events()
         state = self.plan.resume_state(self.state, render)  # a late segment starts from here
         segment_plan, self.state = plan_segment(segment, state, self.motion, self.rig,
                                                 index=self.segments_planned)
@@ -125,16 +139,6 @@ class Performer:
         self.plan = plan.appended(segment_plan)
         self.segments_planned += 1
         self.last_segment = segment
-        self.events.append(Event(segment.start_s, "segment",
-                                 (self.segments_planned - 1, segment.end - segment.start,
-                                  segment.end_s - segment.start_s)))
-        for note in segment.notes:
-            if note.is_rest:
-                continue
-            self.events.append(Event(note.onset_s, "note",
-                                     (note.pitch, note.intensity, note.duration_s)))
-            if note.is_beat:
-                self.events.append(Event(note.onset_s, "beat", ()))
 
     def set_config(self, config: Mapping[str, Any], live: bool = False) -> None:
         """New parameters: segment params for what is not committed, motion
