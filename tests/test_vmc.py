@@ -143,17 +143,32 @@ def test_bundle_packing_respects_the_limit():
 
 
 def test_encode_time(rig):
+    """Against python-osc building the same messages in the same run (a ratio:
+    the machine's load cancels): the hand-packed frame must stay cheaper."""
+    from pythonosc.osc_message_builder import OscMessageBuilder
     enc = VmcEncoder(rig)
     poses = [random_pose(rig, seed) for seed in range(50)]
-    times = []
-    for i in range(3000):
-        t0 = time.perf_counter()
+    frames = [[m for d in enc.encode(p, 0.0) for m in decode(d)] for p in poses]
+
+    def ours(i):
         enc.encode(poses[i % 50], i / 60)
-        times.append(time.perf_counter() - t0)
-    times.sort()
-    med, p99 = statistics.median(times), times[int(0.99 * len(times))]
-    print(f"\nVMC encode per frame: median {med * 1e6:.1f} us, p99 {p99 * 1e6:.1f} us")
-    assert med < 200e-6
+
+    def theirs(i):
+        for address, _, args in frames[i % 50]:
+            b = OscMessageBuilder(address)
+            for a in args:
+                b.add_arg(a, "f" if isinstance(a, float) else "s" if isinstance(a, str) else "i")
+            b.build()
+    times = {"ours": [], "theirs": []}
+    for i in range(1500):
+        for name, fn in (("ours", ours), ("theirs", theirs)):
+            t0 = time.perf_counter()
+            fn(i)
+            times[name].append(time.perf_counter() - t0)
+    med = {k: statistics.median(v) for k, v in times.items()}
+    print(f"\nVMC encode per frame: median {med['ours'] * 1e6:.1f} us "
+          f"(python-osc, message by message: {med['theirs'] * 1e6:.1f} us)")
+    assert med["ours"] < 0.5 * med["theirs"]
 
 
 # --- over UDP ----------------------------------------------------------------------

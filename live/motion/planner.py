@@ -109,7 +109,7 @@ def _lead_in(segment: Segment, state: MotionState, frame: BodyFrame,
              params: MotionParams) -> tuple[np.ndarray, float, Leave, Start, bool]:
     """Where and when the part starts, how it leaves there, and whether the
     first keyframe is a turn (the hand arrives from the previous sweep)."""
-    if _from_rest(segment.start_s, state, params):
+    if state.hand is None or _from_rest(segment.start_s, state, params):
         # From the ready pose: the previous tail took the hand there.
         ready = frame.neutral_right if state.ready is None else state.ready
         return ready, part_start(segment.start_s, state, params), Leave.straight(), \
