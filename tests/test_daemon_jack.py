@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import yaml
 
-from live.body.rig import Pose, forward_kinematics, load_rig
+from live.body.rig import forward_kinematics, load_rig
 from live.config.loader import load_config
 from live.midi.file_player import play, schedule
 from live.midi.ports import open_output
@@ -26,7 +26,7 @@ from live.segmentation.dp import segment_notes
 from live.segmentation.objective import SegmentParams
 from tests.support.daemon_proc import DaemonProcess
 from tests.support.jack import wait_until
-from tests.support.oscwire import UdpRecorder, decode, vmc_frames
+from tests.support.oscwire import UdpRecorder, decode, hanim_pose, vmc_frames
 
 FPS = 60.0
 BPM = 72.0             # the demo's tempo: fixed so live durations equal the file's
@@ -60,20 +60,6 @@ def first_bars(tmp_path, seconds=PIECE_S):
     path = tmp_path / "air_first_bars.mid"
     out.save(path)
     return path
-
-
-def hanim_pose(rig, messages):
-    """A Pose back from one VMC frame (Unity axes -> H-Anim)."""
-    rot = np.tile([0.0, 0.0, 0.0, 1.0], (len(rig), 1))
-    root = rig.offsets[0].copy()
-    by_bone = {b: j for j, b in enumerate(rig.unity_bones) if b}
-    for address, _tags, args in messages:
-        if address == "/VMC/Ext/Bone/Pos":
-            x, y, z, w = args[4:8]
-            rot[by_bone[args[0]]] = (x, -y, -z, w)
-        elif address == "/VMC/Ext/Root/Pos":
-            root = root + np.array([-args[1], args[2], args[3]])
-    return Pose(root, rot)
 
 
 @pytest.fixture(scope="module")

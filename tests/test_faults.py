@@ -31,11 +31,15 @@ import time
 from pathlib import Path
 
 import mido
+import numpy as np
 import pytest
 from pythonosc.osc_message_builder import OscMessageBuilder
 
+from live.body.rig import DEFAULT_RIG, forward_kinematics, load_rig
+from live.config.loader import load_config
 from live.config.schema import SCHEMA, Bool, Choice, Float, FloatList, Int, OptionalFloat
 from live.midi.ports import open_input, open_output
+from live.motion.params import MotionParams
 from live.runtime.control import live_keys
 from tests.support.daemon_proc import DaemonProcess
 from tests.support.faultkit import (
@@ -56,6 +60,7 @@ from tests.support.faultkit import (
 )
 from tests.support.jack import JackServer
 from tests.support.midi_flood import MELODY, flood_messages, kinds
+from tests.support.oscwire import hanim_pose, vmc_frames
 
 FPS = 60.0
 LOOKAHEAD = 0.5
@@ -201,15 +206,29 @@ def test_jack_server_killed_and_restarted(own_jack, spawn):
     steps = [(ta, rotation_gap_deg(a, b)) for (ta, a), (_, b) in zip(frames, frames[1:], strict=False)]
     music_step = max(d for t, d in steps if t_kill - 3.0 < t < t_kill)
     outage_step = max(d for t, d in steps if t_kill < t < t_back)
+    # No jump: the wrists (FK of the received poses) step no further than the
+    # music made them or the body's speed limit allows in a frame. (A joint's
+    # rotation alone is no measure: the elbow's contact swivel turns the upper
+    # arm fast where a planned lead-in crosses toward the chest.)
+    rig = load_rig(DEFAULT_RIG)
+    wrists = [rig.index("r_wrist"), rig.index("l_wrist")]
+    reached = [(t, forward_kinematics(rig, hanim_pose(rig, m)).positions[wrists])
+               for t, m in vmc_frames(vmc.datagrams)]
+    hops = [(ta, float(np.linalg.norm(b - a, axis=1).max()))
+            for (ta, a), (_, b) in zip(reached, reached[1:], strict=False)]
+    music_hop = max(d for t, d in hops if t_kill - 3.0 < t < t_kill)
+    outage_hop = max(d for t, d in hops if t_kill < t < t_back)
     received = {args[0]: args for args in notes_received(osc)}
     print(f"\nJACK killed: server back {t_ready - t_spawn:.2f} s after jackd was started, "
           f"input back {t_back - t_ready:+.2f} s after that; frames {rate:.1f}/s with the "
           f"longest gap {gap * 1e3:.0f} ms from kill to reconnect + 1.5 s; largest step "
-          f"{outage_step:.2f} deg/frame in the outage ({music_step:.2f} with music); exit {exit_s:.2f} s")
+          f"{outage_step:.2f} deg/frame in the outage ({music_step:.2f} with music), wrist "
+          f"{outage_hop * 100:.2f} cm/frame ({music_hop * 100:.2f} with music); exit {exit_s:.2f} s")
     assert t_back - t_ready < RECONNECT_S
     assert gap <= MAX_GAP_S and rate >= MIN_RATE * FPS
     assert rotation_gap_deg(at_spawn, ready) < 0.5         # eased to the ready pose...
-    assert outage_step <= max(music_step, 1.0)             # ...without a jump
+    limit = MotionParams.from_config(load_config()).wrist_speed_max / FPS
+    assert outage_hop <= max(music_hop, limit)           # ...without a jump
     assert daemon.proc.returncode == 0 and exit_s < EXIT_S       # (it died of SIGSEGV here)
     assert stats["thread_failures"] == 0
     assert stats["source"]["losses"] == 1 and stats["source"]["reconnects"] == 1

@@ -7,6 +7,10 @@ import struct
 import threading
 import time
 
+import numpy as np
+
+from live.body.rig import Pose
+
 
 def _string(data: bytes, i: int) -> tuple[str, int]:
     end = data.index(b"\x00", i)
@@ -92,3 +96,17 @@ def vmc_frames(datagrams: list[tuple[float, bytes]]) -> list[tuple[float, list]]
             frames.append((t, current))
             current = []
     return frames
+
+
+def hanim_pose(rig, messages):
+    """A Pose back from one VMC frame (Unity axes -> H-Anim)."""
+    rot = np.tile([0.0, 0.0, 0.0, 1.0], (len(rig), 1))
+    root = rig.offsets[0].copy()
+    by_bone = {b: j for j, b in enumerate(rig.unity_bones) if b}
+    for address, _tags, args in messages:
+        if address == "/VMC/Ext/Bone/Pos":
+            x, y, z, w = args[4:8]
+            rot[by_bone[args[0]]] = (x, -y, -z, w)
+        elif address == "/VMC/Ext/Root/Pos":
+            root = root + np.array([-args[1], args[2], args[3]])
+    return Pose(root, rot)
