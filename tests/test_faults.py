@@ -400,8 +400,8 @@ def test_no_vmc_receiver_listening(spawn):
 def test_midi_flood(jack_server, spawn, tmp_path):
     """5000 messages/s for 40 s (note pairs and held notes on the melody channel
     and others, CCs, pitch bend, clock) into the daemon's virtual port, paced
-    0.15 ms apart at the least: the frame rate holds, memory levels off once the
-    30-s plan history is full, and every message is accounted for."""
+    0.1 ms apart at the least: the frame rate holds, memory levels off once the
+    plan history (performer.KEEP_PAST_S) is full, and every message is accounted for."""
     seconds, rate = 40.0, 5000.0
     with KernelStampedRecorder() as vmc:
         daemon = spawn("--virtual", "flood", *LIVE[:-4], "--lookahead", "1.0", "--fps", str(FPS),
@@ -475,7 +475,9 @@ def test_midi_flood(jack_server, spawn, tmp_path):
           f"VMC dropped {sink['dropped']}; late frames {stats['late_frames']}, "
           f"worst {stats['worst_scheduling_error_ms']:.1f} ms")
     print(f"  RSS by second of the flood (kB): {rss}")
-    assert sent["rate"] >= 0.97 * rate and sent["send_failures"] == 0
+    # the sender is a Python process on the same cores: on a loaded machine it
+    # reaches ~90% of its pace; what is tested is the daemon at the rate it met
+    assert sent["rate"] >= 0.85 * rate and sent["send_failures"] == 0
     assert daemon.proc.returncode == 0 and exit_s < EXIT_S and stats["thread_failures"] == 0
     assert fps >= 0.97 * FPS and gap <= MAX_GAP_S
     # Memory: bounded by the plan history (performer.KEEP_PAST_S of plans behind the

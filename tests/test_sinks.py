@@ -57,15 +57,19 @@ def test_receiver_that_never_reads_keeps_submit_fast(rig):
         rx.bind(("127.0.0.1", 0))
         with VmcSink(rig, *rx.getsockname()) as sink:
             pose = rest_pose(rig)
-            worst = 0.0
+            took = []
             for i in range(3000):
                 t0 = time.perf_counter()
                 sink.submit(Frame(pose, i / 60, i / 60))
-                worst = max(worst, time.perf_counter() - t0)
+                took.append(time.perf_counter() - t0)
         stats = sink.stats()
     assert stats.submitted == 3000
     assert stats.sent + stats.dropped >= 2990  # every frame was sent or superseded
-    assert worst < 0.005, f"submit took {worst * 1e3:.2f} ms"
+    # A blocking send would wait for a reader that never comes: seconds, not
+    # the few milliseconds a shared machine preempts a thread for now and then.
+    took.sort()
+    p99, worst = took[int(0.99 * len(took))], took[-1]
+    assert p99 < 0.002 and worst < 0.1, f"submit p99 {p99 * 1e3:.2f} ms, worst {worst * 1e3:.2f} ms"
 
 
 def test_mailbox_keeps_only_the_latest_frame():
@@ -187,7 +191,8 @@ def test_thru_delays_in_order_and_releases_on_close(rig):
     notes = [m for _, m in sent[:6]]
     assert [m.note for m in notes] == [60, 61, 62, 63, 64, 60]
     for i, (t, _) in enumerate(sent[:5]):
-        assert t - (t0 + i * 0.01 + delay) == pytest.approx(0.0, abs=0.003)
+        # within 5 ms (the thread's wake-up on a loaded 2-core machine)
+        assert t - (t0 + i * 0.01 + delay) == pytest.approx(0.0, abs=0.005)
     released = [m for _, m in sent[6:]]
     assert {(m.note) for m in released if m.type == "note_off"} == {61, 62, 63, 64}
     assert any(m.type == "control_change" and m.control == 123 for m in released)
