@@ -25,6 +25,7 @@ from live.render.offline import render_song
 from live.segmentation.dp import segment_notes
 from live.segmentation.objective import SegmentParams
 from tests.support.daemon_proc import DaemonProcess
+from tests.support.faultkit import KernelStampedRecorder
 from tests.support.jack import wait_until
 from tests.support.oscwire import UdpRecorder, decode, hanim_pose, vmc_frames
 
@@ -73,7 +74,9 @@ def live_run(jack_server, tmp_path_factory):
     params = SegmentParams.from_config(config).for_notes(song.notes)
     (tmp / "live.yaml").write_text(yaml.safe_dump({"segment": {"rho_ref": params.rho_ref}}))
     lookahead = PIECE_S + 2.0
-    with UdpRecorder() as vmc, UdpRecorder() as osc:
+    # kernel arrival stamps: the recorder's thread shares this process with
+    # play()'s pacing, and its own wake-up must not count as the daemon's latency
+    with KernelStampedRecorder() as vmc, KernelStampedRecorder() as osc:
         daemon = DaemonProcess(
             "--virtual", "e2e", "--api", "jack", "--melody", "1", "--rhythm", "2",
             "--bpm", str(BPM), "--lookahead", str(lookahead), "--fps", str(FPS),
