@@ -225,7 +225,9 @@ def test_replay_bach_through_jack(jack_server, bach):
     period = jack_server.period_s
     assert min(errors) > -0.001
     assert med < period + 0.002  # JACK hands MIDI over at period boundaries (5.3 ms here)
-    if jack_server.xruns() == xruns_before:  # the tail is only JACK's when it kept up
+    # the tail is only JACK's when JACK and the sender (a thread of this process) kept up:
+    # a starved test process sends late and stamps late, which says nothing of the path
+    if jack_server.xruns() == xruns_before and report.late_max_s < period:
         assert p99 < 2 * period + 0.005
 
 
