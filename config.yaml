@@ -27,6 +27,8 @@ live:
   input: ""                 # input port to follow, any unique part of its name; empty: the first port
   virtual_input: ""         # if set, open a virtual input live-motion:NAME for a DAW to connect to instead
   lookahead_s: 4.0          # the avatar runs this far behind the music: the planning window (set your DAW's track delay to it)
+  follow: auto              # score: plan whole segments, the look-ahead behind (equal to the offline render); live: play each note as it begins (docs/DESIGN.md 3.4); auto: live below a 4 s look-ahead
+  follow_speed_max: 0.5     # live follow: the hand's mean speed into a note announced late (m/s); a faster leap is played smaller
   fps: 60.0                 # frames per second sent to the sinks
   frame_lead_s: 0.004       # poses are computed this long ahead and sent on the frame's deadline (at most half a frame)
   control: 127.0.0.1:9000   # OSC control listener (/live/param/NAME value, /live/preset NAME); 127.0.0.1 keeps it private

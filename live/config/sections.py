@@ -115,6 +115,14 @@ class LiveSection(Section):
         4.0, Float(0.0, 60.0),
         "the avatar runs this far behind the music: the planning window "
         "(set your DAW's track delay to it)")
+    follow: str = setting(
+        "auto", Choice(("auto", "score", "live")),
+        "score: plan whole segments, the look-ahead behind (equal to the offline render); "
+        "live: play each note as it begins (docs/DESIGN.md 3.4); auto: live below a 4 s look-ahead")
+    follow_speed_max: float = setting(
+        0.5, Float(0.1, 5.0),
+        "live follow: the hand's mean speed into a note announced late (m/s); "
+        "a faster leap is played smaller")
     fps: float = setting(60.0, Float(1.0, 240.0), "frames per second sent to the sinks")
     frame_lead_s: float = setting(
         0.004, Float(0.0, 0.05),

@@ -111,6 +111,7 @@ class NoteTracker:
     _clock_running: bool = True
     _clock_times: deque[float] = field(default_factory=lambda: deque(maxlen=CLOCKS_PER_QUARTER + 1))
     _clocks_per_beat: int = CLOCKS_PER_QUARTER
+    _announced_s: float = float("-inf")   # onset of the last note ``onsets`` handed over
 
     # --- input ---------------------------------------------------------------
 
@@ -230,6 +231,38 @@ class NoteTracker:
                                    (self._sounding.onset_s if self._sounding else now))
         return out
 
+    def sounding_since(self) -> float | None:
+        """The onset of the melody note sounding now, if one is."""
+        return self._sounding.onset_s if self._sounding is not None else None
+
+    def onsets(self, now: float) -> list[Note]:
+        """The notes begun by ``now`` and not handed over yet, each once, in
+        onset order, as soon as its pitch (the chord window) and ``is_beat``
+        (the beat window) are settled: a pitched note ``wait`` after its onset,
+        however long it sounds, a rest when the next note begins. A note still
+        sounding is provisional: its ``duration`` is how long it has sounded.
+        The reactive performer (live/runtime/reactive.py) plays from these;
+        ``advance`` still hands over every note once final."""
+        wait = max(self.beat_window_s, self.chord_window_s)
+        out: list[Note] = []
+        candidates = list(self._closed)
+        cur = self._sounding
+        if cur is not None:
+            duration = min(MAX_DURATION, max(0.0, (now - cur.onset_s) / cur.sixteenth_s))
+            candidates.append(Note(cur.onset_s, cur.pitch, duration,
+                                   min(MAX_INTENSITY, max(0, cur.velocity)), False, False,
+                                   cur.sixteenth_s))
+        for note in candidates:
+            if note.onset_s <= self._announced_s:
+                continue
+            if not note.is_rest:
+                if note.onset_s + wait > now:
+                    break
+                note = self._with_beat(note)
+            self._announced_s = note.onset_s
+            out.append(note)
+        return out
+
     def flush(self, end_s: float) -> list[Note]:
         """End of input at ``end_s``: close what still sounds and hand over all."""
         cur = self._sounding
@@ -243,6 +276,9 @@ class NoteTracker:
             self.stats.rests += 1
             return note
         self.stats.notes += 1
+        return self._with_beat(note)
+
+    def _with_beat(self, note: Note) -> Note:
         lo, hi = note.onset_s - self.beat_window_s, note.onset_s + self.beat_window_s
         is_beat = any(lo <= r <= hi for r in self._rhythm_onsets)
         if not is_beat:

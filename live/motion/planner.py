@@ -398,6 +398,17 @@ class MotionPlan:
                           left, self.nod.appended(plan.nod), self.sway.appended(plan.sway),
                           (plan.params.wrist_follow, plan.params.wrist_lag_s))
 
+    def with_parts(self, right: Pieces | None, nod: Extremes | None, sway: Extremes | None,
+                   left: Pieces | None = None, keep_from: float = -math.inf) -> MotionPlan:
+        """This plan with parts that rule from their starts on (the reactive
+        performer's re-plans, live/motion/follow.py), the parts over before
+        ``keep_from`` dropped."""
+        def add(line: Timeline, part: Any) -> Timeline:
+            return (line if part is None else line.appended(part)).since(keep_from)
+        return MotionPlan(self.rig, self.pivot, self.plans, add(self.right, right),
+                          add(self.left, left), add(self.nod, nod), add(self.sway, sway),
+                          self.follow)
+
     def since(self, t: float) -> MotionPlan:
         """Drop the oldest segment plans whose every part is over or superseded
         by ``t`` (for a long live run); samples at ``t`` and later are unchanged."""

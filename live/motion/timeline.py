@@ -214,6 +214,11 @@ class Timeline:
     def appended(self, part: TimedPart) -> Timeline:
         return Timeline(self.parts + (part,))
 
+    def since(self, t: float) -> Timeline:
+        """The parts still ruling at ``t`` or later (samples from ``t`` on unchanged)."""
+        k = max(0, bisect_right(self.starts, t) - 1)
+        return self if k == 0 else Timeline(self.parts[k:])
+
     def part_at(self, t: float) -> TimedPart:
         return self.parts[max(0, bisect_right(self.starts, t) - 1)]
 

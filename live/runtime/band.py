@@ -18,6 +18,7 @@ from live.errors import ConfigError
 from live.midi.smf import MidiData
 from live.midi.song import pick_channels
 from live.runtime.performer import Performer, PerformerSpec
+from live.runtime.reactive import ReactivePerformer, follows_live
 
 LIVE_MELODY = 0      # channel 1
 LIVE_RHYTHM = 9      # channel 10
@@ -112,5 +113,6 @@ def build_performers(config: Mapping[str, Any], setup: PerformerSetup,
     for name, s in team:
         melody, rhythm = resolve_channels(s.melody, s.rhythm, midi_data)
         spec = PerformerSpec(name, melody, rhythm, s.rig, s.preset, s.vmc, s.osc)
-        performers.append(Performer(spec, load_rig(s.rig), config, lookahead_s, bpm))
+        kind = ReactivePerformer if follows_live(config, lookahead_s) else Performer
+        performers.append(kind(spec, load_rig(s.rig), config, lookahead_s, bpm))
     return performers

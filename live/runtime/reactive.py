@@ -1,0 +1,172 @@
+"""The reactive performer (docs/DESIGN.md §3.4): a live player followed a short
+look-ahead behind, each note played as it begins.
+
+The same interface as ``Performer`` (the daemon cannot tell them apart), the
+same tracker, segmenter and params; what differs is when notes are taken and
+how they are planned:
+
+    advance(now)   notes begun by now (``NoteTracker.onsets``) -> follow.play_note,
+                   each re-planning the right hand, head and torso from the
+                   body's state at the render clock; notes once final -> the
+                   online segmenter, whose segments only set the expected
+                   sweep length (it runs ``SEGMENTER_LAG_S`` behind, where its
+                   commits are near the offline ones)
+    a long note    the left hand extends once the note has sounded ``long_note``
+                   sixteenths, and comes home when it ends
+
+Cues (``/live/note``, ``/live/beat``) are posted as each note arrives, due at
+its onset on the render clock.
+"""
+from __future__ import annotations
+
+import collections
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from live.body.rig import Rig
+from live.motion.follow import (
+    MIN_APPROACH_S,
+    FollowState,
+    expected_length,
+    key_time,
+    next_beat,
+    play_note,
+    rest,
+)
+from live.motion.reach import body_frame, left_extended
+from live.motion.speed_profiles import End, Start, profile
+from live.motion.timeline import make_pieces
+from live.runtime.performer import KEEP_PAST_S, Event, Performer, PerformerSpec
+from live.segmentation.dp import Segment
+
+SEGMENTER_LAG_S = 4.0      # the background segmenter's own look-ahead
+SEGMENT_MEMORY = 9         # recent segment starts the expected sweep length is the median of
+ONSET_MEMORY = 17          # recent onsets, for the expectation before any segment
+FIRST_SWEEP_S = 2.0        # ... and before three notes
+VELOCITY_DT = 1.0 / 240.0  # the hand's velocity is read over this step of the plan
+LIVE_BELOW_S = 4.0         # live.follow auto: a look-ahead shorter than this follows live (docs/DESIGN.md 3.4)
+
+
+def follows_live(config: Mapping[str, Any], lookahead_s: float) -> bool:
+    """Whether ``live.follow`` (and, for ``auto``, the look-ahead) asks for this performer."""
+    follow = config["live"]["follow"]
+    return follow == "live" or (follow == "auto" and lookahead_s < LIVE_BELOW_S)
+
+
+class ReactivePerformer(Performer):
+    def __init__(self, spec: PerformerSpec, rig: Rig, config: Mapping[str, Any],
+                 lookahead_s: float, fixed_bpm: float | None = None) -> None:
+        super().__init__(spec, rig, config, lookahead_s, fixed_bpm)
+        self.follow_state = FollowState()
+        self.speed_max = float(config["live"]["follow_speed_max"])
+        self._segment_starts: collections.deque[float] = collections.deque(maxlen=SEGMENT_MEMORY)
+        self._onsets: collections.deque[float] = collections.deque(maxlen=ONSET_MEMORY)
+        self._beats: collections.deque[float] = collections.deque(maxlen=ONSET_MEMORY)
+        self._coast_s = float("-inf")            # when the hand leaves the last keyframe
+        self._left_out: float | None = None      # onset of the long note the left hand stresses
+        # what was played: (onset, keyframe time, point, pitch, is_beat, sweep)
+        self.keyframes: collections.deque[tuple[Any, ...]] = collections.deque(maxlen=4096)
+
+    # --- the worker thread ---------------------------------------------------
+
+    def advance(self, now: float) -> list[Segment]:
+        render = now - self.lookahead_s
+        for note in self.tracker.onsets(now):
+            if note.is_rest:
+                self.follow_state = rest(self.follow_state)
+            else:
+                self._play(note, render)
+        self._left_hand(now, render)
+        committed: list[Segment] = []
+        for note in self.tracker.advance(now):
+            self.notes_seen += 1
+            committed += self.segmenter.push(note)
+        committed += self.segmenter.force(now - max(SEGMENTER_LAG_S, self.lookahead_s),
+                                          at_rest=self.tracker.idle)
+        self._learn(committed)
+        return committed
+
+    def finish(self, now: float) -> list[Segment]:
+        render = now - self.lookahead_s
+        for note in self.tracker.onsets(float("inf")):
+            if not note.is_rest:
+                self._play(note, render)
+        committed: list[Segment] = []
+        for note in self.tracker.flush(now):
+            self.notes_seen += 1
+            committed += self.segmenter.push(note)
+        committed += self.segmenter.flush()
+        self._learn(committed)
+        if self._left_out is not None:
+            self._left_home(render)
+        return committed
+
+    def _learn(self, segments: list[Segment]) -> None:
+        for segment in segments:
+            self._segment_starts.append(segment.start_s)
+            self.last_segment = segment
+
+    def _play(self, note: Any, render: float) -> None:
+        self.events.append(Event(note.onset_s, "note", (note.pitch, note.intensity,
+                                                        note.duration_s)))
+        if note.is_beat:
+            self.events.append(Event(note.onset_s, "beat", ()))
+        self._onsets.append(note.onset_s)
+        if note.is_beat:
+            self._beats.append(note.onset_s)
+        plan = self.plan
+        # keyframes already planned are kept: the part starts where the hand
+        # leaves the last one (a beat's hold cut short for a note right after it)
+        now = max(render, min(self._coast_s, note.onset_s - MIN_APPROACH_S))
+        hand = np.array(plan.right.sample_one(now))
+        velocity = (hand - np.array(plan.right.sample_one(now - VELOCITY_DT))) / VELOCITY_DT
+        ahead = np.array(plan.right.sample_one(key_time(note, now)))
+        expect = expected_length(list(self._segment_starts), list(self._onsets), FIRST_SWEEP_S)
+        frame = body_frame(self.rig, self.motion)
+        step, self.follow_state = play_note(
+            note, now, hand, velocity, ahead, plan.sway.sample_one(now), self.follow_state,
+            expect, self.segmenter.params.max_notes, self.speed_max, frame, self.motion,
+            next_beat(list(self._beats), key_time(note, now)))
+        if step.turned:
+            self.events.append(Event(note.onset_s, "segment",
+                                     (self.segments_planned, 0, expect)))
+            self.segments_planned += 1
+        self._coast_s = step.coast_s
+        self.keyframes.append((note.onset_s, step.keyframe_s, step.keyframe, note.pitch,
+                               note.is_beat, self.segments_planned - 1))
+        self.plan = plan.with_parts(step.right, step.nod, step.sway,
+                                    keep_from=render - KEEP_PAST_S)
+        if self.on_events is not None:
+            self.on_events()
+
+    # --- the left hand: long notes, as soon as they are long ---------------------
+
+    def _left_hand(self, now: float, render: float) -> None:
+        sounding = self.tracker.sounding_since()
+        if self._left_out is not None and sounding != self._left_out:
+            self._left_home(render)
+        if sounding is None or self._left_out is not None:
+            return
+        long_s = self.motion.long_note * self.tracker.sixteenth_s
+        if now - sounding >= long_s:
+            self._left_out = sounding
+            frame = body_frame(self.rig, self.motion)
+            self._left_move(render, left_extended(frame, self.motion, 0.8))
+
+    def _left_home(self, render: float) -> None:
+        self._left_out = None
+        self._left_move(render, body_frame(self.rig, self.motion).home_left)
+
+    def _left_move(self, render: float, target: np.ndarray) -> None:
+        plan = self.plan
+        start = max(render, plan.left.starts[-1] if plan.left.starts else render)
+        here = np.array(plan.left.sample_one(start))
+        ease = self.motion.left_ease_s
+        ctrl = np.stack([here, here + (target - here) / 3.0, target - (target - here) / 3.0,
+                         target])[None]
+        calm = np.array([profile(Start.FROM_REST, End.SETTLE)])
+        piece = make_pieces([start], [start + ease], ctrl, calm, here)
+        self.plan = plan.with_parts(None, None, None, left=piece,
+                                    keep_from=render - KEEP_PAST_S)
