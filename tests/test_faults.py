@@ -39,6 +39,7 @@ from live.body.rig import DEFAULT_RIG, forward_kinematics, load_rig
 from live.config.loader import load_config
 from live.config.schema import SCHEMA, Bool, Choice, Float, FloatList, Int, OptionalFloat
 from live.midi.ports import open_input, open_output
+from live.midi.sources import RETRY_S
 from live.motion.params import MotionParams
 from live.runtime.control import live_keys
 from tests.support.daemon_proc import DaemonProcess
@@ -202,7 +203,9 @@ def test_jack_server_killed_and_restarted(own_jack, spawn):
     rate, gap, _ = window(times, t_kill - 0.5, t_back + 1.5)
     frames = poses(vmc.datagrams)
     ready = frames[0][1]
-    at_spawn = [b for t, b in frames if t <= t_spawn][-1]
+    # the note in flight ends when the loss is seen (All Notes Off), which can take
+    # the dead server's client a second or two; the avatar is then shown at rest
+    rested = min(rotation_gap_deg(b, ready) for t, b in frames if t_kill < t <= t_back + LOOKAHEAD)
     steps = [(ta, rotation_gap_deg(a, b)) for (ta, a), (_, b) in zip(frames, frames[1:], strict=False)]
     music_step = max(d for t, d in steps if t_kill - 3.0 < t < t_kill)
     outage_step = max(d for t, d in steps if t_kill < t < t_back)
@@ -214,8 +217,9 @@ def test_jack_server_killed_and_restarted(own_jack, spawn):
     wrists = [rig.index("r_wrist"), rig.index("l_wrist")]
     reached = [(t, forward_kinematics(rig, hanim_pose(rig, m)).positions[wrists])
                for t, m in vmc_frames(vmc.datagrams)]
-    hops = [(ta, float(np.linalg.norm(b - a, axis=1).max()))
-            for (ta, a), (_, b) in zip(reached, reached[1:], strict=False)]
+    # per frame of the stream: a frame lost in the outage (a gap) doubles a step, not the speed
+    hops = [(ta, float(np.linalg.norm(b - a, axis=1).max()) / max(1, round((tb - ta) * FPS)))
+            for (ta, a), (tb, b) in zip(reached, reached[1:], strict=False)]
     music_hop = max(d for t, d in hops if t_kill - 3.0 < t < t_kill)
     outage_hop = max(d for t, d in hops if t_kill < t < t_back)
     received = {args[0]: args for args in notes_received(osc)}
@@ -226,7 +230,7 @@ def test_jack_server_killed_and_restarted(own_jack, spawn):
           f"{outage_hop * 100:.2f} cm/frame ({music_hop * 100:.2f} with music); exit {exit_s:.2f} s")
     assert t_back - t_ready < RECONNECT_S
     assert gap <= MAX_GAP_S and rate >= MIN_RATE * FPS
-    assert rotation_gap_deg(at_spawn, ready) < 0.5         # eased to the ready pose...
+    assert rested < 0.5                                  # eased to the ready pose...
     limit = MotionParams.from_config(load_config()).wrist_speed_max / FPS
     assert outage_hop <= max(music_hop, limit)           # ...without a jump
     assert daemon.proc.returncode == 0 and exit_s < EXIT_S       # (it died of SIGSEGV here)
@@ -239,14 +243,11 @@ def test_jack_server_killed_and_restarted(own_jack, spawn):
     assert set(thru_after) <= {72, 74, 76, 77, 79} and (thru_after or xruns_after)
     assert_notes_arrived(osc, [60, 62, 64, 65, 67], xruns_before, "before the kill")
     assert_notes_arrived(osc, [72, 74, 76, 77, 79], xruns_after, "after the restart")
-    # The note in flight loses its note_off with the server: it sounds on in the
-    # note model until the next onset ends it (or midi.max_note_s would).
+    # The note in flight loses its note_off with the server. At this look-ahead the
+    # daemon follows live: its cue went out as it began, with the duration it had
+    # sounded by then (the beat window), and the avatar played it before the kill.
     assert 69 in received, "the note in flight was lost"
-    held = received[69][2]
-    expected = min(t_after[0] - t_in_flight, MAX_NOTE_S, 64 * SIXTEENTH_S)
-    print(f"  the note in flight (sounding when jackd died) was kept and ended by the next onset: "
-          f"{held:.2f} s long (the outage and reconnect; next onset {expected:.2f} s after it)")
-    assert held == pytest.approx(expected, abs=0.1)
+    assert received[69][2] <= 0.1
 
 
 ORPHANS = """
@@ -307,7 +308,7 @@ def test_named_source_port_vanishes_and_returns(jack_server, spawn):
     synth = open_input(virtual_name=f"synth-{os.getpid()}-thru", api="jack")
     try:
         with KernelStampedRecorder() as vmc, KernelStampedRecorder() as osc:
-            daemon = spawn("--port", name, *LIVE, "--vmc", f"127.0.0.1:{vmc.port}",
+            daemon = spawn("--port", name, *LIVE, "--follow", "score", "--vmc", f"127.0.0.1:{vmc.port}",
                            "--osc", f"127.0.0.1:{osc.port}", "--no-control", "--midi-out", synth.name)
             assert wait_for(lambda: jack_peers(src.name), 20.0), daemon.stderr()
             time.sleep(0.8)
@@ -349,7 +350,8 @@ def test_named_source_port_vanishes_and_returns(jack_server, spawn):
     assert daemon.proc.returncode == 0 and stats["thread_failures"] == 0
     assert_notes_arrived(osc, [60, 62, 64, 65, 72, 74, 76, 77], xruns, "around the outage")
     assert 67 in received
-    assert received[67][2] == pytest.approx(min(t_after[0] - t_in_flight, 64 * SIXTEENTH_S), abs=0.1)
+    # the note in flight ends when the loss is seen (All Notes Off): its note-off will not come
+    assert t_close - t_in_flight - 0.05 <= received[67][2] <= t_close - t_in_flight + RETRY_S + 0.1
     # the synth on MIDI thru: the note in flight is ended a look-ahead after the
     # loss (once what came before went out), not left on until the port returns
     ended = [t for t, m in thru if t_close < t < t_reopen
@@ -387,7 +389,8 @@ def test_no_vmc_receiver_listening(spawn):
     assert daemon.proc.returncode == 0 and exit_s < EXIT_S
     assert stats["thread_failures"] == 0
     assert made >= 0.95 * FPS * (1 - 1.5 / stats["elapsed_s"])   # less the start-up
-    assert sink["refused"] > 100 and stats["performers"][0]["osc"]["refused"] > 100
+    # VMC: every frame; plain OSC: the cues of 7.5 s of the demo (some 60 notes, beats, sweeps)
+    assert sink["refused"] > 100 and stats["performers"][0]["osc"]["refused"] > 50
     assert sink["submitted"] == sink["sent"] + sink["dropped"] and sink["errors"] == 0
     assert err.count("no receiver at") == 2                # once per sink, not per frame
     assert rate >= 0.97 * FPS and gap <= MAX_GAP_S
@@ -507,7 +510,8 @@ def test_stuck_notes_are_closed_and_segments_still_come(jack_server, spawn, tmp_
     config = tmp_path / "stuck.yaml"
     config.write_text("midi:\n  max_note_s: 0.5\n")
     with KernelStampedRecorder() as osc:
-        daemon = spawn("--virtual", "stuck", *LIVE, "--no-vmc", "--osc", f"127.0.0.1:{osc.port}",
+        daemon = spawn("--virtual", "stuck", *LIVE, "--follow", "score", "--no-vmc",
+                       "--osc", f"127.0.0.1:{osc.port}",
                        "--no-control", "--config", str(config))
         port = daemon.wait_for_port(":stuck")
         time.sleep(0.5)
@@ -912,7 +916,8 @@ def test_config_edited_bad_while_running_is_refused_then_a_good_edit_applies(jac
 
     path.write_text("midi:\n  max_note_s: 1.0\n")
     with KernelStampedRecorder() as osc:
-        daemon = spawn("--virtual", "reload", *LIVE, "--no-vmc", "--osc", f"127.0.0.1:{osc.port}",
+        daemon = spawn("--virtual", "reload", *LIVE, "--follow", "score", "--no-vmc",
+                       "--osc", f"127.0.0.1:{osc.port}",
                        "--no-control", "--config", str(path))
         port = daemon.wait_for_port(":reload")
         time.sleep(0.5)

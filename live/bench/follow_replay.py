@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from live.body.ik import BodyTargets, solve_pose
-from live.body.rig import forward_kinematics
+from live.body.rig import Rig, forward_kinematics
 from live.midi.file_player import schedule
 from live.midi.smf import read_midi
 from live.midi.song import load_song
@@ -50,6 +50,10 @@ class FollowRun:
     fps: float
     times: np.ndarray              # frame render times (file time)
     wrist: np.ndarray              # (n, 3) FK right wrist
+    left: np.ndarray               # (n, 3) FK left wrist
+    positions: np.ndarray          # (n, joints, 3) FK of every joint
+    rotations: np.ndarray          # their world rotations
+    rig: Rig
     keyframes: tuple[Keyframe, ...]
     boundaries: tuple[int, ...]    # note index opening each sweep
     cue_latency_s: np.ndarray      # per note cue: wall time out - wall time played
@@ -101,7 +105,8 @@ def replay(path: str, lookahead_s: float, config: Mapping[str, Any], *, fps: flo
     stacked = BodyTargets(*(np.stack([getattr(b, f) for b in targets])
                             for f in BodyTargets.__dataclass_fields__))
     pose = solve_pose(perf.rig, stacked)
-    wrist = forward_kinematics(perf.rig, pose).positions[:, perf.rig.index("r_wrist")]
+    fk = forward_kinematics(perf.rig, pose)
+    wrist = fk.positions[:, perf.rig.index("r_wrist")]
     song = load_song(path, config=config)
     if isinstance(perf, ReactivePerformer):
         keys = tuple(Keyframe(o - START_S, s - START_S, p, pitch, beat, k)
@@ -124,7 +129,9 @@ def replay(path: str, lookahead_s: float, config: Mapping[str, Any], *, fps: flo
     else:
         bounds = tuple(sp.note_start for sp in sorted(seen_plans.values(), key=lambda p: p.index))
     latency = np.array([out - onset for onset, out in sorted(cues.items())])
-    return FollowRun(lookahead_s, "live" if isinstance(perf, ReactivePerformer) else "score", fps, np.array(frame_times), wrist,
+    return FollowRun(lookahead_s, "live" if isinstance(perf, ReactivePerformer) else "score", fps,
+                     np.array(frame_times), wrist, fk.positions[:, perf.rig.index("l_wrist")],
+                     fk.positions, fk.rotations, perf.rig,
                      keys, bounds, latency, len(offline), total_cost(offline),
                      _sweep_cost(song.notes, bounds, params), song.duration_s, cpu)
 

@@ -35,6 +35,7 @@ from live.midi.song import resolve_path
 from live.motion.params import MotionParams
 from live.runtime.band import PerformerSetup, parse_endpoint
 from live.runtime.daemon import Daemon, RunOptions
+from live.runtime.reactive import LIVE_LOOKAHEAD_S
 from live.runtime.run_stats import write_stats
 
 
@@ -50,6 +51,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fps", type=Setting("live.fps"), help="frames per second (default: live.fps)")
     parser.add_argument("--lookahead", type=Setting("live.lookahead_s"), metavar="SECONDS",
                         help="planning look-ahead: the avatar runs this far behind (default: live.lookahead_s)")
+    parser.add_argument("--follow", type=Setting("live.follow"), metavar="auto|score|live",
+                        help="score: whole segments, offline-equal; live: each note as it begins, "
+                             f"for a live player (look-ahead {LIVE_LOOKAHEAD_S:g} s unless given); "
+                             "default: live.follow")
     parser.add_argument("--bpm", type=Setting("midi.tempo_bpm"), help="fix the tempo (else MIDI clock, the file, or midi.tempo_bpm)")
     parser.add_argument("--melody", type=Setting("midi.melody_channel"), default="auto",
                         metavar="CH|auto")
@@ -93,7 +98,10 @@ def options_from(args: argparse.Namespace, config: dict) -> RunOptions:
     else:
         control = args.control or parse_endpoint(live.control, "live.control")
     midi_out = args.midi_out or (thru.port if thru.enabled else None)
-    lookahead = args.lookahead if args.lookahead is not None else live.lookahead_s
+    if args.lookahead is not None:
+        lookahead = args.lookahead
+    else:
+        lookahead = LIVE_LOOKAHEAD_S if args.follow == "live" else live.lookahead_s
     fps = args.fps if args.fps is not None else live.fps
     return RunOptions(
         source=args.file, port=port, virtual=virtual,
@@ -112,6 +120,8 @@ def run(args: argparse.Namespace) -> int:
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="live-motion: %(message)s", stream=sys.stderr)
     config = load_config(args.config)
+    if args.follow is not None:
+        config["live"]["follow"] = args.follow
     options = options_from(args, config)
     # what the daemon would refuse once started, refused before anything opens
     MotionParams.from_config(config, args.preset)

@@ -20,6 +20,7 @@ from live.config.sections import MidiSection
 MAX_DURATION = 64.0     # sixteenths (paper IV.A)
 MAX_INTENSITY = 120     # paper IV.A
 CLOCKS_PER_QUARTER = 24  # MIDI clock
+NOTES_OFF_CONTROLS = (120, 123)  # All Sound Off, All Notes Off: the sounding note ends
 SPP_CLOCKS = 6           # one song-position unit (a MIDI beat, a sixteenth) in clocks
 _MAX_RHYTHM_ONSETS = 4096  # bound on remembered rhythm onsets under a flood
 _MIDI = MidiSection()      # the midi section's defaults
@@ -138,6 +139,12 @@ class NoteTracker:
                     self._melody_off(t, msg.note)
             if is_on and channel == self.rhythm:
                 self._rhythm_onsets.append(t)
+        elif kind == "control_change":
+            if msg.control in NOTES_OFF_CONTROLS and msg.channel == self.melody \
+                    and self._sounding is not None:
+                self._close(self._sounding, t)    # All Notes Off: a DAW's stop, a lost input
+            else:
+                self.stats.ignored += 1
         elif kind == "clock":
             self._clock(t)
         elif kind == "start":

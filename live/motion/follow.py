@@ -34,7 +34,7 @@ import numpy as np
 
 from live.midi.notes import Note
 from live.motion import bezier
-from live.motion.gestures import RhythmState, nods, settle_tail, sways
+from live.motion.gestures import RhythmState, amplitude, settle_tail
 from live.motion.params import MotionParams
 from live.motion.reach import BodyFrame
 from live.motion.timeline import Extremes, Pieces, make_pieces
@@ -209,6 +209,17 @@ def _turns(sweep: Sweep | None, onset_s: float, max_notes: int) -> bool:
     return sweep.may_turn and run >= TURN_SHARE * sweep.expect_s
 
 
+def to_ready(now: float, hand: np.ndarray, velocity: np.ndarray, state: FollowState,
+             frame: BodyFrame, params: MotionParams) -> tuple[Pieces, FollowState]:
+    """The music stopped (All Notes Off: a DAW's stop, a lost input): from
+    where the hand is at ``now``, to the ready pose over ``ease_s``; the next
+    note opens a new sweep the other way."""
+    ctrl, prof = hermite(hand, velocity, frame.neutral_right, np.zeros(3), params.ease_s)
+    pieces = make_pieces([now], [now + params.ease_s], ctrl[None], np.array([prof]), hand)
+    direction = -state.sweep.direction if state.sweep is not None else state.direction
+    return pieces, replace(state, sweep=None, direction=direction)
+
+
 def rest(state: FollowState) -> FollowState:
     """A rest followed the last note: the sweep may turn after it."""
     if state.sweep is None:
@@ -222,14 +233,14 @@ def key_time(note: Note, now: float) -> float:
 
 
 def play_note(note: Note, now: float, hand: np.ndarray, velocity: np.ndarray,
-              ahead: np.ndarray, sway_now: float, state: FollowState, expect_s: float,
+              ahead: np.ndarray, nod_now: float, sway_now: float, state: FollowState, expect_s: float,
               max_notes: int, speed_max: float, frame: BodyFrame,
               params: MotionParams, next_beat_s: float | None = None) -> tuple[Step, FollowState]:
     """Place ``note`` (pitched, its kind settled), its part starting at render
     time ``now`` (the render clock, or later: where the hand leaves the last
     note's keyframe, if it has not reached it yet), with the hand at ``hand``
     moving at ``velocity``, the running plan carrying it to ``ahead`` by
-    ``key_time``, and the torso's roll at ``sway_now``; ``next_beat_s``: when
+    ``key_time``, and the head's pitch and torso's roll at ``nod_now``, ``sway_now``; ``next_beat_s``: when
     the metre expects the next beat (``next_beat``), where the coast slows to
     a stop, so a beat announced late needs no sudden brake."""
     assert note.pitch is not None
@@ -306,17 +317,32 @@ def play_note(note: Note, now: float, hand: np.ndarray, velocity: np.ndarray,
     nod = sway = None
     rhythm = state.rhythm
     if note.is_beat:
-        beat = [(note.onset_s, note.intensity)]
-        nod_t, nod_v, rhythm = nods(beat, replace(rhythm, nod_up_s=max(rhythm.nod_up_s, now)),
-                                    params)
-        nod = Extremes(np.array(nod_t), np.array(nod_v))
-        start = replace(rhythm, sway_s=max(rhythm.sway_s, now), sway_value=sway_now)
-        sway_t, sway_v, rhythm = sways(beat, start, state.last_onset_s, params)
-        sway = settle_tail(sway_t, sway_v, t_end, params.ease_s)
+        nod, sway, rhythm = _on_beat(note, now, nod_now, sway_now, rhythm, t_end, params)
     sweep = replace(sweep, notes=sweep.notes + 1, may_turn=note.is_beat)
     new = FollowState(sweep, sweep.direction, pitches, rhythm,
                       state.sweeps + (1 if turned else 0), note.onset_s)
     return Step(right, nod, sway, key, t_key, coast_s, turned), new
+
+
+def _on_beat(note: Note, now: float, nod_now: float, sway_now: float, rhythm: RhythmState,
+             t_end: float, params: MotionParams
+             ) -> tuple[Extremes | None, Extremes | None, RhythmState]:
+    """The head's nod and the torso's sway for a beat announced at ``now``:
+    from where they are now into the beat's extreme at its onset, the nod back
+    up over ``nod_s``, the sway upright after the sweep if nothing follows. A
+    beat within ``min_reversal_s`` of the last one is not marked again.
+    (``gestures.nods``/``sways`` plan a segment's beats ahead; here each comes
+    a moment before its onset.)"""
+    t = note.onset_s
+    if t <= now or t - rhythm.sway_s < params.min_reversal_s:
+        return None, None, rhythm
+    rise = max(params.min_reversal_s, params.nod_s)
+    nod = Extremes(np.array([now, t, t + rise]),
+                   np.array([nod_now, amplitude(params.nod_deg, note.intensity), 0.0]))
+    lean = rhythm.sway_sign * amplitude(params.sway_deg, note.intensity)
+    sway = settle_tail([now, t], [sway_now, lean], t_end, params.ease_s)
+    return nod, sway, replace(rhythm, nod_up_s=t + rise, sway_s=t, sway_value=lean,
+                              sway_sign=-rhythm.sway_sign)
 
 
 def _within_speed(coast: np.ndarray, hand: np.ndarray, wanted: float, duration: float,

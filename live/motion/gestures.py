@@ -118,7 +118,8 @@ class RhythmState:
     sway_sign: int = 1           # side of the next sway
 
 
-def _amplitude(deg: float, intensity: float) -> float:
+def amplitude(deg: float, intensity: float) -> float:
+    """A nod's or sway's angle (radians) for ``deg`` at full force, by the beat's intensity."""
     return math.radians(deg) * (0.5 + 0.5 * intensity / 120.0)
 
 
@@ -139,7 +140,7 @@ def nods(beats: list[tuple[float, int]], state: RhythmState,
             times.append(fall)
             values.append(0.0)
         times += [t, t + h]
-        values += [_amplitude(params.nod_deg, intensity), 0.0]
+        values += [amplitude(params.nod_deg, intensity), 0.0]
         up = t + h
     return times, values, replace(state, nod_up_s=up)
 
@@ -163,7 +164,7 @@ def sways(beats: list[tuple[float, int]], state: RhythmState, free_s: float,
         if v_last == 0.0 and t - ease > t_last:
             times.append(t - ease)                 # upright until it sets off
             values.append(0.0)
-        t_last, v_last = t, sign * _amplitude(params.sway_deg, intensity)
+        t_last, v_last = t, sign * amplitude(params.sway_deg, intensity)
         times.append(t)
         values.append(v_last)
         sign = -sign

@@ -34,6 +34,7 @@ import mido
 
 from live.config.loader import load_config
 from live.errors import ConfigError, LiveMotionError
+from live.midi.file_player import release_messages
 from live.midi.ports import MidiOutput, StampedQueue, open_output
 from live.midi.sources import FileSource, PortSource
 from live.output.sink import BeatCue, Cue, Frame, MidiCue, NoteCue, SegmentCue, Sink
@@ -175,7 +176,7 @@ class Daemon:
         o = self.options
         if o.port is not None or o.virtual is not None:
             self.source = PortSource(self.queue, name=o.port, virtual_name=o.virtual, api=o.api,
-                                     on_lost=self._thru_lost, on_back=self._thru_back)
+                                     on_lost=self._input_lost, on_back=self._thru_back)
             midi_data = None
         else:
             self.source = FileSource(o.source or "demo", self.queue, speed=o.speed, loop=o.loop)
@@ -210,6 +211,15 @@ class Daemon:
     def _thru_send(self, message: mido.Message) -> bool:
         port = self.thru_port              # None while the input is away (below)
         return port.send(message) if port is not None else False
+
+    def _input_lost(self) -> None:
+        """The input went away: the notes it left sounding will get no
+        note-off, so each performer hears All Notes Off (in order, after what
+        came before), and the thru lets go of them too."""
+        now = self.now()
+        for message in release_messages((), range(16), clock=False):
+            self.queue.put(now, message)
+        self._thru_lost()
 
     def _thru_lost(self) -> None:
         """The input went away (its port, or the JACK server with everything).

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from live.body.rig import Rig
+from live.midi.notes import NOTES_OFF_CONTROLS
 from live.motion.follow import (
     MIN_APPROACH_S,
     FollowState,
@@ -34,10 +35,11 @@ from live.motion.follow import (
     next_beat,
     play_note,
     rest,
+    to_ready,
 )
 from live.motion.reach import body_frame, left_extended
 from live.motion.speed_profiles import End, Start, profile
-from live.motion.timeline import make_pieces
+from live.motion.timeline import Pieces, make_pieces
 from live.runtime.performer import KEEP_PAST_S, Event, Performer, PerformerSpec
 from live.segmentation.dp import Segment
 
@@ -46,6 +48,7 @@ SEGMENT_MEMORY = 9         # recent segment starts the expected sweep length is 
 ONSET_MEMORY = 17          # recent onsets, for the expectation before any segment
 FIRST_SWEEP_S = 2.0        # ... and before three notes
 VELOCITY_DT = 1.0 / 240.0  # the hand's velocity is read over this step of the plan
+LIVE_LOOKAHEAD_S = 0.1     # run --follow live without --lookahead
 LIVE_BELOW_S = 4.0         # live.follow auto: a look-ahead shorter than this follows live (docs/DESIGN.md 3.4)
 
 
@@ -65,11 +68,19 @@ class ReactivePerformer(Performer):
         self._onsets: collections.deque[float] = collections.deque(maxlen=ONSET_MEMORY)
         self._beats: collections.deque[float] = collections.deque(maxlen=ONSET_MEMORY)
         self._coast_s = float("-inf")            # when the hand leaves the last keyframe
-        self._left_out: float | None = None      # onset of the long note the left hand stresses
+        self._part_s = float("-inf")             # when the last re-plan took over (parts stay in order)
+        self._left_out: float | None = None
+        self._stopped_s: float | None = None      # All Notes Off heard then      # onset of the long note the left hand stresses
         # what was played: (onset, keyframe time, point, pitch, is_beat, sweep)
         self.keyframes: collections.deque[tuple[Any, ...]] = collections.deque(maxlen=4096)
 
     # --- the worker thread ---------------------------------------------------
+
+    def feed(self, t: float, msg: Any) -> None:
+        super().feed(t, msg)
+        if msg.type == "control_change" and msg.control in NOTES_OFF_CONTROLS \
+                and msg.channel == self.spec.melody:
+            self._stopped_s = t
 
     def advance(self, now: float) -> list[Segment]:
         render = now - self.lookahead_s
@@ -78,6 +89,8 @@ class ReactivePerformer(Performer):
                 self.follow_state = rest(self.follow_state)
             else:
                 self._play(note, render)
+        if self._stopped_s is not None:
+            self._to_ready(render)
         self._left_hand(now, render)
         committed: list[Segment] = []
         for note in self.tracker.advance(now):
@@ -94,14 +107,39 @@ class ReactivePerformer(Performer):
             if not note.is_rest:
                 self._play(note, render)
         committed: list[Segment] = []
+        ended = render
         for note in self.tracker.flush(now):
             self.notes_seen += 1
+            ended = max(ended, note.end_s)
             committed += self.segmenter.push(note)
         committed += self.segmenter.flush()
         self._learn(committed)
         if self._left_out is not None:
             self._left_home(render)
+        self._stopped_s = ended                  # the music is over: to the ready pose
+        self._to_ready(render)
         return committed
+
+    @property
+    def render_end_s(self) -> float:
+        """When the last planned motion (the way back to the ready pose) is over."""
+        plan = self.plan
+        ends = [part.end for part in (plan.right.parts[-1], plan.left.parts[-1])
+                if isinstance(part, Pieces)]
+        return max(ends, default=float("-inf"))
+
+    def _to_ready(self, render: float) -> None:
+        """All Notes Off at ``_stopped_s`` (shown then, on the render clock)."""
+        assert self._stopped_s is not None
+        start = max(render, self._stopped_s, self._part_s)
+        self._stopped_s = None
+        plan = self.plan
+        hand = np.array(plan.right.sample_one(start))
+        velocity = (hand - np.array(plan.right.sample_one(start - VELOCITY_DT))) / VELOCITY_DT
+        pieces, self.follow_state = to_ready(start, hand, velocity, self.follow_state,
+                                             body_frame(self.rig, self.motion), self.motion)
+        self._part_s = self._coast_s = start
+        self.plan = plan.with_parts(pieces, None, None, keep_from=render - KEEP_PAST_S)
 
     def _learn(self, segments: list[Segment]) -> None:
         for segment in segments:
@@ -119,14 +157,15 @@ class ReactivePerformer(Performer):
         plan = self.plan
         # keyframes already planned are kept: the part starts where the hand
         # leaves the last one (a beat's hold cut short for a note right after it)
-        now = max(render, min(self._coast_s, note.onset_s - MIN_APPROACH_S))
+        now = max(render, min(self._coast_s, note.onset_s - MIN_APPROACH_S), self._part_s)
         hand = np.array(plan.right.sample_one(now))
         velocity = (hand - np.array(plan.right.sample_one(now - VELOCITY_DT))) / VELOCITY_DT
         ahead = np.array(plan.right.sample_one(key_time(note, now)))
         expect = expected_length(list(self._segment_starts), list(self._onsets), FIRST_SWEEP_S)
         frame = body_frame(self.rig, self.motion)
         step, self.follow_state = play_note(
-            note, now, hand, velocity, ahead, plan.sway.sample_one(now), self.follow_state,
+            note, now, hand, velocity, ahead, plan.nod.sample_one(now),
+            plan.sway.sample_one(now), self.follow_state,
             expect, self.segmenter.params.max_notes, self.speed_max, frame, self.motion,
             next_beat(list(self._beats), key_time(note, now)))
         if step.turned:
@@ -134,6 +173,7 @@ class ReactivePerformer(Performer):
                                      (self.segments_planned, 0, expect)))
             self.segments_planned += 1
         self._coast_s = step.coast_s
+        self._part_s = now
         self.keyframes.append((note.onset_s, step.keyframe_s, step.keyframe, note.pitch,
                                note.is_beat, self.segments_planned - 1))
         self.plan = plan.with_parts(step.right, step.nod, step.sway,
