@@ -12,8 +12,9 @@ import math
 import numpy as np
 from pyglet import gl
 
-from live.body.rig import forward_kinematics
+from live.body.rig import Rig, forward_kinematics
 from live.view import shaders
+from live.view.avatar import AvatarDrawer, avatar_model
 from live.view.camera import OrbitCamera, gl_matrix
 from live.view.geometry import (
     body_instances,
@@ -64,6 +65,7 @@ class Scene:
         self._ring_vertices = ring_strip()
         self.ring.buffer.upload(self._ring_vertices)
         self.ribbon = Strip((3, 3, 3, 1, 1))
+        self._avatars: dict[str, AvatarDrawer | None] = {}   # by the rig's source file
         self._set_static_uniforms()
 
     def _set_static_uniforms(self) -> None:
@@ -102,7 +104,10 @@ class Scene:
         p["u_flash"] = flash
         self.floor.draw(self._floor, upload=False)
 
-        if state.rig is not None and state.pose is not None:
+        avatar = self.avatar(state.rig)
+        if avatar is not None and state.rig is not None and state.pose is not None:
+            avatar.draw(state.rig, state.pose, vp, light)
+        elif state.rig is not None and state.pose is not None:
             body = body_instances(state.rig, forward_kinematics(state.rig, state.pose),
                                   t.part_colours())
             self._lit(self.limb_program, vp, light)
@@ -120,6 +125,15 @@ class Scene:
         self._ribbons(state, vp, width, height)
         gl.glBindVertexArray(0)
         gl.glUseProgram(0)
+
+    def avatar(self, rig: Rig | None) -> AvatarDrawer | None:
+        """The skinned avatar of a VRM rig (uploaded on first use), or None:
+        the capsule figure."""
+        key = getattr(rig, "source", "") or ""
+        if key not in self._avatars:
+            model = avatar_model(rig)
+            self._avatars[key] = AvatarDrawer(model) if model is not None else None
+        return self._avatars[key]
 
     def _draw_ring(self, vp: tuple[float, ...], centre: np.ndarray, flash: float, age: float) -> None:
         """The beat ring: spreads from the feet and fades with the flash."""

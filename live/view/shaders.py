@@ -157,3 +157,62 @@ void main() {
     frag = vec4(u_colour, v_alpha * edge);
 }
 """
+
+# The avatar's own meshes, skinned on the GPU (linear blend skinning,
+# live/body/skin.py): one mat4 per slot in a float texture, four texels a
+# row, so the joint count is bounded by the texture height, not by the
+# uniform space (64 mat4 in GL 3.3's minimum, and VRoid avatars have 200).
+SKIN_VERTEX = """
+#version 330 core
+layout(location = 0) in vec3 a_position;
+layout(location = 1) in vec3 a_normal;
+layout(location = 2) in vec2 a_uv;
+layout(location = 3) in vec4 a_colour;
+layout(location = 4) in vec4 a_slots;    // four slot indices (exact in float32)
+layout(location = 5) in vec4 a_weights;  // summing to 1
+uniform mat4 u_vp;
+uniform sampler2D u_joints;              // RGBA32F, width 4 (columns), one row per slot
+out vec3 v_normal;
+out vec2 v_uv;
+out vec4 v_colour;
+mat4 joint(float slot) {
+    int row = int(slot + 0.5);
+    return mat4(texelFetch(u_joints, ivec2(0, row), 0), texelFetch(u_joints, ivec2(1, row), 0),
+                texelFetch(u_joints, ivec2(2, row), 0), texelFetch(u_joints, ivec2(3, row), 0));
+}
+void main() {
+    mat4 skin = a_weights.x * joint(a_slots.x) + a_weights.y * joint(a_slots.y)
+              + a_weights.z * joint(a_slots.z) + a_weights.w * joint(a_slots.w);
+    v_normal = mat3(skin) * a_normal;
+    v_uv = a_uv;
+    v_colour = a_colour;
+    gl_Position = u_vp * (skin * vec4(a_position, 1.0));
+}
+"""
+# Base colour (factor x texture x vertex colour) under the view's light;
+# MToon's toon ramp is approximated by a soft Lambert with a high floor, so
+# the avatar reads like its VRM look rather than like a shiny PBR model.
+SKIN_FRAGMENT = """
+#version 330 core
+in vec3 v_normal;
+in vec2 v_uv;
+in vec4 v_colour;
+uniform sampler2D u_texture;             // a 1x1 white one when the material has none
+uniform vec4 u_base;
+uniform vec3 u_emissive;
+uniform vec3 u_light;
+uniform float u_unlit;                   // 1: KHR_materials_unlit / unlit VRM shaders
+uniform float u_cutoff;                  // alpha below this is discarded (MASK), else -1
+uniform float u_opaque;                  // 1: OPAQUE and MASK write alpha 1
+out vec4 frag;
+void main() {
+    vec4 c = u_base * v_colour * texture(u_texture, v_uv);
+    if (c.a < u_cutoff) discard;
+    vec3 n = length(v_normal) > 1e-6 ? normalize(v_normal) : vec3(0.0, 0.0, 1.0);
+    if (!gl_FrontFacing) n = -n;         // double-sided cloth and hair, lit on both sides
+    float hemi = 0.5 + 0.5 * n.y;
+    float lambert = max(dot(n, u_light), 0.0);
+    float shade = mix(0.45 + 0.15 * hemi + 0.40 * lambert, 1.0, u_unlit);
+    frag = vec4(min(c.rgb * shade + u_emissive, vec3(1.0)), mix(c.a, 1.0, u_opaque));
+}
+"""

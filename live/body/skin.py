@@ -1,0 +1,372 @@
+"""A VRM avatar's meshes, skinned by the pose of its LOA1 planning rig.
+
+``load_skinned(path)`` reads every mesh primitive of the avatar (positions,
+normals, texture coordinates, vertex colours, JOINTS_0/WEIGHTS_0) with its
+material, and turns its skins' joints into *slots*: one matrix each, per
+frame, that takes a vertex from bind space to the posed body in H-Anim axes
+(linear blend skinning: ``v' = sum_i w_i J[slot_i] v``). A mesh without a
+skin hangs rigidly from its node and gets a slot of its own.
+
+How the rig's pose reaches the avatar's bones. The rig's joints stand for
+humanoid bones (``LOA1_VRM_BONES``); their forward kinematics gives each one
+a world rotation ``W`` (relative to the T-pose) and position ``P``, so the
+bone moves by the rigid ``D = (W, P - W P0)`` (``P0`` its rest position). A
+node the rig has no joint for (Chest, Neck, Shoulders, fingers, hair) moves
+with its nearest mapped ancestor, which keeps it where the rig's offsets put
+it: the rig spans Spine -> Head with one offset, the avatar's Chest and Neck
+lie on the way and turn with the Spine. Nodes above Hips follow the root.
+So ``J[slot] = D[driver[slot]] @ bind[slot]``, with
+``bind = C @ M0 @ IBM`` fixed at load (``C`` the VRM version's turn into
+H-Anim axes, ``M0`` the joint's rest world matrix, ``IBM`` its inverse
+bind matrix).
+
+Errors are one-line ``SkinError``s naming the file (the view then draws the
+capsule figure instead).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from live.body.gltf import GltfDataError, binary_chunk, image_rgba, read_accessor
+from live.body.rig import LOA1_JOINTS, Pose, Rig, forward_kinematics
+from live.body.vrm import (
+    _TO_HANIM,
+    LOA1_VRM_BONES,
+    _humanoid,
+    _parents,
+    _read_glb,
+    _world_matrices,
+)
+from live.errors import LiveMotionError, RigError
+
+TRIANGLES = 4                      # primitive mode (glTF 2.0 §3.7.2.1); others are skipped
+ALPHA_MODES = ("OPAQUE", "MASK", "BLEND")
+
+
+class SkinError(LiveMotionError, ValueError):
+    """An avatar's meshes cannot be drawn skinned; one line naming the file."""
+
+
+@dataclass(frozen=True, slots=True)
+class Material:
+    """What the view draws a primitive with: glTF's base colour (factor times
+    texture times vertex colour), approximating MToon and unlit ones."""
+
+    base_colour: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+    texture: int | None = None          # image index into SkinnedModel.images
+    wrap: tuple[int, int] = (10497, 10497)   # GL wrap modes s, t (REPEAT)
+    alpha_mode: str = "OPAQUE"
+    alpha_cutoff: float = 0.5
+    double_sided: bool = False
+    unlit: bool = False                 # KHR_materials_unlit or an MToon/unlit VRM shader
+    emissive: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Primitive:
+    """One triangle list in bind space; ``slots`` index SkinnedModel.bind."""
+
+    positions: np.ndarray     # (v, 3) float32
+    normals: np.ndarray       # (v, 3) float32, unit (zeros when the file gives none)
+    uvs: np.ndarray           # (v, 2) float32
+    colours: np.ndarray       # (v, 4) float32, white when the file gives none
+    slots: np.ndarray         # (v, 4) int32
+    weights: np.ndarray       # (v, 4) float32, rows summing to 1
+    indices: np.ndarray       # (3t,) uint32
+    material: int             # into SkinnedModel.materials
+    name: str = ""
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class SkinnedModel:
+    """A VRM's drawable meshes and how the rig's pose moves them (module doc).
+
+    ``driver[k]`` is the LOA1 joint (an index into the rig's joints) that
+    moves slot ``k``."""
+
+    source: str
+    version: str
+    primitives: tuple[Primitive, ...]
+    materials: tuple[Material, ...]
+    images: tuple[np.ndarray, ...]      # (h, w, 4) uint8, top row first
+    bind: np.ndarray                    # (k, 4, 4) C @ M0 @ IBM, H-Anim axes
+    driver: np.ndarray                  # (k,) int
+    slot_nodes: tuple[int, ...]         # the glTF node of each slot
+
+    @property
+    def vertex_count(self) -> int:
+        return sum(len(p.positions) for p in self.primitives)
+
+    @property
+    def triangle_count(self) -> int:
+        return sum(len(p.indices) // 3 for p in self.primitives)
+
+
+# --- loading ------------------------------------------------------------------
+
+def load_skinned(path: str | Path) -> SkinnedModel:
+    """The avatar in ``path`` ready to draw; raises SkinError (one line)."""
+    return _load_cached(str(Path(path)))
+
+
+@lru_cache(maxsize=8)
+def _load_cached(path: str) -> SkinnedModel:
+    where = Path(path)
+    try:
+        gltf = _read_glb(where)
+        version, bones = _humanoid(gltf, where)
+        parent = _parents(gltf, where)
+    except RigError as err:
+        raise SkinError(str(err)) from None
+    try:
+        return _model(gltf, binary_chunk(gltf), path, version, bones, parent)
+    except GltfDataError as err:
+        raise SkinError(f"{path}: {err}") from None
+
+
+def _model(gltf: Any, blob: bytes, path: str, version: str, bones: dict[str, int],
+           parent: list[int]) -> SkinnedModel:
+    world = _world_matrices(gltf, parent)
+    if np.isnan(world).any():
+        raise SkinError(f"{path}: the node hierarchy has a cycle")
+    turn = np.diag([*_TO_HANIM[version], 1.0])
+    drivers = _node_drivers(bones, parent)
+    slot_of: dict[tuple[int, int], int] = {}      # (skin or -1 - node, joint node) -> slot
+    bind: list[np.ndarray] = []
+    slot_nodes: list[int] = []
+
+    def slot(key: tuple[int, int], node: int, inverse_bind: np.ndarray) -> int:
+        if key not in slot_of:
+            slot_of[key] = len(bind)
+            bind.append(turn @ world[node] @ inverse_bind)
+            slot_nodes.append(node)
+        return slot_of[key]
+
+    primitives: list[Primitive] = []
+    skinned = False
+    for node_index in _scene_nodes(gltf, parent):
+        node = gltf.nodes[node_index]
+        if node.mesh is None:
+            continue
+        if not 0 <= node.mesh < len(gltf.meshes or ()):
+            raise SkinError(f"{path}: node {node_index} names mesh {node.mesh}, which does not exist")
+        mesh = gltf.meshes[node.mesh]
+        skin_slots = None
+        if node.skin is not None:
+            skin_slots = _skin_slots(gltf, blob, path, node.skin, slot)
+            skinned = True
+        rigid = None if skin_slots is not None else slot((-1 - node_index, node_index),
+                                                         node_index, np.eye(4))
+        for k, prim in enumerate(mesh.primitives):
+            if (prim.mode if prim.mode is not None else TRIANGLES) != TRIANGLES:
+                continue       # points and lines: nothing a VRM body is made of
+            name = f"mesh {mesh.name or node.mesh} primitive {k}"
+            primitives.append(_primitive(gltf, blob, path, prim, name, skin_slots, rigid))
+    if not skinned:
+        raise SkinError(f"{path}: no mesh has skin data (a skin with JOINTS_0/WEIGHTS_0)")
+    if not primitives:
+        raise SkinError(f"{path}: no triangle mesh to draw")
+    materials = tuple(_material(gltf, i) for i in range(len(gltf.materials or ())))
+    used = {p.material for p in primitives}
+    if len(materials) in used:         # primitives without a material get glTF's default
+        materials += (Material(),)
+    images = tuple(_images(gltf, blob, materials))
+    return SkinnedModel(source=path, version=version, primitives=tuple(primitives),
+                        materials=materials, images=images,
+                        bind=np.asarray(bind, dtype=np.float64),
+                        driver=np.asarray([drivers[n] for n in slot_nodes], dtype=np.intp),
+                        slot_nodes=tuple(slot_nodes))
+
+
+def _scene_nodes(gltf: Any, parent: list[int]) -> list[int]:
+    """Nodes of the default scene (all nodes when the file has no scene)."""
+    scenes = gltf.scenes or ()
+    if not scenes:
+        return list(range(len(gltf.nodes)))
+    roots = list(scenes[gltf.scene or 0].nodes or ()) if (gltf.scene or 0) < len(scenes) else []
+    out, stack = [], roots[::-1]
+    while stack:
+        i = stack.pop()
+        out.append(i)
+        stack.extend((gltf.nodes[i].children or ())[::-1])
+    return out
+
+
+def _node_drivers(bones: dict[str, int], parent: list[int]) -> list[int]:
+    """Each node's driver: its own LOA1 joint, else its nearest driven
+    ancestor's, else the root's (HumanoidRoot, 0)."""
+    own = {bones[b]: LOA1_JOINTS.index(j) for j, b in LOA1_VRM_BONES.items() if b in bones}
+    out = [-1] * len(parent)
+
+    def driver(n: int) -> int:
+        path = []
+        while n >= 0 and out[n] < 0 and n not in own:
+            path.append(n)
+            n = parent[n]
+        d = 0 if n < 0 else out[n] if out[n] >= 0 else own[n]
+        if n >= 0:
+            out[n] = d
+        for m in path:
+            out[m] = d
+        return d
+
+    for n in range(len(parent)):
+        driver(n)
+    return out
+
+
+def _skin_slots(gltf: Any, blob: bytes, path: str, skin_index: int, slot: Any) -> np.ndarray:
+    if not 0 <= skin_index < len(gltf.skins or ()):
+        raise SkinError(f"{path}: a node names skin {skin_index}, which does not exist")
+    skin = gltf.skins[skin_index]
+    joints = list(skin.joints or ())
+    if not joints or any(not 0 <= j < len(gltf.nodes) for j in joints):
+        raise SkinError(f"{path}: skin {skin_index} has no joints or names a missing node")
+    if skin.inverseBindMatrices is not None:
+        raw = read_accessor(gltf, blob, skin.inverseBindMatrices)
+        if raw.shape != (len(joints), 16):
+            raise SkinError(f"{path}: skin {skin_index} has {len(raw)} inverse bind matrices "
+                            f"for {len(joints)} joints")
+        inverse = raw.reshape(-1, 4, 4).transpose(0, 2, 1)     # glTF stores columns first
+    else:
+        inverse = np.broadcast_to(np.eye(4), (len(joints), 4, 4))
+    return np.asarray([slot((skin_index, j), j, inverse[k]) for k, j in enumerate(joints)],
+                      dtype=np.int32)
+
+
+def _primitive(gltf: Any, blob: bytes, path: str, prim: Any, name: str,
+               skin_slots: np.ndarray | None, rigid: int | None) -> Primitive:
+    attrs = prim.attributes
+    if attrs.POSITION is None:
+        raise SkinError(f"{path}: {name} has no POSITION")
+    pos = read_accessor(gltf, blob, attrs.POSITION)
+    n = len(pos)
+
+    def optional(index: int | None, width: int, default: tuple[float, ...]) -> np.ndarray:
+        if index is None:
+            return np.tile(np.asarray(default, dtype=np.float32), (n, 1))
+        data = read_accessor(gltf, blob, index).astype(np.float64)
+        if len(data) != n:
+            raise SkinError(f"{path}: {name}: an attribute has {len(data)} values for {n} vertices")
+        if data.shape[1] < width:        # COLOR_0 as RGB: opaque
+            data = np.c_[data, np.ones((n, width - data.shape[1]))]
+        return data[:, :width].astype(np.float32)
+
+    normals = optional(attrs.NORMAL, 3, (0.0, 0.0, 0.0))
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    normals = np.where(length > 1e-9, normals / np.maximum(length, 1e-9), 0.0).astype(np.float32)
+    if skin_slots is not None:
+        if attrs.JOINTS_0 is None or attrs.WEIGHTS_0 is None:
+            raise SkinError(f"{path}: {name} belongs to a skin but has no JOINTS_0/WEIGHTS_0")
+        joints = read_accessor(gltf, blob, attrs.JOINTS_0)
+        weights = read_accessor(gltf, blob, attrs.WEIGHTS_0).astype(np.float64)
+        if joints.shape != (n, 4) or weights.shape != (n, 4):
+            raise SkinError(f"{path}: {name}: JOINTS_0/WEIGHTS_0 are not one VEC4 per vertex")
+        if joints.max(initial=0) >= len(skin_slots) or joints.min(initial=0) < 0:
+            raise SkinError(f"{path}: {name}: JOINTS_0 names joint {int(joints.max())}, "
+                            f"past the skin's {len(skin_slots)}")
+        slots = skin_slots[joints.astype(np.intp)]
+        weights = np.clip(weights, 0.0, None)
+        total = weights.sum(axis=1, keepdims=True)
+        # glTF wants rows summing to 1; exporters round, and an all-zero row
+        # would collapse its vertex into the origin: it follows its first joint
+        weights = np.where(total > 1e-8, weights / np.maximum(total, 1e-8), [1.0, 0.0, 0.0, 0.0])
+    else:
+        slots = np.full((n, 4), rigid, dtype=np.int32)
+        weights = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
+    if prim.indices is not None:
+        indices = read_accessor(gltf, blob, prim.indices)[:, 0].astype(np.uint32)
+        if len(indices) and int(indices.max()) >= n:
+            raise SkinError(f"{path}: {name}: an index is past its {n} vertices")
+    else:
+        indices = np.arange(n, dtype=np.uint32)
+    indices = indices[:len(indices) - len(indices) % 3]
+    material = prim.material if prim.material is not None \
+        and 0 <= prim.material < len(gltf.materials or ()) else len(gltf.materials or ())
+    return Primitive(positions=pos.astype(np.float32), normals=normals,
+                     uvs=optional(attrs.TEXCOORD_0, 2, (0.0, 0.0)),
+                     colours=optional(attrs.COLOR_0, 4, (1.0, 1.0, 1.0, 1.0)),
+                     slots=slots.astype(np.int32), weights=weights.astype(np.float32),
+                     indices=indices, material=int(material), name=name)
+
+
+_UNLIT_SHADERS = ("VRM/UnlitTexture", "VRM/UnlitCutout", "VRM/UnlitTransparent",
+                  "VRM/UnlitTransparentZWrite")
+
+
+def _material(gltf: Any, index: int) -> Material:
+    m = gltf.materials[index]
+    pbr = m.pbrMetallicRoughness
+    factor = tuple(float(v) for v in (pbr.baseColorFactor if pbr is not None
+                                      and pbr.baseColorFactor else (1.0, 1.0, 1.0, 1.0)))
+    texture = wrap = None
+    info = pbr.baseColorTexture if pbr is not None else None
+    if info is not None and info.index is not None and 0 <= info.index < len(gltf.textures or ()):
+        tex = gltf.textures[info.index]
+        if tex.source is not None and 0 <= tex.source < len(gltf.images or ()):
+            texture = int(tex.source)
+            if tex.sampler is not None and 0 <= tex.sampler < len(gltf.samplers or ()):
+                s = gltf.samplers[tex.sampler]
+                wrap = (int(s.wrapS or 10497), int(s.wrapT or 10497))
+    ext = m.extensions or {}
+    unlit = "KHR_materials_unlit" in ext or _vrm0_shader(gltf, m.name) in _UNLIT_SHADERS
+    mode = m.alphaMode if m.alphaMode in ALPHA_MODES else "OPAQUE"
+    emissive = tuple(float(v) for v in (m.emissiveFactor or (0.0, 0.0, 0.0)))[:3]
+    return Material(base_colour=(factor + (1.0, 1.0, 1.0, 1.0))[:4],  # type: ignore[arg-type]  # four by construction
+                    texture=texture, wrap=wrap or (10497, 10497), alpha_mode=mode,
+                    alpha_cutoff=float(m.alphaCutoff if m.alphaCutoff is not None else 0.5),
+                    double_sided=bool(m.doubleSided), unlit=unlit,
+                    emissive=(emissive + (0.0, 0.0, 0.0))[:3])  # type: ignore[arg-type]  # three by construction
+
+
+def _vrm0_shader(gltf: Any, name: str | None) -> str:
+    """The VRM 0.x shader of a material (its materialProperties entry), or ''."""
+    props = ((gltf.extensions or {}).get("VRM") or {}).get("materialProperties") or ()
+    for p in props:
+        if isinstance(p, dict) and p.get("name") == name:
+            return str(p.get("shader", ""))
+    return ""
+
+
+def _images(gltf: Any, blob: bytes, materials: tuple[Material, ...]) -> list[np.ndarray]:
+    """Every image, decoded when a material uses it (else a 1x1 stand-in)."""
+    used = {m.texture for m in materials if m.texture is not None}
+    white = np.full((1, 1, 4), 255, dtype=np.uint8)
+    return [image_rgba(gltf, blob, i) if i in used else white
+            for i in range(len(gltf.images or ()))]
+
+
+# --- the per-frame maths ------------------------------------------------------
+
+def joint_deltas(rig: Rig, pose: Pose) -> np.ndarray:
+    """(n, 4, 4) the rigid motion of every rig joint from the T-pose to ``pose``:
+    ``D = [W | P - W P0]`` in H-Anim axes (module doc)."""
+    fk = forward_kinematics(rig, pose)
+    rot = Rotation.from_quat(fk.rotations).as_matrix()
+    out = np.zeros((len(rig), 4, 4))
+    out[:, :3, :3] = rot
+    out[:, :3, 3] = fk.positions - np.einsum("nij,nj->ni", rot, rig.rest_positions)
+    out[:, 3, 3] = 1.0
+    return out
+
+
+def joint_matrices(model: SkinnedModel, rig: Rig, pose: Pose) -> np.ndarray:
+    """(k, 4, 4) float32 skinning matrices of ``pose``: bind space -> the posed
+    body, H-Anim axes. ``rig`` is the planning rig loaded from the same file."""
+    deltas = joint_deltas(rig, pose)
+    return np.matmul(deltas[model.driver], model.bind).astype(np.float32)
+
+
+def skin_vertices(primitive: Primitive, matrices: np.ndarray) -> np.ndarray:
+    """Linear blend skinning on the CPU: (v, 3) posed positions (the reference
+    for the vertex shader, and the body volume's input)."""
+    mats = np.asarray(matrices, dtype=np.float64)[primitive.slots]        # (v, 4, 4, 4)
+    blended = np.einsum("vk,vkij->vij", primitive.weights.astype(np.float64), mats)
+    p = primitive.positions.astype(np.float64)
+    return np.einsum("vij,vj->vi", blended[:, :3, :3], p) + blended[:, :3, 3]
