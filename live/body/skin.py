@@ -111,12 +111,17 @@ class SkinnedModel:
 # --- loading ------------------------------------------------------------------
 
 def load_skinned(path: str | Path) -> SkinnedModel:
-    """The avatar in ``path`` ready to draw; raises SkinError (one line)."""
-    return _load_cached(str(Path(path)))
+    """The avatar in ``path`` ready to draw; raises SkinError (one line).
+    Kept per file and modification time: the view asks once per frame."""
+    try:
+        stamp = Path(path).stat().st_mtime_ns
+    except OSError as err:
+        raise SkinError(f"{path}: cannot read: {err.strerror or err}") from None
+    return _load_cached(str(Path(path)), stamp)
 
 
 @lru_cache(maxsize=8)
-def _load_cached(path: str) -> SkinnedModel:
+def _load_cached(path: str, stamp: int) -> SkinnedModel:
     where = Path(path)
     try:
         gltf = _read_glb(where)
