@@ -19,6 +19,7 @@ from scipy.spatial.transform import Rotation
 
 from live.body.rig import Pose, forward_kinematics, load_rig, rest_pose
 from live.body.skin import SkinError, joint_deltas, joint_matrices, load_skinned, skin_vertices
+from live.body.spine import carried_joints, spread
 from live.view import OrbitCamera, ViewState
 from live.view.demo import raised_arm_pose
 from live.view.theme import Theme
@@ -124,10 +125,12 @@ def test_a_vertex_bound_to_one_bone_moves_with_it(avatar, joint: str) -> None:
     k, verts = single_bone_vertices(model, j)
     prim = model.primitives[k]
     rest = skin_vertices(prim, joint_matrices(model, rig, rest_pose(rig)))[verts]
+    carried = j in carried_joints(rig)      # above the spread spine: moved by its shift
     for pose in (raised_arm_pose(rig), random_pose(rig, 1), random_pose(rig, 2)):
         fk = forward_kinematics(rig, pose)
         turn = Rotation.from_quat(fk.rotations[j])
         want = fk.positions[j] + turn.apply(rest - rig.rest_positions[j])
+        want += spread(rig, pose)[2] if carried else 0.0
         got = skin_vertices(prim, joint_matrices(model, rig, pose))[verts]
         assert np.abs(got - want).max() < 1e-5
 

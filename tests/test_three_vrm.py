@@ -20,6 +20,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from live.body.rig import Pose, forward_kinematics, load_rig, rest_pose
+from live.body.spine import carried_joints, spread
 from live.motion.params import MotionParams
 from live.motion.planner import plan_song
 from live.output.vmc import VmcLayout, encode_frame
@@ -71,8 +72,12 @@ def demo_poses(rig, start_s: float, seconds: float) -> Pose:
 
 
 def expected(rig, pose: Pose, version: str) -> dict[str, np.ndarray]:
-    """The rig's FK of the tracked points, in the VRM's glTF axes (the page's world)."""
+    """The rig's FK of the tracked points, in the VRM's glTF axes (the page's
+    world); what the avatar's Chest carries moved by the spine spread's shift
+    (live/body/spine.py: the stream shares the Spine's bend with Chest)."""
     pos, rot = forward_kinematics(rig, pose)
+    pos = pos.copy()
+    pos[..., carried_joints(rig), :] += spread(rig, pose)[2][..., None, :]
     out = {bone: pos[..., rig.index(j), :] * TO_GLTF[version] for bone, j in TRACKED.items()}
     head = rig.index("skullbase")
     flat = Rotation.from_quat(rot[..., head, :].reshape(-1, 4)).apply(HEAD_TOP)

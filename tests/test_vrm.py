@@ -15,6 +15,7 @@ from bvh import Bvh
 from scipy.spatial.transform import Rotation
 
 from live.body.rig import LOA1_JOINTS, Pose, forward_kinematics, load_rig, rest_pose
+from live.body.spine import carried_joints, spread
 from live.cli import main
 from live.config.loader import load_config
 from live.errors import LiveMotionError, RigError
@@ -285,11 +286,16 @@ def receiver_fk(doc: dict, bones: dict, root: np.ndarray, version: str,
 def shown_and_wanted(doc: dict, rig, pose: Pose, version: str,
                      positions: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """(the receiver's positions of the rig's mapped bones, the rig's FK of
-    them), in the file's glTF axes."""
+    them), in the file's glTF axes. Where the avatar's Chest shares the
+    spine's bend (live/body/spine.py), what it carries moves by the spread's
+    shift from the rig's FK: added here, so the comparison stays exact."""
     sent = sent_bones(rig, pose)
     root = np.asarray(sent.pop("root")[:3])
     shown = receiver_fk(doc, sent, root, version, positions)
-    fk = forward_kinematics(rig, pose).positions * TO_GLTF[version]
+    fk = forward_kinematics(rig, pose).positions.copy()
+    if getattr(rig, "vmc_spine_shares", ()) and "Chest" in sent:
+        fk[carried_joints(rig)] += spread(rig, pose)[2]
+    fk = fk * TO_GLTF[version]
     mapped = [b for b in rig.unity_bones if b]
     return (np.array([shown[b] for b in mapped]),
             np.array([fk[rig.unity_bones.index(b)] for b in mapped]))

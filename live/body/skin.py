@@ -13,9 +13,12 @@ a world rotation ``W`` (relative to the T-pose) and position ``P``, so the
 bone moves by the rigid ``D = (W, P - W P0)`` (``P0`` its rest position). A
 node the rig has no joint for (Chest, Neck, Shoulders, fingers, hair) moves
 with its nearest mapped ancestor, which keeps it where the rig's offsets put
-it: the rig spans Spine -> Head with one offset, the avatar's Chest and Neck
-lie on the way and turn with the Spine. Nodes above Hips follow the root.
-So ``J[slot] = D[driver[slot]] @ bind[slot]``, with
+it: the rig spans Spine -> Head with one offset, the avatar's Neck and
+Shoulders lie on the way and turn with the Spine. Where Chest/UpperChest
+carry the head and both arms, they and Spine share the Spine's bend as the
+VMC stream sends it (live/body/spine.py): they get drivers of their own and
+everything above them moves by the spread's small shift. Nodes above Hips
+follow the root. So ``J[slot] = D[driver[slot]] @ bind[slot]``, with
 ``bind = C @ M0 @ IBM`` fixed at load (``C`` the VRM version's turn into
 H-Anim axes, ``M0`` the joint's rest world matrix, ``IBM`` its inverse
 bind matrix).
@@ -35,6 +38,7 @@ from scipy.spatial.transform import Rotation
 
 from live.body.gltf import GltfDataError, binary_chunk, image_rgba, read_accessor
 from live.body.rig import LOA1_JOINTS, Pose, Rig, forward_kinematics
+from live.body.spine import carried_joints, spine_points, spread
 from live.body.vrm import (
     _TO_HANIM,
     LOA1_VRM_BONES,
@@ -42,6 +46,7 @@ from live.body.vrm import (
     _parents,
     _read_glb,
     _world_matrices,
+    shared_spine_bones,
 )
 from live.errors import LiveMotionError, RigError
 
@@ -88,7 +93,8 @@ class SkinnedModel:
     """A VRM's drawable meshes and how the rig's pose moves them (module doc).
 
     ``driver[k]`` is the LOA1 joint (an index into the rig's joints) that
-    moves slot ``k``."""
+    moves slot ``k``, or ``len(LOA1_JOINTS) + i`` for the ``i``-th spine
+    bone below the top of a spread spine (``spine_bones`` > 1: module doc)."""
 
     source: str
     version: str
@@ -98,6 +104,7 @@ class SkinnedModel:
     bind: np.ndarray                    # (k, 4, 4) C @ M0 @ IBM, H-Anim axes
     driver: np.ndarray                  # (k,) int
     slot_nodes: tuple[int, ...]         # the glTF node of each slot
+    spine_bones: int = 1                # Spine and the bones sharing its bend
 
     @property
     def vertex_count(self) -> int:
@@ -141,7 +148,8 @@ def _model(gltf: Any, blob: bytes, path: str, version: str, bones: dict[str, int
     if np.isnan(world).any():
         raise SkinError(f"{path}: the node hierarchy has a cycle")
     turn = np.diag([*_TO_HANIM[version], 1.0])
-    drivers = _node_drivers(bones, parent)
+    shares = shared_spine_bones(bones, parent)
+    drivers = _node_drivers(bones, parent, shares)
     slot_of: dict[tuple[int, int], int] = {}      # (skin or -1 - node, joint node) -> slot
     bind: list[np.ndarray] = []
     slot_nodes: list[int] = []
@@ -186,7 +194,7 @@ def _model(gltf: Any, blob: bytes, path: str, version: str, bones: dict[str, int
                         materials=materials, images=images,
                         bind=np.asarray(bind, dtype=np.float64),
                         driver=np.asarray([drivers[n] for n in slot_nodes], dtype=np.intp),
-                        slot_nodes=tuple(slot_nodes))
+                        slot_nodes=tuple(slot_nodes), spine_bones=1 + len(shares))
 
 
 def _scene_nodes(gltf: Any, parent: list[int]) -> list[int]:
@@ -203,10 +211,17 @@ def _scene_nodes(gltf: Any, parent: list[int]) -> list[int]:
     return out
 
 
-def _node_drivers(bones: dict[str, int], parent: list[int]) -> list[int]:
+def _node_drivers(bones: dict[str, int], parent: list[int],
+                  shares: tuple[str, ...]) -> list[int]:
     """Each node's driver: its own LOA1 joint, else its nearest driven
-    ancestor's, else the root's (HumanoidRoot, 0)."""
+    ancestor's, else the root's (HumanoidRoot, 0). With a spread spine the
+    bones below its top get the extra drivers and the top one vl5's."""
     own = {bones[b]: LOA1_JOINTS.index(j) for j, b in LOA1_VRM_BONES.items() if b in bones}
+    if shares:
+        chain = ["spine", *shares]
+        for i, bone in enumerate(chain[:-1]):
+            own[bones[bone]] = len(LOA1_JOINTS) + i
+        own[bones[chain[-1]]] = LOA1_JOINTS.index("vl5")
     out = [-1] * len(parent)
 
     def driver(n: int) -> int:
@@ -349,22 +364,39 @@ def _images(gltf: Any, blob: bytes, materials: tuple[Material, ...]) -> list[np.
 
 # --- the per-frame maths ------------------------------------------------------
 
-def joint_deltas(rig: Rig, pose: Pose) -> np.ndarray:
-    """(n, 4, 4) the rigid motion of every rig joint from the T-pose to ``pose``:
-    ``D = [W | P - W P0]`` in H-Anim axes (module doc)."""
-    fk = forward_kinematics(rig, pose)
-    rot = Rotation.from_quat(fk.rotations).as_matrix()
-    out = np.zeros((len(rig), 4, 4))
+def rigid(quats: np.ndarray, positions: np.ndarray, rest: np.ndarray) -> np.ndarray:
+    """(n, 4, 4) ``[W | P - W P0]``: the rigid motions taking points at rest
+    positions ``rest`` to ``positions`` turned by ``quats`` (n, 4)."""
+    rot = Rotation.from_quat(quats).as_matrix()
+    out = np.zeros((len(rot), 4, 4))
     out[:, :3, :3] = rot
-    out[:, :3, 3] = fk.positions - np.einsum("nij,nj->ni", rot, rig.rest_positions)
+    out[:, :3, 3] = positions - np.einsum("nij,nj->ni", rot, rest)
     out[:, 3, 3] = 1.0
     return out
+
+
+def joint_deltas(rig: Rig, pose: Pose, spine_bones: int = 1) -> np.ndarray:
+    """The rigid motion (4, 4) from the T-pose to ``pose`` of every rig joint
+    (H-Anim axes, module doc), then of the spine bones below the top of a
+    spread spine (``spine_bones`` > 1, live/body/spine.py), whose top and
+    everything above it are moved by the spread's shift."""
+    fk = forward_kinematics(rig, pose)
+    out = rigid(fk.rotations, fk.positions, rig.rest_positions)
+    if spine_bones <= 1:
+        return out
+    points = spine_points(rig)
+    if len(points) != spine_bones:
+        raise ValueError(f"rig {rig.name} spreads its spine over {len(points)} bones, "
+                         f"its meshes over {spine_bones}: load both from the same file")
+    rots, pos, shift = spread(rig, pose, fk)
+    out[[rig.index("vl5"), *carried_joints(rig)], :3, 3] += shift
+    return np.concatenate([out, rigid(rots[:-1], pos[:-1], points[:-1])])
 
 
 def joint_matrices(model: SkinnedModel, rig: Rig, pose: Pose) -> np.ndarray:
     """(k, 4, 4) float32 skinning matrices of ``pose``: bind space -> the posed
     body, H-Anim axes. ``rig`` is the planning rig loaded from the same file."""
-    deltas = joint_deltas(rig, pose)
+    deltas = joint_deltas(rig, pose, model.spine_bones)
     return np.matmul(deltas[model.driver], model.bind).astype(np.float32)
 
 

@@ -16,9 +16,10 @@ upperLeg/lowerLeg/foot, midtarsal toes. HumanoidRoot sits at the hips (the
 rig's root is no Unity bone: live/output/vmc.py folds it into Hips). The
 spine's upper bones (chest, upperChest, neck) and the shoulders (clavicles)
 are spanned by one offset each (spine -> head, spine -> upper arm): the LOA1
-rig has no joint for them. The VMC stream still sends them, at rest
-(``AvatarRig``), so a receiver that applies bone positions gets the avatar's
-own skeleton.
+rig has no joint for them. The VMC stream still sends them (``AvatarRig``),
+so a receiver that applies bone positions gets the avatar's own skeleton:
+Neck and the Shoulders at rest, Chest and UpperChest each with a share of
+the spine's bend where they carry the head and both arms (live/body/spine.py).
 
 End sites (leaves' tips, drawn and written to BVH) come from the avatar too:
 the head's from the top of its meshes, the hand's from the middle finger, the
@@ -78,16 +79,19 @@ class AvatarRig(Rig):
 
     ``vmc_extra_bones``: (Unity bone, rest offset from its humanoid parent) of
     the bones in ``BETWEEN_BONES`` the avatar has, sent with the identity
-    rotation. That keeps every bone where the rig's forward kinematics puts it
-    (the rig's Spine rotation carries Head and UpperArms already); spreading
-    the bend over them would move the shoulders off the rig's, so the hands
-    off their planned path.
+    rotation except for those in ``vmc_spine_shares``.
+    ``vmc_spine_shares``: the extra spine bones (Chest, UpperChest, bottom up)
+    that carry the head and both arms; they and Spine each take an equal
+    share of the rig's Spine rotation (live/body/spine.py), which turns the
+    head and arms exactly as the rig does and moves them by a millimetre or
+    two for a conductor's sway.
     ``vmc_rest``: (Unity bone, rest offset from its humanoid parent) of each
     mapped bone, which differs from the LOA1 offset for Head and the UpperArms
     when extra bones sit between them and Spine. Offsets in H-Anim axes."""
 
     vmc_extra_bones: tuple[tuple[str, tuple[float, float, float]], ...] = ()
     vmc_rest: tuple[tuple[str, tuple[float, float, float]], ...] = ()
+    vmc_spine_shares: tuple[str, ...] = ()
 
 
 def load_vrm_rig(path: str | Path) -> AvatarRig:
@@ -109,8 +113,9 @@ def load_vrm_rig(path: str | Path) -> AvatarRig:
     floor, top = _mesh_bounds_y(gltf, matrices)
     rig = _build(path, {b: world[n] for b, n in bones.items()}, floor, top)
     extra, rest = _stream_skeleton(bones, parent, world)
+    shares = tuple(_unity(b) for b in shared_spine_bones(bones, parent))
     return AvatarRig(**{f.name: getattr(rig, f.name) for f in fields(Rig)},
-                     vmc_extra_bones=extra, vmc_rest=rest)
+                     vmc_extra_bones=extra, vmc_rest=rest, vmc_spine_shares=shares)
 
 
 def _read_glb(path: Path) -> Any:
@@ -223,6 +228,29 @@ def _mesh_bounds_y(gltf: Any, world: np.ndarray) -> tuple[float | None, float | 
 
 
 _Offsets = tuple[tuple[str, tuple[float, float, float]], ...]
+SPINE_UPPER = ("chest", "upperChest")   # bones that may share the spine's bend
+
+
+def _path_up(node: int, parent: list[int]) -> list[int]:
+    chain = []
+    while node >= 0:
+        chain.append(node)
+        node = parent[node]
+    return chain
+
+
+def shared_spine_bones(bones: dict[str, int], parent: list[int]) -> tuple[str, ...]:
+    """The VRM bones above spine that carry the head and both upper arms
+    (so a share of the bend there turns all three alike), bottom up."""
+    if "spine" not in bones:
+        return ()
+    spine = bones["spine"]
+    common: set[int] | None = None
+    for top in ("head", "leftUpperArm", "rightUpperArm"):
+        chain = _path_up(bones[top], parent) if top in bones else []
+        inner = set(chain[1:chain.index(spine)]) if spine in chain else set()
+        common = inner if common is None else common & inner
+    return tuple(b for b in SPINE_UPPER if b in bones and bones[b] in (common or set()))
 
 
 def _stream_skeleton(bones: dict[str, int], parent: list[int],
@@ -230,11 +258,7 @@ def _stream_skeleton(bones: dict[str, int], parent: list[int],
     """(extra bones, rest offsets of the mapped ones), each as (Unity bone,
     offset from the nearest ancestor the stream sends), for AvatarRig."""
     def path_up(node: int) -> list[int]:
-        chain = []
-        while node >= 0:
-            chain.append(node)
-            node = parent[node]
-        return chain
+        return _path_up(node, parent)
 
     spine = bones["spine"]
     inner: set[int] = set()

@@ -11,7 +11,8 @@ We are a Performer sending to a Marionette (docs/DESIGN.md §6.1). One frame is:
 Bone positions are the rig's rest-pose offsets from the parent joint (bone
 local, never zeros: receivers collapse a skeleton of zeros); rotations are the
 pose's local T-pose-relative rotations. A VRM avatar's rig also sends the
-avatar's Chest/UpperChest/Neck/Shoulder bones at rest (docs/RECEIVERS.md). Every float is float32 (type tag
+avatar's Chest/UpperChest/Neck/Shoulder bones, Chest and UpperChest with a
+share of the spine's bend, the rest at rest (docs/RECEIVERS.md). Every float is float32 (type tag
 ``f``; EVMC4U drops doubles). Unity is left-handed: from H-Anim a position
 becomes ``(-x, y, z)`` and a rotation ``(qx, -qy, -qz, qw)``.
 
@@ -38,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from live.body.rotations import quat_multiply_one, quat_rotate_one
+from live.body.spine import share_one
 from live.output.osc import DEFAULT_BUNDLE_LIMIT, osc_message, osc_string, pack_bundles
 
 # --- handedness ---------------------------------------------------------------
@@ -96,6 +98,8 @@ class VmcLayout:
     folded: tuple[int, ...]        # rows (into joint_index) whose parent is the unmapped root
     folded_offsets: tuple[tuple[float, float, float], ...]  # their rest offsets from the root
     extra: int = 0                 # trailing rows sent at rest with no rotation (below)
+    spine: int = -1                # the rig joint whose rotation is shared (vl5), or -1
+    shared_rows: tuple[int, ...] = ()   # rows (Spine's, Chest's ...) each sent its share
 
     @classmethod
     def for_rig(cls, rig: Any) -> VmcLayout:
@@ -120,7 +124,8 @@ class VmcLayout:
         rest = offsets[index].copy()
         # A VRM avatar's rig (live/body/vrm.py AvatarRig) gives its own bones'
         # rest offsets, and the bones LOA1 lacks (Chest, Neck, Shoulders...),
-        # sent last with the identity rotation: every position is the avatar's.
+        # sent last, at rest or with a share of the spine's bend: every
+        # position is the avatar's.
         own = dict(getattr(rig, "vmc_rest", ()))
         for row, (_, bone) in enumerate(pairs):
             if bone in own:
@@ -130,6 +135,15 @@ class VmcLayout:
         rest = np.vstack([rest, np.array([r for _, r in extra], dtype=float).reshape(-1, 3)])
         for row in folded:
             rest[row] = offsets[0] + offsets[index[row]]
+        # Spine, Chest and UpperChest share the bend (live/body/spine.py)
+        names = [bone for _, bone in pairs]
+        shared: tuple[int, ...]
+        shares = tuple(b for b in getattr(rig, "vmc_spine_shares", ()) if b in names)
+        spine, shared = -1, ()
+        if shares and "Spine" in names:
+            row = names.index("Spine")
+            spine = int(index[row])
+            shared = (row, *(names.index(b) for b in shares))
         zero = [bone for (_, bone), r in zip(pairs, rest, strict=True) if not r.any()]
         if zero:
             raise ValueError(f"rig {name}: bones with a zero rest position: {', '.join(zero)}")
@@ -145,6 +159,8 @@ class VmcLayout:
             folded=tuple(folded),
             folded_offsets=tuple(_point(offsets[index[row]]) for row in folded),
             extra=len(extra),
+            spine=spine,
+            shared_rows=shared,
         )
 
 
@@ -170,6 +186,9 @@ def frame_values(layout: VmcLayout, root_position: Any, rotations: Any) -> np.nd
     rows[1:, :3] = layout.rest
     rows[1:m + 1, 3:] = rot[layout.joint_index]
     rows[m + 1:, 3:] = _IDENTITY
+    if layout.shared_rows:
+        rows[[r + 1 for r in layout.shared_rows], 3:] = share_one(
+            rot[layout.spine], len(layout.shared_rows))
     if not np.isfinite(rows[1:, 3:]).all():
         bad = ~np.isfinite(rows[1:, 3:]).all(axis=1)
         rows[1:][bad, 3:] = _IDENTITY
