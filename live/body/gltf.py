@@ -113,20 +113,25 @@ def _apply_sparse(gltf: Any, blob: bytes, acc: Any, out: np.ndarray, what: str) 
     return out
 
 
-def image_rgba(gltf: Any, blob: bytes, index: int) -> np.ndarray:
-    """Image ``index`` (PNG or JPEG in a buffer view) decoded to (h, w, 4)
-    uint8, top row first, as glTF's texture coordinates take it."""
-    from PIL import Image, UnidentifiedImageError
+def image_bytes(gltf: Any, blob: bytes, index: int) -> bytes:
+    """The encoded bytes (PNG or JPEG) of image ``index``, embedded in a buffer view."""
     what = f"image {index}"
     if not 0 <= index < len(gltf.images or ()):
         raise GltfDataError(f"{what} does not exist")
     image = gltf.images[index]
     if image.bufferView is None:
         raise GltfDataError(f"{what} is not embedded in the GLB (uri {str(image.uri)[:40]!r})")
-    data, _ = _view_bytes(gltf, blob, image.bufferView, what)
+    return _view_bytes(gltf, blob, image.bufferView, what)[0]
+
+
+def decode_rgba(data: bytes, what: str = "image") -> np.ndarray:
+    """An encoded image as (h, w, 4) uint8, top row first, as glTF's texture
+    coordinates take it. Decoding waits until a texture is uploaded: a VRoid
+    avatar's dozen 2048x2048 textures take a second, which a headless rig
+    load should not pay."""
+    from PIL import Image, UnidentifiedImageError
     try:
         with Image.open(io.BytesIO(data)) as img:
             return np.asarray(img.convert("RGBA"), dtype=np.uint8).copy()
     except (UnidentifiedImageError, OSError, ValueError) as err:
-        raise GltfDataError(f"{what} ({image.mimeType or 'no MIME type'}) cannot be "
-                            f"decoded: {err}") from None
+        raise GltfDataError(f"{what} cannot be decoded: {err}") from None

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from live.body.gltf import GltfDataError, binary_chunk, image_rgba, read_accessor
+from live.body.gltf import GltfDataError, binary_chunk, image_bytes, read_accessor
 from live.body.rig import LOA1_JOINTS, Pose, Rig, forward_kinematics
 from live.body.spine import carried_joints, spine_points, spread
 from live.body.vrm import (
@@ -100,10 +100,11 @@ class SkinnedModel:
     version: str
     primitives: tuple[Primitive, ...]
     materials: tuple[Material, ...]
-    images: tuple[np.ndarray, ...]      # (h, w, 4) uint8, top row first
+    images: tuple[bytes, ...]           # encoded (PNG, JPEG); b"" for those no material uses
     bind: np.ndarray                    # (k, 4, 4) C @ M0 @ IBM, H-Anim axes
     driver: np.ndarray                  # (k,) int
     slot_nodes: tuple[int, ...]         # the glTF node of each slot
+    slot_bones: tuple[str | None, ...]  # the humanoid bone at or above it (None: none)
     spine_bones: int = 1                # Spine and the bones sharing its bend
 
     @property
@@ -194,7 +195,9 @@ def _model(gltf: Any, blob: bytes, path: str, version: str, bones: dict[str, int
                         materials=materials, images=images,
                         bind=np.asarray(bind, dtype=np.float64),
                         driver=np.asarray([drivers[n] for n in slot_nodes], dtype=np.intp),
-                        slot_nodes=tuple(slot_nodes), spine_bones=1 + len(shares))
+                        slot_nodes=tuple(slot_nodes),
+                        slot_bones=tuple(_humanoid_above(n, bones, parent) for n in slot_nodes),
+                        spine_bones=1 + len(shares))
 
 
 def _scene_nodes(gltf: Any, parent: list[int]) -> list[int]:
@@ -354,12 +357,18 @@ def _vrm0_shader(gltf: Any, name: str | None) -> str:
     return ""
 
 
-def _images(gltf: Any, blob: bytes, materials: tuple[Material, ...]) -> list[np.ndarray]:
-    """Every image, decoded when a material uses it (else a 1x1 stand-in)."""
+def _images(gltf: Any, blob: bytes, materials: tuple[Material, ...]) -> list[bytes]:
+    """Every image's encoded bytes where a material uses it (else b"")."""
     used = {m.texture for m in materials if m.texture is not None}
-    white = np.full((1, 1, 4), 255, dtype=np.uint8)
-    return [image_rgba(gltf, blob, i) if i in used else white
+    return [image_bytes(gltf, blob, i) if i in used else b""
             for i in range(len(gltf.images or ()))]
+
+
+def _humanoid_above(node: int, bones: dict[str, int], parent: list[int]) -> str | None:
+    by_node = {n: b for b, n in bones.items()}
+    while node >= 0 and node not in by_node:
+        node = parent[node]
+    return by_node.get(node)
 
 
 # --- the per-frame maths ------------------------------------------------------

@@ -21,14 +21,18 @@ so a receiver that applies bone positions gets the avatar's own skeleton:
 Neck and the Shoulders at rest, Chest and UpperChest each with a share of
 the spine's bend where they carry the head and both arms (live/body/spine.py).
 
+The body volume (the capsules the arms are kept out of) is measured on the
+avatar's skinned mesh (live/body/volume.py).
+
 End sites (leaves' tips, drawn and written to BVH) come from the avatar too:
 the head's from the top of its meshes, the hand's from the middle finger, the
 toe's from the sole (the meshes' lowest point).
 """
 from __future__ import annotations
 
+import logging
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +43,7 @@ from scipy.spatial.transform import Rotation
 from live.body.rig import HUMAN_BODY_BONES, LOA1_JOINTS, LOA1_PARENT_INDEX, Rig
 from live.errors import RigError
 
+log = logging.getLogger(__name__)
 GLB_MAGIC = b"glTF"
 # LOA1 joint -> the VRM humanoid bone it stands for (VRM names are Unity's
 # HumanBodyBones with a lower-case first letter, in both versions).
@@ -114,8 +119,22 @@ def load_vrm_rig(path: str | Path) -> AvatarRig:
     rig = _build(path, {b: world[n] for b, n in bones.items()}, floor, top)
     extra, rest = _stream_skeleton(bones, parent, world)
     shares = tuple(_unity(b) for b in shared_spine_bones(bones, parent))
-    return AvatarRig(**{f.name: getattr(rig, f.name) for f in fields(Rig)},
-                     vmc_extra_bones=extra, vmc_rest=rest, vmc_spine_shares=shares)
+    avatar = AvatarRig(**{f.name: getattr(rig, f.name) for f in fields(Rig)},
+                       vmc_extra_bones=extra, vmc_rest=rest, vmc_spine_shares=shares)
+    return replace(avatar, volume_radii=_mesh_radii(path, avatar) or None)
+
+
+def _mesh_radii(path: Path, rig: AvatarRig) -> dict[str, float]:
+    """The body volume measured on the avatar's skinned mesh (live/body/volume.py);
+    empty when the meshes cannot be read: the rig then derives its volume from
+    its proportions (the view says why, drawing capsules)."""
+    from live.body.skin import SkinError, load_skinned  # skin imports this module
+    from live.body.volume import mesh_volume
+    try:
+        return mesh_volume(load_skinned(path), rig)
+    except SkinError as err:
+        log.info("%s; the body volume comes from the rig's proportions", err)
+        return {}
 
 
 def _read_glb(path: Path) -> Any:

@@ -19,6 +19,7 @@ import logging
 import numpy as np
 from pyglet import gl
 
+from live.body.gltf import GltfDataError, decode_rgba
 from live.body.rig import AVATAR_SUFFIXES, Pose, Rig
 from live.body.skin import (
     Material,
@@ -104,7 +105,7 @@ class AvatarDrawer:
             if m.texture is not None:
                 key = (m.texture, m.wrap)
                 if key not in textures:
-                    textures[key] = _texture(model.images[m.texture], m.wrap)
+                    textures[key] = self._decoded(model, m)
                 tex = textures[key]
             parts.append(_Part(prim, m, tex))
         # opaque first; blended ones after, so what they cover is already drawn
@@ -116,6 +117,17 @@ class AvatarDrawer:
         for name in (gl.GL_TEXTURE_MIN_FILTER, gl.GL_TEXTURE_MAG_FILTER):
             gl.glTexParameteri(gl.GL_TEXTURE_2D, name, gl.GL_NEAREST)
         self.last_matrices: np.ndarray | None = None   # what the latest draw uploaded
+
+    def _decoded(self, model: SkinnedModel, m: Material) -> int:
+        """A texture of the material's image; white (its base colour alone)
+        when the image cannot be decoded, said once in the log."""
+        assert m.texture is not None
+        try:
+            rgba = decode_rgba(model.images[m.texture], f"{model.source}: image {m.texture}")
+        except GltfDataError as err:
+            log.warning("%s; drawing its material without the texture", err)
+            return self.white
+        return _texture(rgba, m.wrap)
 
     def upload(self, matrices: np.ndarray) -> None:
         """The skinning matrices (k, 4, 4) into the joint texture: row k, texel c
