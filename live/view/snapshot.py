@@ -3,10 +3,12 @@ real pipeline (song, segmentation, planner, IK): the README screenshot and
 the tests' demo frame.
 
     python -m live.view.snapshot docs/view.png --time 21.5
+    python -m live.view.snapshot docs/vrm-side.png --rig tests/data/vrm/cryptovoxels.vrm --side
 """
 from __future__ import annotations
 
 import argparse
+import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -64,13 +66,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--time", type=float, default=20.0, help="song time in seconds")
     parser.add_argument("--size", default="1280x720", help="WxH")
     parser.add_argument("--close-up", action="store_true", help="frame the upper body")
+    parser.add_argument("--rig", default=DEFAULT_RIG, help="a rig name or file, a VRM avatar too")
+    parser.add_argument("--side", action="store_true", help="from the avatar's right side")
     args = parser.parse_args(argv)
     from live.view.offscreen import Offscreen
     width, height = (int(v) for v in args.size.split("x"))
-    state = demo_state(args.time)
+    state = demo_state(args.time, rig_name=args.rig)
+    camera = OrbitCamera.framing(state.rig, args.close_up)
+    if args.side:
+        camera.yaw = -math.pi / 2      # yaw 0 is in front (+Z); the avatar's right is -X
     with Offscreen(width, height) as off:
         off.hud_info.fps = 60.0
-        off.save_png(Path(args.out), state, OrbitCamera.framing(state.rig, args.close_up))
+        off.save_png(Path(args.out), state, camera)
     return 0
 
 
