@@ -350,3 +350,18 @@ def test_render_frames_with_a_vrm_rig_show_the_avatar(tmp_path, magenta, capsys)
         img = np.asarray(Image.open(f).convert("RGB"))
         assert mask_of(img, MAGENTA).sum() > 150                 # the avatar
         assert not mask_of(img, THEME.right).any()               # not the capsules
+
+
+@pytest.mark.display
+def test_the_live_window_draws_the_avatar(magenta) -> None:
+    from live.view import open_view, prepare
+    prepare(headless=True)
+    from live.view.offscreen import read_pixels
+    state = ViewState(rig=magenta, pose=raised_arm_pose(magenta))
+    view = open_view(lambda: state, headless=True, width=W, height=H, show_hud=False)
+    try:
+        view.on_draw()
+        img = read_pixels(*view.window.get_framebuffer_size())
+        assert mask_of(img, MAGENTA).sum() > 500 and not mask_of(img, THEME.right).any()
+    finally:
+        view.close()

@@ -2,6 +2,8 @@
 renderer (headless EGL; Mesa llvmpipe here): a moving pose with its trail,
 path, boundaries, beat flashes and the HUD, timed to glFinish, so the time
 includes the (software) GPU's work. Goal: median <= 8 ms, so 60 fps holds.
+With ``--rig`` a VRM avatar every case is timed twice: the avatar drawn
+skinned, and the capsule figure in its place.
 """
 from __future__ import annotations
 
@@ -57,14 +59,19 @@ def run(args: argparse.Namespace) -> int:
                               tempo_bpm=96.0, params=params, hud={"latency": "0.50 s"}))
     # The window draws without multisampling on a software renderer (as here);
     # the offscreen video path multisamples, so both are measured.
-    cases = [("window: no MSAA, HUD", 0, True), ("no MSAA, no HUD", 0, False),
-             ("video: MSAA 4x, HUD", 4, True)]
+    settings = [("window: no MSAA, HUD", 0, True), ("no MSAA, no HUD", 0, False),
+                ("video: MSAA 4x, HUD", 4, True)]
+    from live.view.avatar import avatar_model
+    figures = ("avatar", "capsules") if avatar_model(rig) is not None else ("capsules",)
+    cases = [(f"{name} [{figure}]" if len(figures) > 1 else name, samples, hud, figure)
+             for name, samples, hud in settings for figure in figures]
     doc: dict = {"size": [width, height], "frames": args.frames, "goal_median_ms": GOAL_MS,
                  "renderer": "", "cpus": os.cpu_count(), "cases": []}
     load_before = os.getloadavg()[0]
     rows = []
-    for name, samples, hud in cases:
+    for name, samples, hud, figure in cases:
         with Offscreen(width, height, samples=samples, hud=hud) as off:
+            off.scene.skinned = figure == "avatar"
             doc["renderer"] = gl.gl_info.get_renderer()
             off.hud_info.fps = 60.0
             draw, read = [], []
@@ -81,8 +88,8 @@ def run(args: argparse.Namespace) -> int:
         d, r = summary(draw), summary(read)
         rows.append([name, off.samples, d["median"], d["p99"], d["max"], r["median"],
                      "yes" if d["median"] <= GOAL_MS else "NO"])
-        doc["cases"].append({"name": name, "samples": off.samples, "hud": hud, "draw_ms": d,
-                             "readback_ms": r})
+        doc["cases"].append({"name": name, "samples": off.samples, "hud": hud, "figure": figure,
+                             "draw_ms": d, "readback_ms": r})
         print(f"  {name} done", file=sys.stderr)
     # llvmpipe draws on every core: other work on the machine shows up here
     doc["load_avg_1min"] = [load_before, os.getloadavg()[0]]

@@ -20,19 +20,24 @@ and the chest's length.
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from live.body.rig import FK, Pose, Rig, forward_kinematics
+from live.body.rotations import quat_multiply, quat_rotate_rows
 
 
 def share(q: np.ndarray, n: int) -> np.ndarray:
     """The rotations (..., 4) whose ``n``-th power is ``q`` (..., 4): the same
     axis, the angle over ``n`` (the shorter way round)."""
     q = np.asarray(q, dtype=float)
-    rotvec = Rotation.from_quat(q.reshape(-1, 4)).as_rotvec() / n
-    return Rotation.from_rotvec(rotvec).as_quat().reshape(q.shape)
+    q = np.where(q[..., 3:] < 0.0, -q, q)
+    s = np.linalg.norm(q[..., :3], axis=-1, keepdims=True)
+    half = np.arctan2(s, q[..., 3:]) / n
+    k = np.sin(half) / np.where(s > 1e-12, s, 1.0)
+    out = np.concatenate([q[..., :3] * k, np.cos(half)], axis=-1)
+    return np.where(s > 1e-12, out, np.array([0.0, 0.0, 0.0, 1.0]))
 
 
 def share_one(q: tuple[float, ...] | np.ndarray, n: int) -> tuple[float, float, float, float]:
@@ -48,18 +53,23 @@ def share_one(q: tuple[float, ...] | np.ndarray, n: int) -> tuple[float, float, 
     return (x * k, y * k, z * k, math.cos(half))
 
 
+@lru_cache(maxsize=16)
 def spine_points(rig: Rig) -> np.ndarray:
     """Rest positions (n, 3) of the sharing spine bones, bottom up (Spine
     first), from the rig's own offsets; (1, 3) when the avatar has none
-    above Spine, or the rig is not an avatar's."""
+    above Spine, or the rig is not an avatar's. Kept per rig (rigs are
+    immutable): the view asks every frame."""
     names = tuple(getattr(rig, "vmc_spine_shares", ()))
     offsets = dict(getattr(rig, "vmc_extra_bones", ()))
     points = [rig.rest_positions[rig.index("vl5")]]
     for bone in names:
         points.append(points[-1] + np.asarray(offsets[bone], dtype=float))
-    return np.asarray(points)
+    out = np.asarray(points)
+    out.setflags(write=False)
+    return out
 
 
+@lru_cache(maxsize=16)
 def carried_joints(rig: Rig) -> np.ndarray:
     """Indices of the rig's joints the top spine bone carries: vl5's descendants."""
     vl5 = rig.index("vl5")
@@ -70,7 +80,9 @@ def carried_joints(rig: Rig) -> np.ndarray:
             p = rig.parents[p]
         if p == vl5:
             out.append(j)
-    return np.asarray(out, dtype=np.intp)
+    idx = np.asarray(out, dtype=np.intp)
+    idx.setflags(write=False)
+    return idx
 
 
 def spread(rig: Rig, pose: Pose, fk: FK | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -81,21 +93,22 @@ def spread(rig: Rig, pose: Pose, fk: FK | None = None) -> tuple[np.ndarray, np.n
     points = spine_points(rig)
     n = len(points)
     vl5, below = rig.index("vl5"), rig.parents[rig.index("vl5")]
-    s = share(pose.rotations[..., vl5, :], n)
-    lead = s.shape[:-1]
-    base = Rotation.from_quat(fk.rotations[..., below, :].reshape(-1, 4))
-    step = Rotation.from_quat(s.reshape(-1, 4))
+    step = share(pose.rotations[..., vl5, :], n)
+    lead = step.shape[:-1]
     rots = np.empty(lead + (n, 4))
     pos = np.empty(lead + (n, 3))
     pos[..., 0, :] = fk.positions[..., vl5, :]
-    world = base
+    world = fk.rotations[..., below, :]
     for i in range(n):
-        world = world * step
-        rots[..., i, :] = world.as_quat().reshape(lead + (4,))
+        world = quat_multiply(world, step)
+        rots[..., i, :] = world
         if i + 1 < n:
-            bone = points[i + 1] - points[i]
-            pos[..., i + 1, :] = pos[..., i, :] + world.apply(bone).reshape(lead + (3,))
-    top = Rotation.from_quat(fk.rotations[..., vl5, :].reshape(-1, 4))
-    reach = top.apply(points[-1] - points[0]).reshape(lead + (3,))
+            pos[..., i + 1, :] = pos[..., i, :] + _rotate(world, points[i + 1] - points[i])
+    reach = _rotate(fk.rotations[..., vl5, :], points[-1] - points[0])
     shift = pos[..., -1, :] - fk.positions[..., vl5, :] - reach
     return rots, pos, shift
+
+
+def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Fixed vector v (3,) turned by unit quaternions q (..., 4)."""
+    return np.moveaxis(quat_rotate_rows(np.moveaxis(q, -1, 0), v), 0, -1)

@@ -66,6 +66,7 @@ class Scene:
         self.ring.buffer.upload(self._ring_vertices)
         self.ribbon = Strip((3, 3, 3, 1, 1))
         self._avatars: dict[str, AvatarDrawer | None] = {}   # by the rig's source file
+        self.skinned = True     # False: capsules even for a VRM rig (the benchmark compares)
         self._set_static_uniforms()
 
     def _set_static_uniforms(self) -> None:
@@ -130,6 +131,8 @@ class Scene:
         """The skinned avatar of a VRM rig (uploaded on first use), or None:
         the capsule figure."""
         key = getattr(rig, "source", "") or ""
+        if not self.skinned:
+            return None
         if key not in self._avatars:
             model = avatar_model(rig)
             self._avatars[key] = AvatarDrawer(model) if model is not None else None
