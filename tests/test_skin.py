@@ -365,3 +365,57 @@ def test_the_live_window_draws_the_avatar(magenta) -> None:
         assert mask_of(img, MAGENTA).sum() > 500 and not mask_of(img, THEME.right).any()
     finally:
         view.close()
+
+
+def test_a_mesh_without_a_skin_rides_its_node(tmp_path, avatar) -> None:
+    """A rigid mesh (a hat, glasses) on the head bone moves with the head."""
+    rig0, _ = avatar
+
+    def hat(doc, _blob):
+        names = {n["name"]: i for i, n in enumerate(doc["nodes"])}
+        doc["nodes"].append({"name": "hat", "mesh": 0, "translation": [0.0, 0.1, 0.0]})
+        doc["nodes"][names["Head"]].setdefault("children", []).append(len(doc["nodes"]) - 1)
+    path = edited(tmp_path, hat, "hat.vrm")
+    rig, model = load_rig(path), load_skinned(path)
+    assert len(model.primitives) == 2
+    rigid = next(p for p in model.primitives if (p.weights[:, 0] == 1.0).all()
+                 and len(set(p.slots[:, 0])) == 1)
+    assert model.driver[rigid.slots[0, 0]] == rig.index("skullbase")
+    rest = skin_vertices(rigid, joint_matrices(model, rig, rest_pose(rig)))
+    head = rig.rest_positions[rig.index("skullbase")]
+    # the node's rest: 10 cm above the head joint, turned into H-Anim axes
+    assert np.allclose(rest[:3], head + (rigid.positions[:3] + [0.0, 0.1, 0.0]) * TO_HANIM,
+                       atol=1e-5)
+    pose = random_pose(rig0, 9)
+    fk = forward_kinematics(rig, pose)
+    j = rig.index("skullbase")
+    want = fk.positions[j] + Rotation.from_quat(fk.rotations[j]).apply(rest - head) \
+        + spread(rig, pose)[2]
+    assert np.abs(skin_vertices(rigid, joint_matrices(model, rig, pose)) - want).max() < 1e-5
+
+
+@pytest.mark.display
+@pytest.mark.parametrize(("mode", "alpha"), [("MASK", 0.3), ("BLEND", 0.5), ("OPAQUE", 0.3)])
+def test_alpha_modes(offscreen, tmp_path, mode: str, alpha: float) -> None:
+    def change(doc, _blob):
+        coloured(doc, _blob)
+        for m in doc["materials"]:
+            m["pbrMetallicRoughness"]["baseColorFactor"][3] = alpha
+            m["alphaMode"], m["alphaCutoff"] = mode, 0.5
+    rig = load_rig(edited(tmp_path, change, f"{mode}.vrm"))
+    img = offscreen.render(ViewState(rig=rig, pose=rest_pose(rig)), front(rig))
+    x, y = cam_point(rig, front(rig), "vl5")
+    px = img[y - 1:y + 2, x - 1:x + 2].reshape(-1, 3).astype(float).mean(axis=0)
+    bg = np.asarray(THEME.background) * 255
+    if mode == "MASK":          # under the cutoff: cut away, the background shows
+        assert np.abs(px - bg).max() < 6 and not mask_of(img, MAGENTA).any()
+    elif mode == "BLEND":       # half see-through: halfway from what is behind to the colour
+        solid = offscreen.render(ViewState(rig=load_rig(edited(tmp_path, coloured, "solid.vrm")),
+                                           pose=rest_pose(rig)), front(rig)).astype(float)
+        behind = offscreen.render(ViewState(), front(rig)).astype(float)
+        body = mask_of(solid.astype(np.uint8), MAGENTA)
+        share = ((img - behind)[..., 0] / np.maximum((solid - behind)[..., 0], 1.0))[body]
+        # one layer over most of the body; the mannequin's ball joints add layers
+        assert 0.45 < np.median(share) < 0.55 and np.percentile(share, 5) > 0.4
+    else:                       # OPAQUE ignores alpha
+        assert mask_of(img, MAGENTA)[y, x]
