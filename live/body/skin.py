@@ -36,7 +36,8 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from live.body.gltf import GltfDataError, binary_chunk, image_bytes, read_accessor
+from live.body.gltf import GltfDataError, binary_chunk, read_accessor
+from live.body.materials import Material, material, used_images
 from live.body.rig import LOA1_JOINTS, Pose, Rig, forward_kinematics
 from live.body.spine import carried_joints, spine_points, spread
 from live.body.vrm import (
@@ -51,26 +52,10 @@ from live.body.vrm import (
 from live.errors import LiveMotionError, RigError
 
 TRIANGLES = 4                      # primitive mode (glTF 2.0 §3.7.2.1); others are skipped
-ALPHA_MODES = ("OPAQUE", "MASK", "BLEND")
 
 
 class SkinError(LiveMotionError, ValueError):
     """An avatar's meshes cannot be drawn skinned; one line naming the file."""
-
-
-@dataclass(frozen=True, slots=True)
-class Material:
-    """What the view draws a primitive with: glTF's base colour (factor times
-    texture times vertex colour), approximating MToon and unlit ones."""
-
-    base_colour: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
-    texture: int | None = None          # image index into SkinnedModel.images
-    wrap: tuple[int, int] = (10497, 10497)   # GL wrap modes s, t (REPEAT)
-    alpha_mode: str = "OPAQUE"
-    alpha_cutoff: float = 0.5
-    double_sided: bool = False
-    unlit: bool = False                 # KHR_materials_unlit or an MToon/unlit VRM shader
-    emissive: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -186,11 +171,11 @@ def _model(gltf: Any, blob: bytes, path: str, version: str, bones: dict[str, int
         raise SkinError(f"{path}: no mesh has skin data (a skin with JOINTS_0/WEIGHTS_0)")
     if not primitives:
         raise SkinError(f"{path}: no triangle mesh to draw")
-    materials = tuple(_material(gltf, i) for i in range(len(gltf.materials or ())))
+    materials = tuple(material(gltf, i) for i in range(len(gltf.materials or ())))
     used = {p.material for p in primitives}
     if len(materials) in used:         # primitives without a material get glTF's default
         materials += (Material(),)
-    images = tuple(_images(gltf, blob, materials))
+    images = tuple(used_images(gltf, blob, materials))
     return SkinnedModel(source=path, version=version, primitives=tuple(primitives),
                         materials=materials, images=images,
                         bind=np.asarray(bind, dtype=np.float64),
@@ -317,51 +302,6 @@ def _primitive(gltf: Any, blob: bytes, path: str, prim: Any, name: str,
                      colours=optional(attrs.COLOR_0, 4, (1.0, 1.0, 1.0, 1.0)),
                      slots=slots.astype(np.int32), weights=weights.astype(np.float32),
                      indices=indices, material=int(material), name=name)
-
-
-_UNLIT_SHADERS = ("VRM/UnlitTexture", "VRM/UnlitCutout", "VRM/UnlitTransparent",
-                  "VRM/UnlitTransparentZWrite")
-
-
-def _material(gltf: Any, index: int) -> Material:
-    m = gltf.materials[index]
-    pbr = m.pbrMetallicRoughness
-    factor = tuple(float(v) for v in (pbr.baseColorFactor if pbr is not None
-                                      and pbr.baseColorFactor else (1.0, 1.0, 1.0, 1.0)))
-    texture = wrap = None
-    info = pbr.baseColorTexture if pbr is not None else None
-    if info is not None and info.index is not None and 0 <= info.index < len(gltf.textures or ()):
-        tex = gltf.textures[info.index]
-        if tex.source is not None and 0 <= tex.source < len(gltf.images or ()):
-            texture = int(tex.source)
-            if tex.sampler is not None and 0 <= tex.sampler < len(gltf.samplers or ()):
-                s = gltf.samplers[tex.sampler]
-                wrap = (int(s.wrapS or 10497), int(s.wrapT or 10497))
-    ext = m.extensions or {}
-    unlit = "KHR_materials_unlit" in ext or _vrm0_shader(gltf, m.name) in _UNLIT_SHADERS
-    mode = m.alphaMode if m.alphaMode in ALPHA_MODES else "OPAQUE"
-    emissive = tuple(float(v) for v in (m.emissiveFactor or (0.0, 0.0, 0.0)))[:3]
-    return Material(base_colour=(factor + (1.0, 1.0, 1.0, 1.0))[:4],  # type: ignore[arg-type]  # four by construction
-                    texture=texture, wrap=wrap or (10497, 10497), alpha_mode=mode,
-                    alpha_cutoff=float(m.alphaCutoff if m.alphaCutoff is not None else 0.5),
-                    double_sided=bool(m.doubleSided), unlit=unlit,
-                    emissive=(emissive + (0.0, 0.0, 0.0))[:3])  # type: ignore[arg-type]  # three by construction
-
-
-def _vrm0_shader(gltf: Any, name: str | None) -> str:
-    """The VRM 0.x shader of a material (its materialProperties entry), or ''."""
-    props = ((gltf.extensions or {}).get("VRM") or {}).get("materialProperties") or ()
-    for p in props:
-        if isinstance(p, dict) and p.get("name") == name:
-            return str(p.get("shader", ""))
-    return ""
-
-
-def _images(gltf: Any, blob: bytes, materials: tuple[Material, ...]) -> list[bytes]:
-    """Every image's encoded bytes where a material uses it (else b"")."""
-    used = {m.texture for m in materials if m.texture is not None}
-    return [image_bytes(gltf, blob, i) if i in used else b""
-            for i in range(len(gltf.images or ()))]
 
 
 def _humanoid_above(node: int, bones: dict[str, int], parent: list[int]) -> str | None:

@@ -20,9 +20,9 @@ import numpy as np
 from pyglet import gl
 
 from live.body.gltf import GltfDataError, decode_rgba
+from live.body.materials import Material
 from live.body.rig import AVATAR_SUFFIXES, Pose, Rig
 from live.body.skin import (
-    Material,
     Primitive,
     SkinError,
     SkinnedModel,
