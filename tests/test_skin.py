@@ -419,3 +419,16 @@ def test_alpha_modes(offscreen, tmp_path, mode: str, alpha: float) -> None:
         assert 0.45 < np.median(share) < 0.55 and np.percentile(share, 5) > 0.4
     else:                       # OPAQUE ignores alpha
         assert mask_of(img, MAGENTA)[y, x]
+
+
+@pytest.mark.display
+def test_bench_view_times_the_avatar_and_the_capsules(tmp_path, capsys) -> None:
+    import json
+
+    from live.cli import main
+    out = tmp_path / "bench.json"
+    assert main(["bench", "view", "--rig", str(AVATAR), "--frames", "3", "--warmup", "1",
+                 "--size", "160x120", "--out", str(out)]) == 0
+    cases = json.loads(out.read_text())["cases"]
+    assert [c["figure"] for c in cases] == ["avatar", "capsules"] * 3
+    assert "[avatar]" in capsys.readouterr().out
