@@ -167,7 +167,6 @@ def test_jack_server_killed_and_restarted(own_jack, spawn):
         time.sleep(1.0)
         with open_output(port, api="jack", virtual=False) as out:
             play_notes(out, [60, 62, 64, 65, 67])
-            t_in_flight = time.perf_counter()
             out.send(mido.Message("note_on", channel=0, note=69, velocity=90))  # its note_off dies with the server
             time.sleep(0.3)
         xruns_before = server.xruns()
@@ -192,7 +191,7 @@ def test_jack_server_killed_and_restarted(own_jack, spawn):
         time.sleep(0.5)
         with open_input(thru_out, api="jack") as synth_again, \
                 open_output(port_ending(":fault"), api="jack", virtual=False) as out:
-            t_after = play_notes(out, [72, 74, 76, 77, 79])
+            play_notes(out, [72, 74, 76, 77, 79])
             time.sleep(LOOKAHEAD + 1.0)
             after_restart = [m.message for m in synth_again.queue.drain()]
         exit_s = daemon.stop()
@@ -327,7 +326,7 @@ def test_named_source_port_vanishes_and_returns(jack_server, spawn):
             connected = wait_for(lambda: jack_peers(src.name) and time.perf_counter(), 10.0, 0.05)
             assert connected, daemon.stderr()
             time.sleep(0.3)
-            t_after = play_notes(src, [72, 74, 76, 77])
+            play_notes(src, [72, 74, 76, 77])
             time.sleep(LOOKAHEAD + 1.0)
             exit_s = daemon.stop()
             xruns = jack_server.xruns() - xruns
