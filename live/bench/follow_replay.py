@@ -144,7 +144,7 @@ def _sweep_cost(notes: tuple[Any, ...], starts: tuple[int, ...], params: Segment
 
 
 def measure(run: FollowRun) -> dict[str, float]:
-    """The figures issue 12 asks for, from what the output showed."""
+    """The figures of quality against latency (docs/DESIGN.md §3.4), from what the output showed."""
     keys = run.keyframes
     sweeps: dict[int, list[Keyframe]] = {}
     for k in keys:
