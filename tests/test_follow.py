@@ -57,6 +57,17 @@ def test_every_short_lookahead_follows_live_as_well(lookahead):
     assert m["max_step_m"] <= 0.015 and m["reversals"] == 0
 
 
+@pytest.mark.parametrize("piece", ["demo", "rag"])
+def test_the_default_lookahead_steps_no_further_than_the_offline_motion(piece):
+    """At 4 s the score planner follows, committing some segments early: where
+    a plan is replaced or resumed, the hand steps no further between two 60 fps
+    frames than the offline render's own largest step (its beats' stops and V's)."""
+    live, m = followed(piece, 4.0)
+    offline, m_offline = followed(piece, 1000.0)
+    assert live.mode == offline.mode == "score"
+    assert m["max_step_m"] <= 1.05 * m_offline["max_step_m"], (m["max_step_m"], m_offline["max_step_m"])
+
+
 @pytest.mark.parametrize("rig", ["adult", "child", "tall"])
 def test_live_motion_stays_human_and_out_of_the_body_on_every_rig(rig):
     run, m = followed("demo", 0.1, rig)

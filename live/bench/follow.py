@@ -84,6 +84,8 @@ def _plot(doc: dict, path: str) -> None:
             ax.plot(xs, [r[key] for r in results], marker="o", label=Path(name).stem[:24])
     for ax, key in zip(axes, shown, strict=True):
         ax.set_xscale("log")
+        if key in ("pitch_order", "beat_stops_seen"):
+            ax.set_ylim(0.0, 1.05)            # shares: the whole scale, so a 1% dip reads as one
         ax.set_xlabel("look-ahead (s)")
         ax.set_title(dict(COLUMNS)[key])
     axes[0].legend(fontsize=7)
