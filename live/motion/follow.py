@@ -39,6 +39,11 @@ from live.motion.params import MotionParams
 from live.motion.reach import BodyFrame
 from live.motion.timeline import Extremes, Pieces, make_pieces
 
+APEX_SHARE = 0.35            # a beat's rebound peaks this far into the beat (quick rise, long fall)
+LANDED_SHARE = 0.9           # ... and is down again this far into it, so a beat a little early finds it down
+STEADY_BEATS, STEADY_SHARE = 3, 0.1   # a rebound only on a steady beat (its gaps within 10% of the period)
+REBOUND_SPEED = 0.2          # m/s: the rebound rises no faster than this
+SMOOTHSTEP_PEAK = 1.5        # an eased rise's peak speed over its mean
 BEAT_HORIZON = 4             # beats more than this many periods on are not predicted
 MIN_APPROACH_S = 1.0 / 60.0  # a note that arrives late is still met, a frame on
 PITCH_MEMORY = 16            # recent pitches a new sweep takes its mid height from
@@ -91,6 +96,7 @@ class Step:
     sway: Extremes | None
     keyframe: np.ndarray
     keyframe_s: float
+    lift: Extremes | None   # the beat's rebound from here on
     coast_s: float          # when the hand leaves the keyframe: the next note's part starts there
     turned: bool
 
@@ -106,16 +112,41 @@ def expected_length(segment_starts: list[float], onsets: list[float],
     return fallback_s
 
 
-def next_beat(beats: list[float], after: float) -> float | None:
-    """The next beat after ``after`` on the grid of the recent ``beats``
-    (their median spacing), if they are regular enough to say."""
+def beat_grid(beats: list[float], after: float) -> tuple[float, float, bool] | None:
+    """The next beat after ``after`` on the grid of the recent ``beats`` (their
+    median spacing through the last), the period, and whether the last
+    ``STEADY_BEATS`` kept to that grid (within ``STEADY_SHARE`` of a period)."""
     if len(beats) < 3:
         return None
     period = statistics.median(b - a for a, b in pairwise(beats))
     last = beats[-1]
     if period <= 0 or after - last > BEAT_HORIZON * period:
         return None
-    return last + period * (math.floor((after - last) / period + 1e-6) + 1)
+    offsets = [(b - last) / period for b in beats[-STEADY_BEATS - 1:]]
+    steady = all(abs(o - round(o)) <= STEADY_SHARE for o in offsets)
+    return last + period * (math.floor((after - last) / period + 1e-6) + 1), period, steady
+
+
+def rebound(beat_s: float, now: float, lift_now: float, grid: tuple[float, float, bool] | None,
+            intensity: int, frame: BodyFrame, params: MotionParams) -> Extremes | None:
+    """The right hand's rebound out of the beat at ``beat_s`` (a conductor's
+    beat pattern, added to its height): from where it is now down to nothing at
+    the beat, up to its apex ``APEX_SHARE`` into the beat the metre expects,
+    and down into the next. Its height is ``l2`` (the drop into a beat, arm
+    lengths) by the beat's intensity, no more than rising at ``REBOUND_SPEED``."""
+    if grid is None or not grid[2]:
+        return None
+    period = grid[1]
+    hold = max(params.beat_hold_s, 2.0 * MIN_APPROACH_S)
+    apex_s = beat_s + hold + APEX_SHARE * period
+    down_s = beat_s + LANDED_SHARE * period
+    height = min(params.l2 * frame.arm * (0.5 + 0.5 * intensity / 120.0),
+                 REBOUND_SPEED * (apex_s - beat_s - hold) / SMOOTHSTEP_PEAK)
+    times = [beat_s, beat_s + hold, apex_s, down_s]
+    values = [0.0, 0.0, height, 0.0]
+    if beat_s > now:
+        times, values = [now] + times, [lift_now] + values
+    return Extremes(np.array(times), np.array(values))
 
 
 def hermite(p0: np.ndarray, v0: np.ndarray, p1: np.ndarray, v1: np.ndarray,
@@ -235,14 +266,16 @@ def key_time(note: Note, now: float) -> float:
 def play_note(note: Note, now: float, hand: np.ndarray, velocity: np.ndarray,
               ahead: np.ndarray, nod_now: float, sway_now: float, state: FollowState, expect_s: float,
               max_notes: int, speed_max: float, frame: BodyFrame,
-              params: MotionParams, next_beat_s: float | None = None) -> tuple[Step, FollowState]:
+              params: MotionParams, grid: tuple[float, float, bool] | None = None,
+              lift_now: float = 0.0) -> tuple[Step, FollowState]:
     """Place ``note`` (pitched, its kind settled), its part starting at render
     time ``now`` (the render clock, or later: where the hand leaves the last
     note's keyframe, if it has not reached it yet), with the hand at ``hand``
     moving at ``velocity``, the running plan carrying it to ``ahead`` by
-    ``key_time``, and the head's pitch and torso's roll at ``nod_now``, ``sway_now``; ``next_beat_s``: when
-    the metre expects the next beat (``next_beat``), where the coast slows to
-    a stop, so a beat announced late needs no sudden brake."""
+    ``key_time``, and the head's pitch and torso's roll at ``nod_now``, ``sway_now``; ``grid``: when
+    the metre expects the next beat and its period (``beat_grid``), where the
+    coast slows to a stop, so a beat announced late needs no sudden brake, and
+    over which a beat's rebound runs (from ``lift_now``)."""
     assert note.pitch is not None
     t_key = key_time(note, now)
     silent = note.onset_s - state.last_onset_s > params.neutral_gap_s
@@ -291,11 +324,11 @@ def play_note(note: Note, now: float, hand: np.ndarray, velocity: np.ndarray,
 
     def coast(t0: float, v0: np.ndarray, t1: float) -> None:
         """On to the sweep's end, stopping where the metre expects the next beat."""
-        if next_beat_s is not None and t0 + MIN_APPROACH_S < next_beat_s < t1 - MIN_APPROACH_S:
-            mid = key + (end - key) * ((next_beat_s - t0) / (t1 - t0))
+        if grid is not None and t0 + MIN_APPROACH_S < grid[0] < t1 - MIN_APPROACH_S:
+            mid = key + (end - key) * ((grid[0] - t0) / (t1 - t0))
             mid[2] = float(frame.depth_at(mid[0]))
-            add(t0, next_beat_s, key, v0, mid, zero)
-            add(next_beat_s, t1, mid, zero, end, zero)
+            add(t0, grid[0], key, v0, mid, zero)
+            add(grid[0], t1, mid, zero, end, zero)
         else:
             add(t0, t1, key, v0, end, zero)
 
@@ -321,7 +354,8 @@ def play_note(note: Note, now: float, hand: np.ndarray, velocity: np.ndarray,
     sweep = replace(sweep, notes=sweep.notes + 1, may_turn=note.is_beat)
     new = FollowState(sweep, sweep.direction, pitches, rhythm,
                       state.sweeps + (1 if turned else 0), note.onset_s)
-    return Step(right, nod, sway, key, t_key, coast_s, turned), new
+    lift = rebound(t_key, now, lift_now, grid, note.intensity, frame, params) if note.is_beat else None
+    return Step(right, nod, sway, key, t_key, lift, coast_s, turned), new
 
 
 def _on_beat(note: Note, now: float, nod_now: float, sway_now: float, rhythm: RhythmState,

@@ -376,6 +376,7 @@ class MotionPlan:
     nod: Timeline
     sway: Timeline
     follow: tuple[float, float] = (0.0, 0.1)   # wrist_follow, wrist_lag_s of the latest params
+    lift: Timeline | None = None     # live follow: the beat's rebound, added to the right hand's height
     _pivot_xy: tuple[float, float] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -399,15 +400,19 @@ class MotionPlan:
                           (plan.params.wrist_follow, plan.params.wrist_lag_s))
 
     def with_parts(self, right: Pieces | None, nod: Extremes | None, sway: Extremes | None,
-                   left: Pieces | None = None, keep_from: float = -math.inf) -> MotionPlan:
+                   left: Pieces | None = None, keep_from: float = -math.inf,
+                   lift: Extremes | None = None) -> MotionPlan:
         """This plan with parts that rule from their starts on (the reactive
         performer's re-plans, live/motion/follow.py), the parts over before
         ``keep_from`` dropped."""
         def add(line: Timeline, part: Any) -> Timeline:
             return (line if part is None else line.appended(part)).since(keep_from)
+        lifted = self.lift
+        if lift is not None:
+            lifted = Timeline((lift,)) if lifted is None else add(lifted, lift)
         return MotionPlan(self.rig, self.pivot, self.plans, add(self.right, right),
                           add(self.left, left), add(self.nod, nod), add(self.sway, sway),
-                          self.follow)
+                          self.follow, lifted)
 
     def since(self, t: float) -> MotionPlan:
         """Drop the oldest segment plans whose every part is over or superseded
@@ -448,6 +453,8 @@ class MotionPlan:
     def sample(self, t: float) -> BodyTargets:
         """Body targets at one time (the live path: plain floats inside)."""
         x, y, z = self.right.sample_one(t)
+        if self.lift is not None:
+            y += self.lift.sample_one(t)
         lx, ly, lz = self.left.sample_one(t)
         roll = self.sway.sample_one(t)
         nod = self.nod.sample_one(t)
@@ -494,13 +501,17 @@ class MotionPlan:
         def back(p: np.ndarray) -> np.ndarray:
             return self.pivot + _rotate_z(p - self.pivot, -roll)
         zeros = np.zeros_like(times)
-        return BodyTargets(back(self.right.sample(times)), back(self.left.sample(times)),
+        return BodyTargets(back(self.world_right(times)), back(self.left.sample(times)),
                            np.stack([zeros, zeros, roll], axis=-1),
                            np.stack([nod, zeros, zeros], axis=-1), self._leads(times))
 
     def world_right(self, times: np.ndarray) -> np.ndarray:
         """The planned right wrist (character frame, before the sway turn-back)."""
-        return self.right.sample(np.asarray(times, dtype=float))
+        times = np.asarray(times, dtype=float)
+        right = self.right.sample(times)
+        if self.lift is not None:
+            right[..., 1] += self.lift.sample(times)
+        return right
 
     def keyframes(self) -> list[dict[str, Any]]:
         return [k for p in self.plans for k in p.keyframe_records()]

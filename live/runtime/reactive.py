@@ -30,9 +30,9 @@ from live.midi.notes import NOTES_OFF_CONTROLS
 from live.motion.follow import (
     MIN_APPROACH_S,
     FollowState,
+    beat_grid,
     expected_length,
     key_time,
-    next_beat,
     play_note,
     rest,
     to_ready,
@@ -167,7 +167,8 @@ class ReactivePerformer(Performer):
             note, now, hand, velocity, ahead, plan.nod.sample_one(now),
             plan.sway.sample_one(now), self.follow_state,
             expect, self.segmenter.params.max_notes, self.speed_max, frame, self.motion,
-            next_beat(list(self._beats), key_time(note, now)))
+            beat_grid(list(self._beats), key_time(note, now)),
+            plan.lift.sample_one(now) if plan.lift is not None else 0.0)
         if step.turned:
             self.events.append(Event(note.onset_s, "segment",
                                      (self.segments_planned, 0, expect)))
@@ -177,7 +178,7 @@ class ReactivePerformer(Performer):
         self.keyframes.append((note.onset_s, step.keyframe_s, step.keyframe, note.pitch,
                                note.is_beat, self.segments_planned - 1))
         self.plan = plan.with_parts(step.right, step.nod, step.sway,
-                                    keep_from=render - KEEP_PAST_S)
+                                    keep_from=render - KEEP_PAST_S, lift=step.lift)
         if self.on_events is not None:
             self.on_events()
 
