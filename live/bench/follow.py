@@ -19,6 +19,7 @@ from live.bench.stats import table, write_json
 from live.commands import checks
 from live.commands.checks import Bounded, MidiFile, Numbers, OutputFile
 from live.config.loader import load_config
+from live.midi.smf import read_midi
 from live.midi.song import DEMO_FILE
 
 DATA = Path(__file__).resolve().parent.parent.parent / "tests" / "data" / "midi" / "permissive"
@@ -47,6 +48,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     config = load_config()
     files = args.files or [p for p in PIECES if p == "demo" or Path(p).exists()]
+    for name in files:                  # a file that is no MIDI is refused before the work
+        read_midi(str(DEMO_FILE) if name == "demo" else name)
     if args.plot:
         from live.render.plot import require_matplotlib
         require_matplotlib()

@@ -42,6 +42,7 @@ from live.motion.timeline import Extremes, Pieces, make_pieces
 APEX_SHARE = 0.35            # a beat's rebound peaks this far into the beat (quick rise, long fall)
 LANDED_SHARE = 0.9           # ... and is down again this far into it, so a beat a little early finds it down
 STEADY_BEATS, STEADY_SHARE = 3, 0.1   # a rebound only on a steady beat (its gaps within 10% of the period)
+MIN_REBOUND_PERIOD_S = 0.2   # beats closer than this (a fast run's accents, a flood) do not rebound
 REBOUND_SPEED = 0.2          # m/s: the rebound rises no faster than this
 SMOOTHSTEP_PEAK = 1.5        # an eased rise's peak speed over its mean
 BEAT_HORIZON = 4             # beats more than this many periods on are not predicted
@@ -134,7 +135,7 @@ def rebound(beat_s: float, now: float, lift_now: float, grid: tuple[float, float
     the beat, up to its apex ``APEX_SHARE`` into the beat the metre expects,
     and down into the next. Its height is ``l2`` (the drop into a beat, arm
     lengths) by the beat's intensity, no more than rising at ``REBOUND_SPEED``."""
-    if grid is None or not grid[2]:
+    if grid is None or not grid[2] or grid[1] < MIN_REBOUND_PERIOD_S:
         return None
     period = grid[1]
     hold = max(params.beat_hold_s, 2.0 * MIN_APPROACH_S)

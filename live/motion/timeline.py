@@ -212,12 +212,21 @@ class Timeline:
         object.__setattr__(self, "starts", tuple(p.start for p in self.parts))
 
     def appended(self, part: TimedPart) -> Timeline:
-        return Timeline(self.parts + (part,))
+        return self._made(self.parts + (part,), self.starts + (part.start,))
+
+    @staticmethod
+    def _made(parts: tuple[TimedPart, ...], starts: tuple[float, ...]) -> Timeline:
+        """A Timeline whose starts are known (appending to a long live one
+        must not ask every part again)."""
+        out = object.__new__(Timeline)
+        object.__setattr__(out, "parts", parts)
+        object.__setattr__(out, "starts", starts)
+        return out
 
     def since(self, t: float) -> Timeline:
         """The parts still ruling at ``t`` or later (samples from ``t`` on unchanged)."""
         k = max(0, bisect_right(self.starts, t) - 1)
-        return self if k == 0 else Timeline(self.parts[k:])
+        return self if k == 0 else self._made(self.parts[k:], self.starts[k:])
 
     def part_at(self, t: float) -> TimedPart:
         return self.parts[max(0, bisect_right(self.starts, t) - 1)]

@@ -47,6 +47,7 @@ SEGMENTER_LAG_S = 4.0      # the background segmenter's own look-ahead
 SEGMENT_MEMORY = 9         # recent segment starts the expected sweep length is the median of
 ONSET_MEMORY = 17          # recent onsets, for the expectation before any segment
 FIRST_SWEEP_S = 2.0        # ... and before three notes
+FOLD_S = 0.06              # a note this soon after the last one played is folded into it
 VELOCITY_DT = 1.0 / 240.0  # the hand's velocity is read over this step of the plan
 LIVE_LOOKAHEAD_S = 0.1     # run --follow live without --lookahead
 LIVE_BELOW_S = 4.0         # live.follow auto: a look-ahead shorter than this follows live (docs/DESIGN.md 3.4)
@@ -151,6 +152,12 @@ class ReactivePerformer(Performer):
                                                         note.duration_s)))
         if note.is_beat:
             self.events.append(Event(note.onset_s, "beat", ()))
+        if note.onset_s - self.follow_state.last_onset_s < FOLD_S and not note.is_beat:
+            # a grace note or a run faster than the eye: folded into the note before
+            # (its cue goes out; the hand does not re-plan for it)
+            if self.on_events is not None:
+                self.on_events()
+            return
         self._onsets.append(note.onset_s)
         if note.is_beat:
             self._beats.append(note.onset_s)
