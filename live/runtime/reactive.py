@@ -20,6 +20,7 @@ its onset on the render clock.
 from __future__ import annotations
 
 import collections
+import logging
 from collections.abc import Mapping
 from typing import Any
 
@@ -42,6 +43,8 @@ from live.motion.speed_profiles import End, Start, profile
 from live.motion.timeline import Pieces, make_pieces
 from live.runtime.performer import KEEP_PAST_S, Event, Performer, PerformerSpec
 from live.segmentation.dp import Segment
+
+log = logging.getLogger(__name__)
 
 SEGMENTER_LAG_S = 4.0      # the background segmenter's own look-ahead
 SEGMENT_MEMORY = 9         # recent segment starts the expected sweep length is the median of
@@ -148,6 +151,15 @@ class ReactivePerformer(Performer):
             self.last_segment = segment
 
     def _play(self, note: Any, render: float) -> None:
+        try:
+            self._place(note, render)
+        except Exception:  # noqa: BLE001 - the show goes on: the hand keeps its last plan
+            log.exception("the note at %.3f s could not be planned; the hand goes on as planned",
+                          note.onset_s)
+            if self.on_events is not None:
+                self.on_events()
+
+    def _place(self, note: Any, render: float) -> None:
         self.events.append(Event(note.onset_s, "note", (note.pitch, note.intensity,
                                                         note.duration_s)))
         if note.is_beat:
