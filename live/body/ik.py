@@ -45,10 +45,10 @@ _OUTWARD = {"right": -1.0, "left": 1.0}   # sign of x away from the body's midli
 # keeping elbows of front targets out of the chest (tests/test_ik.py).
 _SINGULAR = (0.3, 1.0, 0.4)
 _TINY = 1e-9
-# The swivel's contact check: the elbow keeps this much clear of the torso
-# capsule; inside CLEAR_BAND of that the swivel turns out gradually (no kink).
+# The swivel's contact check: the elbow keeps ELBOW_MARGIN clear of the torso
+# capsule; the least turn aims CLEAR_BAND beyond that, give or take SOFT_M.
 ELBOW_MARGIN = 0.015
-CLEAR_BAND = 0.04
+CLEAR_BAND = 0.015
 WRAP_START, WRAP_END = 2.0, 2.8   # radians of turn over which it fades out (see _swivel)
 FRONT_RAMP = (0.1, 0.4)           # forward share of the target direction: no turn .. full turn
 
@@ -167,14 +167,6 @@ def _torso_axis(rig: Rig) -> np.ndarray:
     chest = 0.5 * (p[rig.index("r_shoulder")] + p[rig.index("l_shoulder")])
     axis = np.stack([p[rig.index("sacroiliac")], chest])
     return np.stack([axis - p[rig.joint(side, "shoulder")] for side in _SIDES])
-
-
-def _axis_distance(c: _ArmConstants, e: np.ndarray) -> np.ndarray:
-    """Distance (..., 2) of points e (..., 2, 3), shoulder-relative, from the torso axis."""
-    a, b = c.torso[:, 0], c.torso[:, 1]
-    ab = b - a
-    t = np.clip(np.sum((e - a) * ab, axis=-1) / np.sum(ab * ab, axis=-1), 0.0, 1.0)
-    return np.linalg.norm(e - a - ab * t[..., None], axis=-1)
 
 
 def reach_limits(rig: Rig, side: str) -> tuple[float, float]:
@@ -303,19 +295,24 @@ def _swivel_angle(c: _ArmConstants, n: np.ndarray, w: np.ndarray, axis: np.ndarr
                   degenerate: np.ndarray, cos_alpha: np.ndarray) -> np.ndarray:
     """The contact check of the elbow: the turn (..., 2) about the shoulder-wrist
     line that swings an elbow the direction field would put into the torso out
-    and away from it (0 for elbows already clear)."""
+    and away from it (0 for elbows already clear).
+
+    The turn is about the *least* one that brings the elbow (and the upper
+    arm's middle) to ``need + CLEAR_BAND`` from the torso axis: the share of
+    the way out (``_SWIVEL_STEPS``) along which it would be short. Turning all
+    the way out in proportion to a shortfall over a 4 cm band made the slope
+    the whole turn over the band (~20 deg/cm: 20 deg per 60 fps frame on a
+    lead-in toward the chest); the least turn's slope is set by the elbow
+    circle's geometry, a few deg/cm, and it turns only as far as needed."""
     # The field's elbow direction p: the reference one transported to n.
     ref = _transport_ref(c, n, w, axis, degenerate)
-    q = cross(n, ref)
     a = c.upper
     along = (a * cos_alpha)[..., None] * n
     rho = (a * np.sqrt(np.maximum(0.0, 1.0 - cos_alpha * cos_alpha)))[..., None]
-    elbow = along + rho * ref
-    # the elbow and the upper arm's middle (the arm crossing at shoulder height)
-    short = c.need + CLEAR_BAND - np.minimum(_axis_distance(c, elbow),
-                                             _axis_distance(c, 0.5 * elbow))
-    if not np.any(short > 0.0):
+    goal = c.need + CLEAR_BAND
+    if not np.any(_clearance(c.torso[:, 0], c.torso[:, 1], along + rho * ref) < goal + SOFT_M):
         return np.zeros(n.shape[:-1])
+    q = cross(n, ref)
     # Away from the torso: from the axis through the elbow circle's centre,
     # horizontal, then into the circle's plane.
     mid = 0.5 * (c.torso[:, 0] + c.torso[:, 1])
@@ -325,13 +322,46 @@ def _swivel_angle(c: _ArmConstants, n: np.ndarray, w: np.ndarray, axis: np.ndarr
     away = 0.3 * away / np.maximum(np.linalg.norm(away, axis=-1, keepdims=True), _TINY) + c.outward
     away -= np.sum(away * n, axis=-1, keepdims=True) * n
     turn = np.arctan2(np.sum(away * q, axis=-1), np.sum(away * ref, axis=-1))
+    # The share of the way out along which the elbow is short of the goal,
+    # each sample counted by a smoothstep over +-SOFT_M of clearance: a smooth
+    # function of the target (C1), that rises from 0 before the elbow reaches
+    # the goal and, where turning gains little (near the way out's end), moves
+    # no faster than the clearance does over 2 SOFT_M.
+    ang = turn[..., None] * _SWIVEL_STEPS
+    elbows = along[..., None, :] + rho[..., None, :] * (np.cos(ang)[..., None] * ref[..., None, :]
+                                                      + np.sin(ang)[..., None] * q[..., None, :])
+    gap = _clearance(c.torso[:, None, 0], c.torso[:, None, 1], elbows)
+    least = np.mean(_smooth((goal + SOFT_M - gap) / (2.0 * SOFT_M)), axis=-1)
     # Continuity: no turn where the way out is ambiguous (away opposite the
     # field's elbow, where the turn's sign flips) or for targets not in front
-    # of the shoulder (no hanging elbow meets the chest there).
-    fade = (np.clip(short / CLEAR_BAND, 0.0, 1.0)
-            * np.clip((WRAP_END - np.abs(turn)) / (WRAP_END - WRAP_START), 0.0, 1.0)
-            * np.clip((n[..., 2] - FRONT_RAMP[0]) / (FRONT_RAMP[1] - FRONT_RAMP[0]), 0.0, 1.0))
-    return turn * fade
+    # of the shoulder (no hanging elbow meets the chest there); eased fades,
+    # so the angle's slope has no step either.
+    fade = (_smooth((WRAP_END - np.abs(turn)) / (WRAP_END - WRAP_START))
+            * _smooth((n[..., 2] - FRONT_RAMP[0]) / (FRONT_RAMP[1] - FRONT_RAMP[0])))
+    return turn * least * fade
+
+
+# Samples of the swivel's way out (mid-points), as shares of the turn toward ``away``.
+_SWIVEL_STEPS = (np.arange(24) + 0.5) / 24
+SOFT_M = 0.01   # metres of clearance each sample of the way out is eased over
+
+
+def _smooth(x: np.ndarray) -> np.ndarray:
+    """Smoothstep of x clipped to [0, 1]: 0 and 1 with zero slope at the ends."""
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+def _clearance(a: np.ndarray, b: np.ndarray, elbow: np.ndarray) -> np.ndarray:
+    """The least distance of the elbow and the upper arm's middle (the arm
+    crossing at shoulder height) from the torso axis a-b (shoulder-relative)."""
+    ab = b - a
+    span = np.sum(ab * ab, axis=-1)
+
+    def dist(e: np.ndarray) -> np.ndarray:
+        t = np.clip(np.sum((e - a) * ab, axis=-1) / span, 0.0, 1.0)
+        return np.linalg.norm(e - a - ab * t[..., None], axis=-1)
+    return np.minimum(dist(elbow), dist(0.5 * elbow))
 
 
 def _transport_ref(c: _ArmConstants, n: np.ndarray, w: np.ndarray, axis: np.ndarray,
