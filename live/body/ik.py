@@ -98,6 +98,26 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
+# Small-array helpers for the per-frame path. One frame is a few (2, 3)
+# arrays, where numpy's per-call bookkeeping, not the arithmetic, is the
+# cost: np.sum / np.linalg.norm / np.clip take 5-7 us each there, a matrix
+# product with ones or a bare ufunc 1-4 us (measured on this machine).
+_ONES3 = np.ones(3)
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise dot products (...) of (..., 3) vectors."""
+    return (a * b) @ _ONES3
+
+
+def _norm(v: np.ndarray) -> np.ndarray:
+    return np.sqrt((v * v) @ _ONES3)
+
+
+def _clip(x: np.ndarray, lo: float | np.ndarray, hi: float | np.ndarray) -> np.ndarray:
+    return np.minimum(np.maximum(x, lo), hi)
+
+
 def _transport(a: np.ndarray, b: np.ndarray, v: np.ndarray) -> np.ndarray:
     """v rotated by the minimal rotation taking unit a to unit b."""
     c = cross(a, b)
@@ -222,8 +242,8 @@ def _wrists(c: _ArmConstants, rig: Rig, shoulder_q: np.ndarray, elbow_q: np.ndar
     fore = quat_multiply(shoulder_q, elbow_q)            # forearm frame, in vl5's
     u = _rotate(fore, c.fore_dir)                        # forearm direction
     lead = np.asarray(lead, dtype=float)
-    across = lead - np.sum(lead * u, axis=-1, keepdims=True) * u
-    size = np.linalg.norm(across, axis=-1)
+    across = lead - _dot(lead, u)[..., None] * u
+    size = _norm(across)
     angle = np.minimum(np.arctan(size / c.hand), rig.wrist_bend)
     axis = cross(u, across) / np.maximum(size, _TINY)[..., None]
     # the turn in vl5's frame, carried into the forearm's: conj(F) * R * F
@@ -241,13 +261,9 @@ def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 def _solve_arms(c: _ArmConstants, reach: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Shoulder and elbow quaternions (..., 2, 4) for shoulder -> wrist vectors (..., 2, 3)."""
-    dist = np.linalg.norm(reach, axis=-1)
-    # A target on the shoulder itself has no direction: reach along the rest arm.
-    n = np.where((dist > _TINY)[..., None], reach / np.maximum(dist, _TINY)[..., None], c.rest_dir)
-    d = np.clip(dist, c.d_min, c.d_max)
+    n, w, axis, degenerate, cos_alpha, d = _arm_directions(c, reach)
     a, b = c.upper, c.fore
-    cos_flex = np.clip((d * d - a * a - b * b) / (2 * a * b), -1.0, 1.0)
-    cos_alpha = np.clip((a * a + d * d - b * b) / (2 * a * d), -1.0, 1.0)
+    cos_flex = _clip((d * d - a * a - b * b) / (2 * a * b), -1.0, 1.0)
     # Half-angle cosines and sines straight from the full-angle cosines: no trig calls.
     cf, sf = np.sqrt(0.5 * (1 + cos_flex)), np.sqrt(0.5 * (1 - cos_flex))
     ca, sa = np.sqrt(0.5 * (1 + cos_alpha)), np.sqrt(0.5 * (1 - cos_alpha))
@@ -257,12 +273,9 @@ def _solve_arms(c: _ArmConstants, reach: np.ndarray) -> tuple[np.ndarray, np.nda
                             (cf * cr + sf * sr)[..., None]], axis=-1)
     # Shoulder: minimal rotation from the reference ray to n (singular only at
     # _SINGULAR, kept finite there), then the swing that opens the elbow angle.
-    w = 1.0 + np.sum(n * c.ray, axis=-1)
-    axis = cross(c.ray, n)
-    degenerate = (w < _TINY)[..., None]
     transport = np.where(degenerate, np.concatenate([c.hinge_ref, np.zeros((2, 1))], axis=-1),
                          np.concatenate([axis, w[..., None]], axis=-1))
-    transport = transport / np.linalg.norm(transport, axis=-1, keepdims=True)
+    transport = transport / np.sqrt((transport * transport).sum(axis=-1, keepdims=True))
     swing = np.concatenate([c.hinge_ref * -sa[..., None], ca[..., None]], axis=-1)
     phi = _swivel_angle(c, n, w, axis, degenerate, cos_alpha)
     half = 0.5 * phi
@@ -272,14 +285,19 @@ def _solve_arms(c: _ArmConstants, reach: np.ndarray) -> tuple[np.ndarray, np.nda
 
 
 def _arm_directions(c: _ArmConstants, reach: np.ndarray
-                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    dist = np.linalg.norm(reach, axis=-1)
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                               np.ndarray]:
+    """Unit direction n to each target, 1 + n . ray (w), the transport's axis,
+    where it is degenerate, the cosine of the shoulder's opening angle and the
+    reachable shoulder-wrist distance."""
+    dist = _norm(reach)
+    # A target on the shoulder itself has no direction: reach along the rest arm.
     n = np.where((dist > _TINY)[..., None], reach / np.maximum(dist, _TINY)[..., None], c.rest_dir)
-    d = np.clip(dist, c.d_min, c.d_max)
+    d = _clip(dist, c.d_min, c.d_max)
     a, b = c.upper, c.fore
-    cos_alpha = np.clip((a * a + d * d - b * b) / (2 * a * d), -1.0, 1.0)
-    w = 1.0 + np.sum(n * c.ray, axis=-1)
-    return n, w, cross(c.ray, n), (w < _TINY)[..., None], cos_alpha
+    cos_alpha = _clip((a * a + d * d - b * b) / (2 * a * d), -1.0, 1.0)
+    w = 1.0 + _dot(n, c.ray)
+    return n, w, cross(c.ray, n), (w < _TINY)[..., None], cos_alpha, d
 
 
 def elbow_turns(rig: Rig, targets: BodyTargets) -> np.ndarray:
@@ -288,7 +306,7 @@ def elbow_turns(rig: Rig, targets: BodyTargets) -> np.ndarray:
     c = _constants(rig)
     wrists = np.stack([np.asarray(targets.right_wrist, dtype=float),
                        np.asarray(targets.left_wrist, dtype=float)], axis=-2)
-    return _swivel_angle(c, *_arm_directions(c, wrists - (c.shoulder + rig.offsets[0])))
+    return _swivel_angle(c, *_arm_directions(c, wrists - (c.shoulder + rig.offsets[0]))[:5])
 
 
 def _swivel_angle(c: _ArmConstants, n: np.ndarray, w: np.ndarray, axis: np.ndarray,
@@ -319,9 +337,9 @@ def _swivel_angle(c: _ArmConstants, n: np.ndarray, w: np.ndarray, axis: np.ndarr
     away = along - mid
     away[..., 1] = 0.0
     # biased to the side: an elbow that clears the chest goes out, not up in front
-    away = 0.3 * away / np.maximum(np.linalg.norm(away, axis=-1, keepdims=True), _TINY) + c.outward
-    away -= np.sum(away * n, axis=-1, keepdims=True) * n
-    turn = np.arctan2(np.sum(away * q, axis=-1), np.sum(away * ref, axis=-1))
+    away = 0.3 * away / np.maximum(_norm(away), _TINY)[..., None] + c.outward
+    away -= _dot(away, n)[..., None] * n
+    turn = np.arctan2(_dot(away, q), _dot(away, ref))
     # The share of the way out along which the elbow is short of the goal,
     # each sample counted by a smoothstep over +-SOFT_M of clearance: a smooth
     # function of the target (C1), that rises from 0 before the elbow reaches
@@ -348,20 +366,23 @@ SOFT_M = 0.01   # metres of clearance each sample of the way out is eased over
 
 def _smooth(x: np.ndarray) -> np.ndarray:
     """Smoothstep of x clipped to [0, 1]: 0 and 1 with zero slope at the ends."""
-    x = np.clip(x, 0.0, 1.0)
+    x = _clip(x, 0.0, 1.0)
     return x * x * (3.0 - 2.0 * x)
 
 
 def _clearance(a: np.ndarray, b: np.ndarray, elbow: np.ndarray) -> np.ndarray:
     """The least distance of the elbow and the upper arm's middle (the arm
-    crossing at shoulder height) from the torso axis a-b (shoulder-relative)."""
+    crossing at shoulder height) from the torso axis a-b (shoulder-relative).
+    Both points go through one distance (a new axis): per-call cost, not
+    arithmetic, is what a frame pays."""
     ab = b - a
-    span = np.sum(ab * ab, axis=-1)
+    e = elbow[..., None, :] * _ELBOW_AND_MIDDLE - a[..., None, :]
+    ab = ab[..., None, :]
+    t = _clip(_dot(e, ab) / _dot(ab, ab), 0.0, 1.0)
+    return _norm(e - ab * t[..., None]).min(axis=-1)
 
-    def dist(e: np.ndarray) -> np.ndarray:
-        t = np.clip(np.sum((e - a) * ab, axis=-1) / span, 0.0, 1.0)
-        return np.linalg.norm(e - a - ab * t[..., None], axis=-1)
-    return np.minimum(dist(elbow), dist(0.5 * elbow))
+
+_ELBOW_AND_MIDDLE = np.array([[1.0], [0.5]])   # the points of the upper arm checked, (2, 1)
 
 
 def _transport_ref(c: _ArmConstants, n: np.ndarray, w: np.ndarray, axis: np.ndarray,
@@ -372,5 +393,5 @@ def _transport_ref(c: _ArmConstants, n: np.ndarray, w: np.ndarray, axis: np.ndar
     cv = cross(axis, p_ref)
     p = p_ref + cv + cross(axis, cv) / np.where(degenerate, 1.0, w[..., None])
     p = np.where(degenerate, -p_ref, p)
-    p -= np.sum(p * n, axis=-1, keepdims=True) * n
-    return p / np.maximum(np.linalg.norm(p, axis=-1, keepdims=True), _TINY)
+    p -= _dot(p, n)[..., None] * n
+    return p / np.maximum(_norm(p), _TINY)[..., None]
