@@ -65,6 +65,7 @@ motion:
   sweep: 0.7                # x_scale: share of the reachable width at mid height that one segment sweeps
   y_scale: 0.03             # height per semitone (arm lengths); rescaled down per segment to stay in reach
   rest_dip: 0.03            # a rest's keyframe sits this much below the height before it (arm lengths)
+  grace_s: 0.06             # a note the next one follows sooner than this (seconds; not a beat) is a grace note or run: its keyframe is folded toward its main note's, pitch order kept (0: none)
   l1: 0.25                  # L1: length of the smooth approach into a beat or rest (arm lengths), capped by v_max
   l2: 0.15                  # L2: height of the drop from above into a beat (arm lengths)
   bounce: 0.4               # rebound after a beat or rest: 0 none, 1 the full mirror image of the approach

@@ -218,6 +218,10 @@ class MotionSection(Section):
     rest_dip: float = setting(
         0.03, Float(0.0, 0.3),
         "a rest's keyframe sits this much below the height before it (arm lengths)")
+    grace_s: float = setting(
+        0.06, Float(0.0, 0.25),
+        "a note the next one follows sooner than this (seconds; not a beat) is a grace note or "
+        "run: its keyframe is folded toward its main note's, pitch order kept (0: none)")
     # trajectory shape at beats and rests
     l1: float = setting(
         0.25, Float(0.0, 1.0),

@@ -15,6 +15,7 @@ from enum import IntEnum
 import numpy as np
 
 from live.midi.notes import Note
+from live.motion.ornaments import fold_heights
 from live.motion.reach import BodyFrame, fit_factor, reach_ratio, scale_y
 
 
@@ -65,14 +66,17 @@ def raw_heights(notes: tuple[Note, ...], frame: BodyFrame, y_scale_m: float,
 
 
 def plan_keyframes(notes: tuple[Note, ...], start_s: float, end_s: float, direction: int,
-                   frame: BodyFrame, y_scale: float, rest_dip: float) -> Keyframes:
-    """Keyframes of a segment's notes (``y_scale``, ``rest_dip`` in arm lengths)."""
+                   frame: BodyFrame, y_scale: float, rest_dip: float,
+                   grace_s: float = 0.0) -> Keyframes:
+    """Keyframes of a segment's notes (``y_scale``, ``rest_dip`` in arm lengths;
+    notes closer than ``grace_s`` to the next are folded, live/motion/ornaments.py)."""
     span = max(end_s - start_s, 1e-3)
     onsets = np.array([n.onset_s for n in notes], dtype=float)
     share = np.clip((onsets - start_s) / span, 0.0, 1.0)
     x0 = frame.sweep_start(direction)
     xs = x0 + direction * share * frame.x_scale
-    ys = raw_heights(notes, frame, y_scale * frame.arm, rest_dip * frame.arm)
+    ys = fold_heights(raw_heights(notes, frame, y_scale * frame.arm, rest_dip * frame.arm),
+                      notes, grace_s)
     points = np.column_stack([xs, ys, frame.depth_at(xs)])
     last_y = ys[-1]
     x_end = x0 + direction * frame.x_scale

@@ -160,7 +160,7 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
     direction = state.direction
     notes = segment.notes
     kf = plan_keyframes(notes, segment.start_s, segment.end_s, direction, frame,
-                        params.y_scale, params.rest_dip)
+                        params.y_scale, params.rest_dip, params.grace_s)
     q0, t0, first, start_kind, turn = _lead_in(segment, state, frame, params)
     skip_lead = segment.start_s - t0 < MIN_LEAD_S
     table = [KIND_MOTION[Kind(int(k))] for k in kf.kinds]
