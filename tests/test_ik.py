@@ -240,3 +240,27 @@ def test_elbow_is_smooth_along_a_conducting_path(name: str) -> None:
     assert steps.max() < 2 * MM
     assert (jumps < 5 * steps + 1e-9).all(), f"max ratio {np.max(jumps / steps):.1f}"
     assert np.linalg.norm(pos[:, rig.joint("right", "wrist")] - target, axis=1).max() < MM
+
+
+@pytest.mark.parametrize("name", RIGS)
+def test_one_frame_path_equals_the_vectorised_one(name: str) -> None:
+    """A single frame is solved in plain floats (live/body/ik_frame.py): the
+    same pose as the vectorised solve, on a real piece's targets (the elbow
+    swivel at work near the chest) and on random ones in and out of reach."""
+    from tests.support.motion_support import planned
+    P = planned("reel", name)
+    t = P.plan.sample_many(np.linspace(0.0, P.song.duration_s, 400))
+    rng = np.random.default_rng(13)
+    wild = rng.normal(size=(200, 2, 3)) * rng.choice([0.05, 0.4, 3.0], (200, 1, 1))
+    right = np.concatenate([t.right_wrist, P.rig.shoulder("right") + wild[:, 0]])
+    left = np.concatenate([t.left_wrist, P.rig.shoulder("left") + wild[:, 1]])
+    zero = np.zeros_like(right)
+    batch = solve_pose(P.rig, BodyTargets(right, left, zero, zero))
+    turned = 0
+    for k in range(len(right)):
+        one = solve_pose(P.rig, BodyTargets(right[k], left[k], zero[k], zero[k]))
+        assert np.allclose(one.rotations, batch.rotations[k], atol=1e-12), k
+    from live.body.ik import elbow_turns
+    turned = int(np.count_nonzero(np.abs(elbow_turns(P.rig, BodyTargets(right, left, zero, zero)))
+                                  > 0.05))
+    assert turned > 20           # the swivel's path is exercised

@@ -89,6 +89,8 @@ class _ArmConstants:
     outward: np.ndarray    # (2, 3) unit x away from the midline, per side
     fore_dir: np.ndarray   # (2, 3) rest forearm direction (elbow -> wrist)
     hand: np.ndarray       # (2,) hand lengths (wrist -> end site)
+    p_ref: np.ndarray      # (2, 3) the field's elbow direction at the reference ray
+    hinge_ref_q: np.ndarray  # (2, 4) a half turn about hinge_ref (the transport where degenerate)
 
 
 _CACHE: weakref.WeakKeyDictionary[Rig, _ArmConstants] = weakref.WeakKeyDictionary()
@@ -174,7 +176,10 @@ def _constants(rig: Rig) -> _ArmConstants:
         + ELBOW_MARGIN, outward=np.array([[_OUTWARD[s], 0.0, 0.0] for s in _SIDES]),
         fore_dir=np.array([_unit(rig.offsets[rig.joint(s, "wrist")]) for s in _SIDES]),
         hand=np.array([max(0.02, float(np.linalg.norm(rig.end_sites[rig.joint(s, "wrist")]
-                                                          or (0.1, 0.0, 0.0)))) for s in _SIDES]))
+                                                          or (0.1, 0.0, 0.0)))) for s in _SIDES]),
+        p_ref=cross(np.array([r["ray"] for r in rows]), np.array([r["hinge_ref"] for r in rows])),
+        hinge_ref_q=np.concatenate([np.array([r["hinge_ref"] for r in rows]), np.zeros((2, 1))],
+                                   axis=-1))
     if any(rig.index(f"{s[0]}_elbow") != j + 1 for s, j in zip(_SIDES, consts.joints, strict=True)):
         raise AssertionError("LOA1 order puts each elbow right after its shoulder")
     _CACHE[rig] = consts
@@ -209,15 +214,21 @@ def rest_targets(rig: Rig, shape: tuple[int, ...] = ()) -> BodyTargets:
     return BodyTargets(at(rig.wrist("right")), at(rig.wrist("left")), zero, zero.copy())
 
 
+def _pair(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(..., 2, 3) from two (..., 3): one frame's pair as one small array call."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if a.ndim == 1 and b.ndim == 1:
+        return np.array([a, b])
+    return np.stack([a, b], axis=-2)
+
+
 def solve_pose(rig: Rig, targets: BodyTargets, root_position: np.ndarray | None = None) -> Pose:
     """Local joint rotations that put the wrists on their targets (vectorised).
 
     ``root_position`` (..., 3) defaults to the rig's rest root position."""
     c = _constants(rig)
-    wrists = np.stack([np.asarray(targets.right_wrist, dtype=float),
-                       np.asarray(targets.left_wrist, dtype=float)], axis=-2)
-    spin = np.stack([np.asarray(targets.torso, dtype=float),
-                     np.asarray(targets.head, dtype=float)], axis=-2)
+    wrists = _pair(targets.right_wrist, targets.left_wrist)
+    spin = _pair(targets.torso, targets.head)
     lead = np.broadcast_shapes(wrists.shape[:-2], spin.shape[:-2])
     shoulder_q, elbow_q = _solve_arms(c, wrists - (c.shoulder + rig.offsets[0]))
     rot = np.zeros(lead + (len(rig), 4))
@@ -239,6 +250,10 @@ def _wrists(c: _ArmConstants, rig: Rig, shoulder_q: np.ndarray, elbow_q: np.ndar
     """Local wrist rotations (..., 2, 4): each hand turned from the forearm's
     line toward ``lead`` (its part across the forearm), by atan(|lead| / hand
     length), at most the rig's wrist_bend."""
+    if shoulder_q.ndim == 2 and np.ndim(lead) == 2:
+        # one frame (the live path): plain floats, as in _solve_arms
+        from live.body.ik_frame import wrists_one
+        return wrists_one(c, rig.wrist_bend, shoulder_q, elbow_q, lead)
     fore = quat_multiply(shoulder_q, elbow_q)            # forearm frame, in vl5's
     u = _rotate(fore, c.fore_dir)                        # forearm direction
     lead = np.asarray(lead, dtype=float)
@@ -261,6 +276,10 @@ def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 def _solve_arms(c: _ArmConstants, reach: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Shoulder and elbow quaternions (..., 2, 4) for shoulder -> wrist vectors (..., 2, 3)."""
+    if reach.ndim == 2:
+        # one frame (the live path): the same maths in plain floats, ~4x faster there
+        from live.body.ik_frame import solve_arms_one
+        return solve_arms_one(c, reach)
     n, w, axis, degenerate, cos_alpha, d = _arm_directions(c, reach)
     a, b = c.upper, c.fore
     cos_flex = _clip((d * d - a * a - b * b) / (2 * a * b), -1.0, 1.0)
@@ -273,8 +292,9 @@ def _solve_arms(c: _ArmConstants, reach: np.ndarray) -> tuple[np.ndarray, np.nda
                             (cf * cr + sf * sr)[..., None]], axis=-1)
     # Shoulder: minimal rotation from the reference ray to n (singular only at
     # _SINGULAR, kept finite there), then the swing that opens the elbow angle.
-    transport = np.where(degenerate, np.concatenate([c.hinge_ref, np.zeros((2, 1))], axis=-1),
-                         np.concatenate([axis, w[..., None]], axis=-1))
+    transport = np.concatenate([axis, w[..., None]], axis=-1)
+    if degenerate.any():
+        transport = np.where(degenerate, c.hinge_ref_q, transport)
     transport = transport / np.sqrt((transport * transport).sum(axis=-1, keepdims=True))
     swing = np.concatenate([c.hinge_ref * -sa[..., None], ca[..., None]], axis=-1)
     phi = _swivel_angle(c, n, w, axis, degenerate, cos_alpha)
@@ -292,7 +312,9 @@ def _arm_directions(c: _ArmConstants, reach: np.ndarray
     reachable shoulder-wrist distance."""
     dist = _norm(reach)
     # A target on the shoulder itself has no direction: reach along the rest arm.
-    n = np.where((dist > _TINY)[..., None], reach / np.maximum(dist, _TINY)[..., None], c.rest_dir)
+    n = reach / np.maximum(dist, _TINY)[..., None]
+    if (dist <= _TINY).any():
+        n = np.where((dist > _TINY)[..., None], n, c.rest_dir)
     d = _clip(dist, c.d_min, c.d_max)
     a, b = c.upper, c.fore
     cos_alpha = _clip((a * a + d * d - b * b) / (2 * a * d), -1.0, 1.0)
@@ -304,8 +326,7 @@ def elbow_turns(rig: Rig, targets: BodyTargets) -> np.ndarray:
     """The contact check's swivel (..., 2) in radians, right and left arm, that
     ``solve_pose`` applies for ``targets`` (0: the direction field's elbow is clear)."""
     c = _constants(rig)
-    wrists = np.stack([np.asarray(targets.right_wrist, dtype=float),
-                       np.asarray(targets.left_wrist, dtype=float)], axis=-2)
+    wrists = _pair(targets.right_wrist, targets.left_wrist)
     return _swivel_angle(c, *_arm_directions(c, wrists - (c.shoulder + rig.offsets[0]))[:5])
 
 
@@ -328,7 +349,8 @@ def _swivel_angle(c: _ArmConstants, n: np.ndarray, w: np.ndarray, axis: np.ndarr
     along = (a * cos_alpha)[..., None] * n
     rho = (a * np.sqrt(np.maximum(0.0, 1.0 - cos_alpha * cos_alpha)))[..., None]
     goal = c.need + CLEAR_BAND
-    if not np.any(_clearance(c.torso[:, 0], c.torso[:, 1], along + rho * ref) < goal + SOFT_M):
+    natural = _clearance(c.torso[:, 0], c.torso[:, 1], along + rho * ref)
+    if not np.any(natural < goal + 2.0 * SOFT_M):
         return np.zeros(n.shape[:-1])
     q = cross(n, ref)
     # Away from the torso: from the axis through the elbow circle's centre,
@@ -354,8 +376,12 @@ def _swivel_angle(c: _ArmConstants, n: np.ndarray, w: np.ndarray, axis: np.ndarr
     # field's elbow, where the turn's sign flips) or for targets not in front
     # of the shoulder (no hanging elbow meets the chest there); eased fades,
     # so the angle's slope has no step either.
+    # An elbow the field keeps clear by more than goal + 2 SOFT_M does not turn
+    # (eased in over the last SOFT_M), so whether one arm turns never depends
+    # on the other arm or on other frames solved with it.
     fade = (_smooth((WRAP_END - np.abs(turn)) / (WRAP_END - WRAP_START))
-            * _smooth((n[..., 2] - FRONT_RAMP[0]) / (FRONT_RAMP[1] - FRONT_RAMP[0])))
+            * _smooth((n[..., 2] - FRONT_RAMP[0]) / (FRONT_RAMP[1] - FRONT_RAMP[0]))
+            * _smooth((goal + 2.0 * SOFT_M - natural) / SOFT_M))
     return turn * least * fade
 
 
@@ -389,9 +415,13 @@ def _transport_ref(c: _ArmConstants, n: np.ndarray, w: np.ndarray, axis: np.ndar
                    degenerate: np.ndarray) -> np.ndarray:
     """The field's elbow direction at n: the reference one (p_ref, perpendicular
     to the reference ray) carried by the minimal rotation from the ray to n."""
-    p_ref = cross(c.ray, c.hinge_ref)
+    p_ref = c.p_ref
     cv = cross(axis, p_ref)
-    p = p_ref + cv + cross(axis, cv) / np.where(degenerate, 1.0, w[..., None])
-    p = np.where(degenerate, -p_ref, p)
+    # (a where only where needed: on one frame each call is most of the cost)
+    if degenerate.any():
+        p = p_ref + cv + cross(axis, cv) / np.where(degenerate, 1.0, w[..., None])
+        p = np.where(degenerate, -p_ref, p)
+    else:
+        p = p_ref + cv + cross(axis, cv) / w[..., None]
     p -= _dot(p, n)[..., None] * n
     return p / np.maximum(_norm(p), _TINY)[..., None]
