@@ -108,12 +108,19 @@ _ONES3 = np.ones(3)
 
 
 def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise dot products (...) of (..., 3) vectors."""
-    return (a * b) @ _ONES3
+    """Row-wise dot products (...) of (..., 3) vectors (a product with ones
+    for a few rows; component sums for many, where that product is slow)."""
+    p = a * b
+    if p.size < _FEW:
+        return p @ _ONES3
+    return p[..., 0] + p[..., 1] + p[..., 2]
 
 
 def _norm(v: np.ndarray) -> np.ndarray:
-    return np.sqrt((v * v) @ _ONES3)
+    return np.sqrt(_dot(v, v))
+
+
+_FEW = 2048
 
 
 def _clip(x: np.ndarray, lo: float | np.ndarray, hi: float | np.ndarray) -> np.ndarray:
@@ -350,16 +357,23 @@ def _swivel_angle(c: _ArmConstants, n: np.ndarray, w: np.ndarray, axis: np.ndarr
     rho = (a * np.sqrt(np.maximum(0.0, 1.0 - cos_alpha * cos_alpha)))[..., None]
     goal = c.need + CLEAR_BAND
     natural = _clearance(c.torso[:, 0], c.torso[:, 1], along + rho * ref)
-    if not np.any(natural < goal + 2.0 * SOFT_M):
+    near = natural < goal + 2.0 * SOFT_M
+    if not np.any(near):
         return np.zeros(n.shape[:-1])
+    # Only the arms near the chest go on, as rows (k, ...) with their side's
+    # constants: offline most frames of an arm are clear, and the way out's
+    # samples are 48 points a row.
+    rows = np.nonzero(near)
+    side = rows[-1]
+    n, ref, along, rho, natural = n[rows], ref[rows], along[rows], rho[rows], natural[rows]
     q = cross(n, ref)
     # Away from the torso: from the axis through the elbow circle's centre,
     # horizontal, then into the circle's plane.
     mid = 0.5 * (c.torso[:, 0] + c.torso[:, 1])
-    away = along - mid
+    away = along - mid[side]
     away[..., 1] = 0.0
     # biased to the side: an elbow that clears the chest goes out, not up in front
-    away = 0.3 * away / np.maximum(_norm(away), _TINY)[..., None] + c.outward
+    away = 0.3 * away / np.maximum(_norm(away), _TINY)[..., None] + c.outward[side]
     away -= _dot(away, n)[..., None] * n
     turn = np.arctan2(_dot(away, q), _dot(away, ref))
     # The share of the way out along which the elbow is short of the goal,
@@ -370,7 +384,7 @@ def _swivel_angle(c: _ArmConstants, n: np.ndarray, w: np.ndarray, axis: np.ndarr
     ang = turn[..., None] * _SWIVEL_STEPS
     elbows = along[..., None, :] + rho[..., None, :] * (np.cos(ang)[..., None] * ref[..., None, :]
                                                       + np.sin(ang)[..., None] * q[..., None, :])
-    gap = _clearance(c.torso[:, None, 0], c.torso[:, None, 1], elbows)
+    gap = _clearance(c.torso[side, None, 0], c.torso[side, None, 1], elbows)
     least = np.mean(_smooth((goal + SOFT_M - gap) / (2.0 * SOFT_M)), axis=-1)
     # Continuity: no turn where the way out is ambiguous (away opposite the
     # field's elbow, where the turn's sign flips) or for targets not in front
@@ -382,7 +396,9 @@ def _swivel_angle(c: _ArmConstants, n: np.ndarray, w: np.ndarray, axis: np.ndarr
     fade = (_smooth((WRAP_END - np.abs(turn)) / (WRAP_END - WRAP_START))
             * _smooth((n[..., 2] - FRONT_RAMP[0]) / (FRONT_RAMP[1] - FRONT_RAMP[0]))
             * _smooth((goal + 2.0 * SOFT_M - natural) / SOFT_M))
-    return turn * least * fade
+    out = np.zeros(near.shape)
+    out[rows] = turn * least * fade
+    return out
 
 
 # Samples of the swivel's way out (mid-points), as shares of the turn toward ``away``.
@@ -404,8 +420,11 @@ def _clearance(a: np.ndarray, b: np.ndarray, elbow: np.ndarray) -> np.ndarray:
     ab = b - a
     e = elbow[..., None, :] * _ELBOW_AND_MIDDLE - a[..., None, :]
     ab = ab[..., None, :]
-    t = _clip(_dot(e, ab) / _dot(ab, ab), 0.0, 1.0)
-    return _norm(e - ab * t[..., None]).min(axis=-1)
+    span = _dot(ab, ab)
+    along = _dot(e, ab)
+    t = _clip(along / span, 0.0, 1.0)
+    # |e - t ab|^2 expanded: scalars, not another array of vectors
+    return np.sqrt(np.maximum(_dot(e, e) - t * (2.0 * along - t * span), 0.0)).min(axis=-1)
 
 
 _ELBOW_AND_MIDDLE = np.array([[1.0], [0.5]])   # the points of the upper arm checked, (2, 1)
