@@ -362,7 +362,7 @@ def _swivel_angle(c: _ArmConstants, n: np.ndarray, w: np.ndarray, axis: np.ndarr
         return np.zeros(n.shape[:-1])
     # Only the arms near the chest go on, as rows (k, ...) with their side's
     # constants: offline most frames of an arm are clear, and the way out's
-    # samples are 48 points a row.
+    # samples are 24 points a row.
     rows = np.nonzero(near)
     side = rows[-1]
     n, ref, along, rho, natural = n[rows], ref[rows], along[rows], rho[rows], natural[rows]
@@ -402,7 +402,7 @@ def _swivel_angle(c: _ArmConstants, n: np.ndarray, w: np.ndarray, axis: np.ndarr
 
 
 # Samples of the swivel's way out (mid-points), as shares of the turn toward ``away``.
-_SWIVEL_STEPS = (np.arange(24) + 0.5) / 24
+_SWIVEL_STEPS = (np.arange(12) + 0.5) / 12
 SOFT_M = 0.01   # metres of clearance each sample of the way out is eased over
 
 

@@ -3,7 +3,7 @@
 Kept by hand for speed: one frame is two arms of 3-vectors, where each numpy
 call costs 1-7 us of bookkeeping for a few flops, and ``_solve_arms`` makes
 about a hundred of them; Python floats do the same sums for ~0.1 us each.
-Only the swivel's way out (24 samples, for an arm near the chest) stays in
+Only the swivel's way out (12 samples, for an arm near the chest) stays in
 numpy. The maths is ``ik._solve_arms``'s, step for step, and
 tests/test_ik.py checks the two agree (``test_batch_equals_frame_by_frame``
 and ``test_one_frame_path_equals_the_vectorised_one``).
