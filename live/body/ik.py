@@ -45,10 +45,10 @@ _OUTWARD = {"right": -1.0, "left": 1.0}   # sign of x away from the body's midli
 # keeping elbows of front targets out of the chest (tests/test_ik.py).
 _SINGULAR = (0.3, 1.0, 0.4)
 _TINY = 1e-9
-# The swivel's contact check: the elbow keeps this much clear of the torso
-# capsule; inside CLEAR_BAND of that the swivel turns out gradually (no kink).
+# The swivel's contact check: the elbow keeps ELBOW_MARGIN clear of the torso
+# capsule; the least turn aims CLEAR_BAND beyond that, give or take SOFT_M.
 ELBOW_MARGIN = 0.015
-CLEAR_BAND = 0.04
+CLEAR_BAND = 0.015
 WRAP_START, WRAP_END = 2.0, 2.8   # radians of turn over which it fades out (see _swivel)
 FRONT_RAMP = (0.1, 0.4)           # forward share of the target direction: no turn .. full turn
 
@@ -89,6 +89,8 @@ class _ArmConstants:
     outward: np.ndarray    # (2, 3) unit x away from the midline, per side
     fore_dir: np.ndarray   # (2, 3) rest forearm direction (elbow -> wrist)
     hand: np.ndarray       # (2,) hand lengths (wrist -> end site)
+    p_ref: np.ndarray      # (2, 3) the field's elbow direction at the reference ray
+    hinge_ref_q: np.ndarray  # (2, 4) a half turn about hinge_ref (the transport where degenerate)
 
 
 _CACHE: weakref.WeakKeyDictionary[Rig, _ArmConstants] = weakref.WeakKeyDictionary()
@@ -96,6 +98,33 @@ _CACHE: weakref.WeakKeyDictionary[Rig, _ArmConstants] = weakref.WeakKeyDictionar
 
 def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+# Small-array helpers for the per-frame path. One frame is a few (2, 3)
+# arrays, where numpy's per-call bookkeeping, not the arithmetic, is the
+# cost: np.sum / np.linalg.norm / np.clip take 5-7 us each there, a matrix
+# product with ones or a bare ufunc 1-4 us (measured on this machine).
+_ONES3 = np.ones(3)
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise dot products (...) of (..., 3) vectors (a product with ones
+    for a few rows; component sums for many, where that product is slow)."""
+    p = a * b
+    if p.size < _FEW:
+        return p @ _ONES3
+    return p[..., 0] + p[..., 1] + p[..., 2]
+
+
+def _norm(v: np.ndarray) -> np.ndarray:
+    return np.sqrt(_dot(v, v))
+
+
+_FEW = 2048
+
+
+def _clip(x: np.ndarray, lo: float | np.ndarray, hi: float | np.ndarray) -> np.ndarray:
+    return np.minimum(np.maximum(x, lo), hi)
 
 
 def _transport(a: np.ndarray, b: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -154,7 +183,10 @@ def _constants(rig: Rig) -> _ArmConstants:
         + ELBOW_MARGIN, outward=np.array([[_OUTWARD[s], 0.0, 0.0] for s in _SIDES]),
         fore_dir=np.array([_unit(rig.offsets[rig.joint(s, "wrist")]) for s in _SIDES]),
         hand=np.array([max(0.02, float(np.linalg.norm(rig.end_sites[rig.joint(s, "wrist")]
-                                                          or (0.1, 0.0, 0.0)))) for s in _SIDES]))
+                                                          or (0.1, 0.0, 0.0)))) for s in _SIDES]),
+        p_ref=cross(np.array([r["ray"] for r in rows]), np.array([r["hinge_ref"] for r in rows])),
+        hinge_ref_q=np.concatenate([np.array([r["hinge_ref"] for r in rows]), np.zeros((2, 1))],
+                                   axis=-1))
     if any(rig.index(f"{s[0]}_elbow") != j + 1 for s, j in zip(_SIDES, consts.joints, strict=True)):
         raise AssertionError("LOA1 order puts each elbow right after its shoulder")
     _CACHE[rig] = consts
@@ -167,14 +199,6 @@ def _torso_axis(rig: Rig) -> np.ndarray:
     chest = 0.5 * (p[rig.index("r_shoulder")] + p[rig.index("l_shoulder")])
     axis = np.stack([p[rig.index("sacroiliac")], chest])
     return np.stack([axis - p[rig.joint(side, "shoulder")] for side in _SIDES])
-
-
-def _axis_distance(c: _ArmConstants, e: np.ndarray) -> np.ndarray:
-    """Distance (..., 2) of points e (..., 2, 3), shoulder-relative, from the torso axis."""
-    a, b = c.torso[:, 0], c.torso[:, 1]
-    ab = b - a
-    t = np.clip(np.sum((e - a) * ab, axis=-1) / np.sum(ab * ab, axis=-1), 0.0, 1.0)
-    return np.linalg.norm(e - a - ab * t[..., None], axis=-1)
 
 
 def reach_limits(rig: Rig, side: str) -> tuple[float, float]:
@@ -197,15 +221,21 @@ def rest_targets(rig: Rig, shape: tuple[int, ...] = ()) -> BodyTargets:
     return BodyTargets(at(rig.wrist("right")), at(rig.wrist("left")), zero, zero.copy())
 
 
+def _pair(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(..., 2, 3) from two (..., 3): one frame's pair as one small array call."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if a.ndim == 1 and b.ndim == 1:
+        return np.array([a, b])
+    return np.stack([a, b], axis=-2)
+
+
 def solve_pose(rig: Rig, targets: BodyTargets, root_position: np.ndarray | None = None) -> Pose:
     """Local joint rotations that put the wrists on their targets (vectorised).
 
     ``root_position`` (..., 3) defaults to the rig's rest root position."""
     c = _constants(rig)
-    wrists = np.stack([np.asarray(targets.right_wrist, dtype=float),
-                       np.asarray(targets.left_wrist, dtype=float)], axis=-2)
-    spin = np.stack([np.asarray(targets.torso, dtype=float),
-                     np.asarray(targets.head, dtype=float)], axis=-2)
+    wrists = _pair(targets.right_wrist, targets.left_wrist)
+    spin = _pair(targets.torso, targets.head)
     lead = np.broadcast_shapes(wrists.shape[:-2], spin.shape[:-2])
     shoulder_q, elbow_q = _solve_arms(c, wrists - (c.shoulder + rig.offsets[0]))
     rot = np.zeros(lead + (len(rig), 4))
@@ -227,11 +257,15 @@ def _wrists(c: _ArmConstants, rig: Rig, shoulder_q: np.ndarray, elbow_q: np.ndar
     """Local wrist rotations (..., 2, 4): each hand turned from the forearm's
     line toward ``lead`` (its part across the forearm), by atan(|lead| / hand
     length), at most the rig's wrist_bend."""
+    if shoulder_q.ndim == 2 and np.ndim(lead) == 2:
+        # one frame (the live path): plain floats, as in _solve_arms
+        from live.body.ik_frame import wrists_one
+        return wrists_one(c, rig.wrist_bend, shoulder_q, elbow_q, lead)
     fore = quat_multiply(shoulder_q, elbow_q)            # forearm frame, in vl5's
     u = _rotate(fore, c.fore_dir)                        # forearm direction
     lead = np.asarray(lead, dtype=float)
-    across = lead - np.sum(lead * u, axis=-1, keepdims=True) * u
-    size = np.linalg.norm(across, axis=-1)
+    across = lead - _dot(lead, u)[..., None] * u
+    size = _norm(across)
     angle = np.minimum(np.arctan(size / c.hand), rig.wrist_bend)
     axis = cross(u, across) / np.maximum(size, _TINY)[..., None]
     # the turn in vl5's frame, carried into the forearm's: conj(F) * R * F
@@ -249,13 +283,13 @@ def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 def _solve_arms(c: _ArmConstants, reach: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Shoulder and elbow quaternions (..., 2, 4) for shoulder -> wrist vectors (..., 2, 3)."""
-    dist = np.linalg.norm(reach, axis=-1)
-    # A target on the shoulder itself has no direction: reach along the rest arm.
-    n = np.where((dist > _TINY)[..., None], reach / np.maximum(dist, _TINY)[..., None], c.rest_dir)
-    d = np.clip(dist, c.d_min, c.d_max)
+    if reach.ndim == 2:
+        # one frame (the live path): the same maths in plain floats, ~4x faster there
+        from live.body.ik_frame import solve_arms_one
+        return solve_arms_one(c, reach)
+    n, w, axis, degenerate, cos_alpha, d = _arm_directions(c, reach)
     a, b = c.upper, c.fore
-    cos_flex = np.clip((d * d - a * a - b * b) / (2 * a * b), -1.0, 1.0)
-    cos_alpha = np.clip((a * a + d * d - b * b) / (2 * a * d), -1.0, 1.0)
+    cos_flex = _clip((d * d - a * a - b * b) / (2 * a * b), -1.0, 1.0)
     # Half-angle cosines and sines straight from the full-angle cosines: no trig calls.
     cf, sf = np.sqrt(0.5 * (1 + cos_flex)), np.sqrt(0.5 * (1 - cos_flex))
     ca, sa = np.sqrt(0.5 * (1 + cos_alpha)), np.sqrt(0.5 * (1 - cos_alpha))
@@ -265,12 +299,10 @@ def _solve_arms(c: _ArmConstants, reach: np.ndarray) -> tuple[np.ndarray, np.nda
                             (cf * cr + sf * sr)[..., None]], axis=-1)
     # Shoulder: minimal rotation from the reference ray to n (singular only at
     # _SINGULAR, kept finite there), then the swing that opens the elbow angle.
-    w = 1.0 + np.sum(n * c.ray, axis=-1)
-    axis = cross(c.ray, n)
-    degenerate = (w < _TINY)[..., None]
-    transport = np.where(degenerate, np.concatenate([c.hinge_ref, np.zeros((2, 1))], axis=-1),
-                         np.concatenate([axis, w[..., None]], axis=-1))
-    transport = transport / np.linalg.norm(transport, axis=-1, keepdims=True)
+    transport = np.concatenate([axis, w[..., None]], axis=-1)
+    if degenerate.any():
+        transport = np.where(degenerate, c.hinge_ref_q, transport)
+    transport = transport / np.sqrt((transport * transport).sum(axis=-1, keepdims=True))
     swing = np.concatenate([c.hinge_ref * -sa[..., None], ca[..., None]], axis=-1)
     phi = _swivel_angle(c, n, w, axis, degenerate, cos_alpha)
     half = 0.5 * phi
@@ -280,67 +312,135 @@ def _solve_arms(c: _ArmConstants, reach: np.ndarray) -> tuple[np.ndarray, np.nda
 
 
 def _arm_directions(c: _ArmConstants, reach: np.ndarray
-                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    dist = np.linalg.norm(reach, axis=-1)
-    n = np.where((dist > _TINY)[..., None], reach / np.maximum(dist, _TINY)[..., None], c.rest_dir)
-    d = np.clip(dist, c.d_min, c.d_max)
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                               np.ndarray]:
+    """Unit direction n to each target, 1 + n . ray (w), the transport's axis,
+    where it is degenerate, the cosine of the shoulder's opening angle and the
+    reachable shoulder-wrist distance."""
+    dist = _norm(reach)
+    # A target on the shoulder itself has no direction: reach along the rest arm.
+    n = reach / np.maximum(dist, _TINY)[..., None]
+    if (dist <= _TINY).any():
+        n = np.where((dist > _TINY)[..., None], n, c.rest_dir)
+    d = _clip(dist, c.d_min, c.d_max)
     a, b = c.upper, c.fore
-    cos_alpha = np.clip((a * a + d * d - b * b) / (2 * a * d), -1.0, 1.0)
-    w = 1.0 + np.sum(n * c.ray, axis=-1)
-    return n, w, cross(c.ray, n), (w < _TINY)[..., None], cos_alpha
+    cos_alpha = _clip((a * a + d * d - b * b) / (2 * a * d), -1.0, 1.0)
+    w = 1.0 + _dot(n, c.ray)
+    return n, w, cross(c.ray, n), (w < _TINY)[..., None], cos_alpha, d
 
 
 def elbow_turns(rig: Rig, targets: BodyTargets) -> np.ndarray:
     """The contact check's swivel (..., 2) in radians, right and left arm, that
     ``solve_pose`` applies for ``targets`` (0: the direction field's elbow is clear)."""
     c = _constants(rig)
-    wrists = np.stack([np.asarray(targets.right_wrist, dtype=float),
-                       np.asarray(targets.left_wrist, dtype=float)], axis=-2)
-    return _swivel_angle(c, *_arm_directions(c, wrists - (c.shoulder + rig.offsets[0])))
+    wrists = _pair(targets.right_wrist, targets.left_wrist)
+    return _swivel_angle(c, *_arm_directions(c, wrists - (c.shoulder + rig.offsets[0]))[:5])
 
 
 def _swivel_angle(c: _ArmConstants, n: np.ndarray, w: np.ndarray, axis: np.ndarray,
                   degenerate: np.ndarray, cos_alpha: np.ndarray) -> np.ndarray:
     """The contact check of the elbow: the turn (..., 2) about the shoulder-wrist
     line that swings an elbow the direction field would put into the torso out
-    and away from it (0 for elbows already clear)."""
+    and away from it (0 for elbows already clear).
+
+    The turn is about the *least* one that brings the elbow (and the upper
+    arm's middle) to ``need + CLEAR_BAND`` from the torso axis: the share of
+    the way out (``_SWIVEL_STEPS``) along which it would be short. Turning all
+    the way out in proportion to a shortfall over a 4 cm band made the slope
+    the whole turn over the band (~20 deg/cm: 20 deg per 60 fps frame on a
+    lead-in toward the chest); the least turn's slope is set by the elbow
+    circle's geometry, a few deg/cm, and it turns only as far as needed."""
     # The field's elbow direction p: the reference one transported to n.
     ref = _transport_ref(c, n, w, axis, degenerate)
-    q = cross(n, ref)
     a = c.upper
     along = (a * cos_alpha)[..., None] * n
     rho = (a * np.sqrt(np.maximum(0.0, 1.0 - cos_alpha * cos_alpha)))[..., None]
-    elbow = along + rho * ref
-    # the elbow and the upper arm's middle (the arm crossing at shoulder height)
-    short = c.need + CLEAR_BAND - np.minimum(_axis_distance(c, elbow),
-                                             _axis_distance(c, 0.5 * elbow))
-    if not np.any(short > 0.0):
+    goal = c.need + CLEAR_BAND
+    natural = _clearance(c.torso[:, 0], c.torso[:, 1], along + rho * ref)
+    near = natural < goal + 2.0 * SOFT_M
+    if not np.any(near):
         return np.zeros(n.shape[:-1])
+    # Only the arms near the chest go on, as rows (k, ...) with their side's
+    # constants: offline most frames of an arm are clear, and the way out's
+    # samples are 24 points a row.
+    rows = np.nonzero(near)
+    side = rows[-1]
+    n, ref, along, rho, natural = n[rows], ref[rows], along[rows], rho[rows], natural[rows]
+    q = cross(n, ref)
     # Away from the torso: from the axis through the elbow circle's centre,
     # horizontal, then into the circle's plane.
     mid = 0.5 * (c.torso[:, 0] + c.torso[:, 1])
-    away = along - mid
+    away = along - mid[side]
     away[..., 1] = 0.0
     # biased to the side: an elbow that clears the chest goes out, not up in front
-    away = 0.3 * away / np.maximum(np.linalg.norm(away, axis=-1, keepdims=True), _TINY) + c.outward
-    away -= np.sum(away * n, axis=-1, keepdims=True) * n
-    turn = np.arctan2(np.sum(away * q, axis=-1), np.sum(away * ref, axis=-1))
+    away = 0.3 * away / np.maximum(_norm(away), _TINY)[..., None] + c.outward[side]
+    away -= _dot(away, n)[..., None] * n
+    turn = np.arctan2(_dot(away, q), _dot(away, ref))
+    # The share of the way out along which the elbow is short of the goal,
+    # each sample counted by a smoothstep over +-SOFT_M of clearance: a smooth
+    # function of the target (C1), that rises from 0 before the elbow reaches
+    # the goal and, where turning gains little (near the way out's end), moves
+    # no faster than the clearance does over 2 SOFT_M.
+    ang = turn[..., None] * _SWIVEL_STEPS
+    elbows = along[..., None, :] + rho[..., None, :] * (np.cos(ang)[..., None] * ref[..., None, :]
+                                                      + np.sin(ang)[..., None] * q[..., None, :])
+    gap = _clearance(c.torso[side, None, 0], c.torso[side, None, 1], elbows)
+    least = np.mean(_smooth((goal + SOFT_M - gap) / (2.0 * SOFT_M)), axis=-1)
     # Continuity: no turn where the way out is ambiguous (away opposite the
     # field's elbow, where the turn's sign flips) or for targets not in front
-    # of the shoulder (no hanging elbow meets the chest there).
-    fade = (np.clip(short / CLEAR_BAND, 0.0, 1.0)
-            * np.clip((WRAP_END - np.abs(turn)) / (WRAP_END - WRAP_START), 0.0, 1.0)
-            * np.clip((n[..., 2] - FRONT_RAMP[0]) / (FRONT_RAMP[1] - FRONT_RAMP[0]), 0.0, 1.0))
-    return turn * fade
+    # of the shoulder (no hanging elbow meets the chest there); eased fades,
+    # so the angle's slope has no step either.
+    # An elbow the field keeps clear by more than goal + 2 SOFT_M does not turn
+    # (eased in over the last SOFT_M), so whether one arm turns never depends
+    # on the other arm or on other frames solved with it.
+    fade = (_smooth((WRAP_END - np.abs(turn)) / (WRAP_END - WRAP_START))
+            * _smooth((n[..., 2] - FRONT_RAMP[0]) / (FRONT_RAMP[1] - FRONT_RAMP[0]))
+            * _smooth((goal + 2.0 * SOFT_M - natural) / SOFT_M))
+    out = np.zeros(near.shape)
+    out[rows] = turn * least * fade
+    return out
+
+
+# Samples of the swivel's way out (mid-points), as shares of the turn toward ``away``.
+_SWIVEL_STEPS = (np.arange(12) + 0.5) / 12
+SOFT_M = 0.01   # metres of clearance each sample of the way out is eased over
+
+
+def _smooth(x: np.ndarray) -> np.ndarray:
+    """Smoothstep of x clipped to [0, 1]: 0 and 1 with zero slope at the ends."""
+    x = _clip(x, 0.0, 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+def _clearance(a: np.ndarray, b: np.ndarray, elbow: np.ndarray) -> np.ndarray:
+    """The least distance of the elbow and the upper arm's middle (the arm
+    crossing at shoulder height) from the torso axis a-b (shoulder-relative).
+    Both points go through one distance (a new axis): per-call cost, not
+    arithmetic, is what a frame pays."""
+    ab = b - a
+    e = elbow[..., None, :] * _ELBOW_AND_MIDDLE - a[..., None, :]
+    ab = ab[..., None, :]
+    span = _dot(ab, ab)
+    along = _dot(e, ab)
+    t = _clip(along / span, 0.0, 1.0)
+    # |e - t ab|^2 expanded: scalars, not another array of vectors
+    return np.sqrt(np.maximum(_dot(e, e) - t * (2.0 * along - t * span), 0.0)).min(axis=-1)
+
+
+_ELBOW_AND_MIDDLE = np.array([[1.0], [0.5]])   # the points of the upper arm checked, (2, 1)
 
 
 def _transport_ref(c: _ArmConstants, n: np.ndarray, w: np.ndarray, axis: np.ndarray,
                    degenerate: np.ndarray) -> np.ndarray:
     """The field's elbow direction at n: the reference one (p_ref, perpendicular
     to the reference ray) carried by the minimal rotation from the ray to n."""
-    p_ref = cross(c.ray, c.hinge_ref)
+    p_ref = c.p_ref
     cv = cross(axis, p_ref)
-    p = p_ref + cv + cross(axis, cv) / np.where(degenerate, 1.0, w[..., None])
-    p = np.where(degenerate, -p_ref, p)
-    p -= np.sum(p * n, axis=-1, keepdims=True) * n
-    return p / np.maximum(np.linalg.norm(p, axis=-1, keepdims=True), _TINY)
+    # (a where only where needed: on one frame each call is most of the cost)
+    if degenerate.any():
+        p = p_ref + cv + cross(axis, cv) / np.where(degenerate, 1.0, w[..., None])
+        p = np.where(degenerate, -p_ref, p)
+    else:
+        p = p_ref + cv + cross(axis, cv) / w[..., None]
+    p -= _dot(p, n)[..., None] * n
+    return p / np.maximum(_norm(p), _TINY)[..., None]
