@@ -12,6 +12,7 @@ midi:
   chord_window_s: 0.02      # melody onsets this close together are one chord (skyline keeps the top)
   beat_window_s: 0.04       # a rhythm onset within +- this of a melody onset makes it a beat
   max_note_s: 10.0          # a note still sounding after this long is closed (stuck note)
+  follow_gap_s: 4.0         # a file's melody silent longer than this while other parts play: the next most melodic part leads until it returns (0: never)
 
 segment:
   weights: [1.0, 1.0, 1.0, 1.0]  # w1..w4: end on beat/rest, pitch range, beat density, duration
@@ -85,10 +86,16 @@ motion:
   left_lift: 0.15           # how far it rises as it extends (arm lengths)
   staccato_drop: 0.12       # depth of the left hand's rapid drop on a staccato note (arm lengths)
   left_ease_s: 0.25         # time for the left hand to extend or to return
+  left_join_level: 0.75     # from this loudness level (0 pp .. 1 ff) on the left hand joins the right, mirroring its beats (above 1: never)
+  left_mark_level: 0.3      # from this level on the left hand marks each phrase's last beat; below it, in soft passages, it rests (but for long and staccato notes)
+  left_mark: 0.14           # how high the left hand lifts before a phrase's last beat (arm lengths)
   nod_deg: 6.0              # head nod on a beat at full intensity (degrees)
   sway_deg: 3.0             # torso sway to each side on beats at full intensity (degrees)
   nod_s: 0.3                # time for the head to come up after a nod, and to go down into one
   min_reversal_s: 0.3       # least time between two direction changes of the head, or of the torso
+  dynamics: 1.0             # how much loudness shapes the gesture: soft small and close, loud broad, high and further out, with larger V's, nods and sways (0: every segment the same size)
+  dynamics_neutral: 0.6     # the loudness level (0 pp, velocity 30 .. 1 ff, velocity 112) at which the sizes above apply unchanged
+  dynamics_follow: 0.6      # share of a segment's own loudness in its size; the rest carries over from the segments before, so sizes change smoothly
   preset: none              # a named set of overrides from presets: below (none: the values here)
 
 # Named styles, each a few motion: overrides. Pick one with --preset NAME or motion.preset.

@@ -76,6 +76,10 @@ class MidiSection(Section):
         0.04, Float(0.0, 0.2), "a rhythm onset within +- this of a melody onset makes it a beat")
     max_note_s: float = setting(
         10.0, Float(0.5, 120.0), "a note still sounding after this long is closed (stuck note)")
+    follow_gap_s: float = setting(
+        4.0, Float(0.0, 600.0),
+        "a file's melody silent longer than this while other parts play: the next most melodic "
+        "part leads until it returns (0: never)")
 
 
 @dataclass(frozen=True, slots=True)
@@ -276,6 +280,16 @@ class MotionSection(Section):
         "depth of the left hand's rapid drop on a staccato note (arm lengths)")
     left_ease_s: float = setting(
         0.25, Float(0.02, 2.0), "time for the left hand to extend or to return")
+    left_join_level: float = setting(
+        0.75, Float(0.0, 1.01),
+        "from this loudness level (0 pp .. 1 ff) on the left hand joins the right, mirroring "
+        "its beats (above 1: never)")
+    left_mark_level: float = setting(
+        0.3, Float(0.0, 1.01),
+        "from this level on the left hand marks each phrase's last beat; below it, in soft "
+        "passages, it rests (but for long and staccato notes)")
+    left_mark: float = setting(
+        0.14, Float(0.0, 0.4), "how high the left hand lifts before a phrase's last beat (arm lengths)")
     # head and torso
     nod_deg: float = setting(
         6.0, Float(0.0, 30.0), "head nod on a beat at full intensity (degrees)")
@@ -286,6 +300,19 @@ class MotionSection(Section):
     min_reversal_s: float = setting(
         0.3, Float(0.05, 5.0),
         "least time between two direction changes of the head, or of the torso")
+    # expression (live/motion/expression.py)
+    dynamics: float = setting(
+        1.0, Float(0.0, 1.5),
+        "how much loudness shapes the gesture: soft small and close, loud broad, high and "
+        "further out, with larger V's, nods and sways (0: every segment the same size)")
+    dynamics_neutral: float = setting(
+        0.6, Float(0.0, 1.0),
+        "the loudness level (0 pp, velocity 30 .. 1 ff, velocity 112) at which the sizes above "
+        "apply unchanged")
+    dynamics_follow: float = setting(
+        0.6, Float(0.05, 1.0),
+        "share of a segment's own loudness in its size; the rest carries over from the "
+        "segments before, so sizes change smoothly")
     # last, as MotionParams.as_json has always listed it
     preset: str = setting(
         NO_PRESET, Text(60),

@@ -16,6 +16,7 @@ import mido
 
 from live.config.sections import MidiSection
 from live.errors import MidiFileError
+from live.midi.follow import Followed, followed_notes
 from live.midi.notes import CLOCKS_PER_QUARTER, Note, tracker_from_config
 from live.midi.smf import MidiData, read_midi
 
@@ -40,6 +41,7 @@ class Song:
     rhythm_source: str           # "channel": its note_ons; "grid": the metre's beats
     tempo_bpm: float             # tempo at the start
     duration_s: float
+    followed: tuple[Followed, ...] = ()   # where another part led while the melody rested
 
 
 @dataclass(frozen=True, slots=True)
@@ -163,6 +165,9 @@ def load_song(path: str | Path, melody: int | str = "auto", rhythm: int | str = 
     notes = notes_from_midi(data, pick, config)
     if not notes:
         raise MidiFileError(str(file), f"no melody notes on channel {pick.melody + 1}")
+    notes, followed = followed_notes(
+        notes, data.duration_s, data, pick.melody, midi_cfg.follow_gap_s,
+        lambda ch: notes_from_midi(data, ChannelPick(ch, pick.rhythm), config))
     return Song(
         path=str(path),
         notes=tuple(notes),
@@ -171,4 +176,5 @@ def load_song(path: str | Path, melody: int | str = "auto", rhythm: int | str = 
         rhythm_source="channel" if pick.rhythm is not None else "grid",
         tempo_bpm=initial_tempo(data, midi_cfg.tempo_bpm),
         duration_s=data.duration_s,
+        followed=followed,
     )

@@ -116,6 +116,8 @@ class RhythmState:
     sway_s: float = FAR_PAST     # time and angle (radians) of the last sway extreme
     sway_value: float = 0.0
     sway_sign: int = 1           # side of the next sway
+    level: float = -1.0          # the loudness level the last segment left (expression.NO_LEVEL: none)
+    mean_level: float = -1.0     # ... and its slow running mean
 
 
 def _amplitude(deg: float, intensity: float) -> float:

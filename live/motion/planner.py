@@ -25,8 +25,10 @@ import numpy as np
 
 from live.body.ik import BodyTargets
 from live.body.rig import Rig
-from live.motion.gestures import RhythmState, left_hand, nods, settle_tail, sways
+from live.motion.expression import expression, shaped
+from live.motion.gestures import RhythmState, nods, settle_tail, sways
 from live.motion.keyframes import KIND_NAMES, Keyframes, Kind, narrowed, plan_keyframes, rescaled
+from live.motion.left_part import left_part
 from live.motion.params import MotionParams
 from live.motion.reach import BodyFrame, body_frame, curve_in_reach, fit_factor
 from live.motion.speed_profiles import End, Start, profiles
@@ -41,9 +43,13 @@ PEAK_RATIO = 2.5      # a piece's peak speed over its mean (beat profiles brake 
 MIN_FACTOR = 0.02     # below this y factor a trajectory's reach problem is in x: shrink instead
 MIN_AMPLITUDE = 0.05  # the smallest a segment is played to meet the speed limits
 MIN_WIDTH = 0.3       # ... but its sweep keeps this share of its width: the alternation reads
+WIDTH_EXP = 0.5       # ... and narrows less than its heights and V's shrink (amp ** this): the sweep across is slow
 AMP_AIM = 0.985       # the amplitude fit aims its peak at this share of the limit
 AMP_TRIES = 4         # steps down from there if the peak's line missed
 AMP_SAFETY = 0.97     # the first guess: the limit's ratio to the peak, a little under
+REST_HOLD_FROM_S = 1.2  # a rest longer than this holds the hand (and breathes) ...
+REST_MOVE_S = 0.6     # ... until this long (or 30% of it) before the next note
+BREATH = 0.02         # the breath's control height over a held rest (arm lengths; ~1.5 cm rise)
 SPEED_FPS = 240.0     # the speed limits are checked at this sampling rate
 ACCEL_WINDOW = 4      # ... the acceleration as the velocity's change over this many samples
 LIMIT_SHARE = 0.93    # ... against this share of them: other sampling phases and the sway add a little
@@ -156,7 +162,15 @@ def _controls(q0: np.ndarray, t0: float, kf: Keyframes, motion: Sequence[tuple[A
 def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
                  rig: Rig, index: int | None = None) -> tuple[SegmentPlan, MotionState]:
     """Plan one segment from the state the previous one left."""
-    frame = body_frame(rig, params)
+    # Dynamics and phrase scale the params this segment is planned with; the
+    # fits below (reach, contact, speed) then keep the limits whatever they ask.
+    # The ready pose stays the unshaped one: the body rests there between parts.
+    expr = expression(segment.notes, segment.start_s, segment.end_s, state.rhythm.level,
+                      state.rhythm.mean_level, params)
+    ready = body_frame(rig, params).neutral_right
+    params = shaped(params, expr)
+    state = replace(state, rhythm=replace(state.rhythm, level=expr.level, mean_level=expr.mean))
+    frame = replace(body_frame(rig, params), neutral_right=ready)
     direction = state.direction
     notes = segment.notes
     kf = plan_keyframes(notes, segment.start_s, segment.end_s, direction, frame,
@@ -185,7 +199,7 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
         (default: as much, down to MIN_WIDTH)."""
         shape = ShapeParams(sp.l1 * amp, sp.l2 * amp, sp.bounce, sp.v_max)
         kf2, ctrl, times, leaves = build(factor * amp, shape,
-                                         max(MIN_WIDTH, amp) if width is None else width)
+                                         max(MIN_WIDTH, amp ** WIDTH_EXP) if width is None else width)
         if skip_lead:
             kf2 = _with_first(kf2, q0)
         shrunk = False
@@ -220,7 +234,8 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
         index=state.segments if index is None else index, note_start=segment.start,
         start_s=segment.start_s, end_s=segment.end_s, direction=direction,
         keyframes=kf2, y_factor=kf2.y_factor,
-        shrunk=shrunk, moved_targets=kf2.moved, chain=ctrl, right=right, left=left_hand(notes, frame, params),
+        shrunk=shrunk, moved_targets=kf2.moved, chain=ctrl, right=right,
+        left=left_part(notes, kf2, segment.start_s, segment.end_s, expr, frame, params),
         nod=Extremes(np.array(nod_t), np.array(nod_v)),
         sway=settle_tail(sway_t, sway_v, segment.end_s, params.ease_s), params=params)
     new_state = MotionState(
@@ -303,7 +318,16 @@ def _right_pieces(ctrl: np.ndarray, times: np.ndarray, kf2: Keyframes, table: Se
     hold = np.minimum(np.minimum(hold_s, HOLD_SHARE * dur), np.maximum(0.0, dur - move))
     # at least a moment, so the stop reads even at 240 fps
     hold = np.where(after_beat, np.maximum(hold, np.minimum(MIN_HOLD_S, MIN_HOLD_SHARE * dur)), 0.0)
+    # A long rest holds the hand where it is and breathes, then moves on late
+    # (not a slow drift across the sweep for the rest's length).
+    after_rest = np.zeros(n, dtype=bool)
+    for k in range(len(kf2)):
+        if off + k < n and kf2.kinds[k] == Kind.REST:
+            after_rest[off + k] = True
+    resting = after_rest & (dur > REST_HOLD_FROM_S)
+    hold = np.where(resting, np.maximum(hold, dur - np.maximum(REST_MOVE_S, 0.3 * dur)), hold)
     still = np.repeat(ctrl[:, :1], 4, axis=1)
+    still[resting, 1:3, 1] += BREATH * frame.arm
     calm = profiles(np.array([Start.FROM_REST]), np.array([End.SETTLE]), 0.1, 1.0)[0]
     t_a = np.concatenate([times[:-1], times[:-1] + hold, [kf2.end_time]])
     t_b = np.concatenate([times[:-1] + hold, times[1:], [kf2.end_time + params.ease_s]])

@@ -125,7 +125,7 @@ def body_frame(rig: Rig, params: MotionParams) -> BodyFrame:
     torso_xz = (float(chest[0]), float(chest[2]))
     clear = vol.torso_radius + vol.forearm_radius + WRIST_MARGIN * arm
     home = s_l + arm_l * np.asarray(LEFT_HOME)
-    home = _inside(home, s_l, radius_l)
+    home = inside_sphere(home, s_l, radius_l)
     frame = BodyFrame(arm=arm, arm_left=arm_l, shoulder=s, shoulder_left=s_l,
                      pivot=rig.rest_positions[rig.index("vl5")].astype(float),
                      radius=radius, radius_left=radius_l, plane_z=plane_z, y_mid=y_mid,
@@ -137,7 +137,7 @@ def body_frame(rig: Rig, params: MotionParams) -> BodyFrame:
     return replace(frame, neutral_right=np.array([x_centre, y_mid, float(frame.depth_at(x_centre))]))
 
 
-def _inside(p: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
+def inside_sphere(p: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
     """``p`` pulled toward ``centre`` onto the sphere if it lies outside (for
     fixed poses only, computed once per rig; motion is rescaled, never pulled)."""
     d = p - centre
@@ -151,13 +151,13 @@ def left_extended(frame: BodyFrame, params: MotionParams, amount: float) -> np.n
     out = np.asarray(LEFT_OUT, dtype=float)
     out = out / np.linalg.norm(out)
     offset = (out * params.left_extend + np.array([0.0, params.left_lift, 0.0])) * frame.arm_left
-    return _inside(frame.home_left + amount * offset, frame.shoulder_left, frame.radius_left)
+    return inside_sphere(frame.home_left + amount * offset, frame.shoulder_left, frame.radius_left)
 
 
 def left_dropped(frame: BodyFrame, params: MotionParams) -> np.ndarray:
     """The left wrist at the bottom of a staccato drop."""
     p = frame.home_left - np.array([0.0, params.staccato_drop * frame.arm_left, 0.0])
-    return _inside(p, frame.shoulder_left, frame.radius_left)
+    return inside_sphere(p, frame.shoulder_left, frame.radius_left)
 
 
 def reach_ratio(points: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:

@@ -1,0 +1,144 @@
+"""Dynamics and phrase shape the gesture (issue 11; docs/MOTION.md "Expression").
+
+A segment's *level* (0 pianissimo .. 1 fortissimo) is its notes' loudness,
+duration-weighted, lifted by accents and by a crescendo toward its end, then
+smoothed against the level the segment before left (so neighbouring segments
+differ only as much as the music does). The level scales the motion params the
+segment is planned with, as tables of (at pp, at ff) values: soft passages are
+small, low and close to the body, loud ones broad, high and further out, with
+larger V's at beats and larger nods and sways. A long phrase sweeps a little
+wider, a fast tempo a little narrower.
+
+Everything downstream (the reach fit, the contact check, the speed fit that
+plays a segment smaller) works on the scaled params, so the limits hold
+whatever the dynamics ask.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, fields, replace
+
+import numpy as np
+
+from live.config.schema import Float
+from live.midi.notes import Note
+from live.motion.params import MotionParams
+
+VEL_PP, VEL_FF = 30.0, 112.0    # MIDI velocities read as pp and ff (the level's 0 and 1)
+ACCENT_GAIN = 0.25              # a segment's accents (loudest over mean, 0-1) add this share
+TREND_GAIN = 0.3                # its crescendo (end over start, 0-1) adds this share
+PHRASE_REF_S = 2.0              # a phrase this long sweeps the width the level gives ...
+PHRASE_EXP = 0.15               # ... longer ones wider by (length / ref) ** this
+BEAT_REF_S = 0.5                # a beat this long (120 bpm) ...
+TEMPO_EXP = 0.2                 # ... faster ones narrower by (beat / ref) ** this
+SPAN_LIMITS = (0.85, 1.15)      # bounds of the phrase and tempo factor together
+SWEEP_MAX = 0.85                # a louder sweep grows to this share of the reachable width at
+                                # most (at 1 its ends at mid height touch the reach sphere)
+MEAN_SHARE = 0.2                # the running mean moves this share toward each segment's level
+NO_LEVEL = -1.0                 # no segment before: the first one is not smoothed
+
+# Per motion field: multiplier at pp and at ff (interpolated in the level,
+# scaled toward 1 by ``dynamics``).
+SCALED = {
+    "sweep": (0.4, 1.25),
+    "y_scale": (0.45, 1.3),
+    "l1": (0.4, 1.35),
+    "l2": (0.35, 1.35),
+    "nod_deg": (0.35, 1.4),
+    "sway_deg": (0.35, 1.3),
+}
+# Per motion field: offset (arm lengths) at pp and at ff.
+SHIFTED = {
+    "plane_depth": (-0.1, 0.04),
+    "mid_height": (-0.07, 0.06),
+}
+
+
+@dataclass(frozen=True, slots=True)
+class Expression:
+    level: float      # 0 pp .. 1 ff, smoothed
+    span: float       # the phrase and tempo factor on the sweep's width
+    mean: float       # a slow running mean of the level (what "louder than usual" is measured by)
+
+    @property
+    def climax(self) -> float:
+        """How far the level stands above the piece's recent mean."""
+        return self.level - self.mean
+
+
+def _bounds() -> dict[str, tuple[float, float]]:
+    out = {}
+    for f in fields(MotionParams):
+        check = f.metadata.get("check")
+        if isinstance(check, Float):
+            out[f.name] = (check.lo, check.hi)
+    return out
+
+
+BOUNDS = _bounds()
+
+
+def raw_level(notes: tuple[Note, ...]) -> float | None:
+    """The segment's own loudness in [0, 1], None if it has no pitched note."""
+    pitched = [n for n in notes if not n.is_rest]
+    if not pitched:
+        return None
+    vel = np.array([n.intensity for n in pitched], dtype=float)
+    weight = np.array([max(n.duration, 0.25) for n in pitched])
+    mean = float(np.average(vel, weights=weight))
+    accent = float(vel.max() - mean) / (VEL_FF - VEL_PP)
+    half = max(1, len(vel) // 2)
+    trend = float(vel[-half:].mean() - vel[:half].mean()) / (VEL_FF - VEL_PP)
+    base = (mean - VEL_PP) / (VEL_FF - VEL_PP)
+    return float(np.clip(base + ACCENT_GAIN * accent + TREND_GAIN * max(0.0, trend), 0.0, 1.0))
+
+
+def span_factor(notes: tuple[Note, ...], start_s: float, end_s: float) -> float:
+    """Longer phrases sweep wider, faster tempi narrower (bounded)."""
+    length = max(end_s - start_s, 1e-3)
+    beat = 4.0 * float(np.median([n.sixteenth_s for n in notes])) if notes else BEAT_REF_S
+    f = (length / PHRASE_REF_S) ** PHRASE_EXP * (beat / BEAT_REF_S) ** TEMPO_EXP
+    return float(np.clip(f, *SPAN_LIMITS))
+
+
+def expression(notes: tuple[Note, ...], start_s: float, end_s: float, before: float,
+               before_mean: float, params: MotionParams) -> Expression:
+    """The segment's level, smoothed against ``before`` (the level the last
+    segment left, NO_LEVEL for none), its span factor and the running mean
+    (``before_mean`` the last one)."""
+    raw = raw_level(notes)
+    if before < 0.0:
+        level = raw if raw is not None else 0.5
+    elif raw is None:
+        level = before              # a segment of rests keeps the level
+    else:
+        level = before + params.dynamics_follow * (raw - before)
+    mean = level if before_mean < 0.0 else before_mean + MEAN_SHARE * (level - before_mean)
+    return Expression(level, span_factor(notes, start_s, end_s), mean)
+
+
+def _lerp(pair: tuple[float, float], level: float) -> float:
+    return pair[0] + (pair[1] - pair[0]) * level
+
+
+def shaped(params: MotionParams, expr: Expression) -> MotionParams:
+    """``params`` with the level's sizes applied (``dynamics`` 0: unchanged),
+    each within its field's bounds."""
+    amount = params.dynamics
+    if amount == 0.0:
+        return params
+    neutral = params.dynamics_neutral
+    changes = {}
+    for name, pair in SCALED.items():
+        gain = _lerp(pair, expr.level) / _lerp(pair, neutral)
+        if name == "sweep":
+            gain *= expr.span
+        changes[name] = getattr(params, name) * (1.0 + amount * (gain - 1.0))
+    for name, pair in SHIFTED.items():
+        changes[name] = getattr(params, name) + amount * (_lerp(pair, expr.level)
+                                                          - _lerp(pair, neutral))
+    changes["sweep"] = min(changes["sweep"], max(params.sweep, SWEEP_MAX))
+    for name, value in changes.items():
+        lo, hi = BOUNDS[name]
+        changes[name] = float(min(hi, max(lo, value)))
+    return replace(params, **changes)
+
