@@ -40,9 +40,9 @@ NO_LEVEL = -1.0                 # no segment before: the first one is not smooth
 # scaled toward 1 by ``dynamics``).
 SCALED = {
     "sweep": (0.4, 1.25),
-    "y_scale": (0.45, 1.3),
-    "l1": (0.4, 1.35),
-    "l2": (0.35, 1.35),
+    "y_scale": (0.4, 1.3),
+    "l1": (0.35, 1.35),
+    "l2": (0.3, 1.35),
     "nod_deg": (0.35, 1.4),
     "sway_deg": (0.35, 1.3),
 }

@@ -23,6 +23,7 @@ from live.motion.timeline import Extremes, Pieces, make_pieces
 MERGE_GAP_S = 0.05          # long notes closer than this form one extension
 STACCATO_DROP_S = (0.04, 0.15)   # the drop lasts the note's sounding time, within these
 STACCATO_RETURN_S = 0.35    # the longest return to the ready pose after a drop
+NOD_RISE_MAX_S = 3.0        # the slowest rise from a nod, between sparse beats
 FAR_PAST = -1e9             # the time of "no extreme yet" (finite: extremes interpolate)
 
 
@@ -133,16 +134,20 @@ def nods(beats: list[tuple[float, int]], state: RhythmState,
     h = max(params.min_reversal_s, params.nod_s)
     up = state.nod_up_s
     times, values = [up], [0.0]
-    for t, intensity in beats:
+    later = [b[0] for b in beats[1:]] + [math.inf] if beats else []
+    for (t, intensity), nxt in zip(beats, later, strict=True):
         if t - up < params.min_reversal_s:
             continue
         fall = max(up, t - h)
         if fall > up:
             times.append(fall)
             values.append(0.0)
-        times += [t, t + h]
+        # between sparse beats the head comes up slowly until it falls into
+        # the next one, so it keeps moving with the music (never a statue)
+        rise = h if nxt == math.inf else max(h, min(nxt - t - h, NOD_RISE_MAX_S))
+        times += [t, t + rise]
         values += [_amplitude(params.nod_deg, intensity), 0.0]
-        up = t + h
+        up = t + rise
     return times, values, replace(state, nod_up_s=up)
 
 

@@ -212,7 +212,7 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
             ctrl = shrink_toward_chords(ctrl, bad, g)
             shrunk = True
         right = _right_pieces(ctrl, times, kf2, table, skip_lead, start_kind, state.at_beat
-                              and turn, hold_s, frame, params, q0)
+                              and turn, hold_s, frame, params, q0, turn)
         return kf2, ctrl, leaves, right, shrunk
 
     kf2, ctrl, leaves, right, shrunk = part(1.0)
@@ -285,7 +285,8 @@ def _played_smaller(part: Callable[..., tuple[Any, ...]], check: Callable[[Piece
 
 def _right_pieces(ctrl: np.ndarray, times: np.ndarray, kf2: Keyframes, table: Sequence[tuple[Any, ...]],
                   skip_lead: bool, start_kind: Start, held: bool, hold_s: float,
-                  frame: BodyFrame, params: MotionParams, q0: np.ndarray) -> Pieces:
+                  frame: BodyFrame, params: MotionParams, q0: np.ndarray,
+                  turn_in: bool = False) -> Pieces:
     n = len(ctrl)
     off = 0 if skip_lead else 1
     starts = np.full(n, int(Start.FROM_REST))
@@ -324,6 +325,8 @@ def _right_pieces(ctrl: np.ndarray, times: np.ndarray, kf2: Keyframes, table: Se
     for k in range(len(kf2)):
         if off + k < n and kf2.kinds[k] == Kind.REST:
             after_rest[off + k] = True
+    # the lead-in from a long last note or rest of the segment before: likewise
+    after_rest[0] |= not skip_lead and turn_in
     resting = after_rest & (dur > REST_HOLD_FROM_S)
     hold = np.where(resting, np.maximum(hold, dur - np.maximum(REST_MOVE_S, 0.3 * dur)), hold)
     still = np.repeat(ctrl[:, :1], 4, axis=1)
