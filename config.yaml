@@ -86,12 +86,15 @@ motion:
   left_lift: 0.15           # how far it rises as it extends (arm lengths)
   staccato_drop: 0.12       # depth of the left hand's rapid drop on a staccato note (arm lengths)
   left_ease_s: 0.25         # time for the left hand to extend or to return
+  variation: 0.4            # seeded variation of each segment's width, heights, V's, bounce and place (0: a repeated passage repeats exactly; 1: about +-12% width, +-30% V's)
+  variation_seed: 0         # the seed of that variation
   left_join_level: 0.75     # from this loudness level (0 pp .. 1 ff) on the left hand joins the right, mirroring its beats (above 1: never)
   left_mark_level: 0.3      # from this level on the left hand marks each phrase's last beat; below it, in soft passages, it rests (but for long and staccato notes)
   left_mark: 0.14           # how high the left hand lifts before a phrase's last beat (arm lengths)
   nod_deg: 6.0              # head nod on a beat at full intensity (degrees)
   sway_deg: 3.0             # torso sway to each side on beats at full intensity (degrees)
   nod_s: 0.3                # time for the head to come up after a nod, and to go down into one
+  swing: 0.0                # swing feel: the head is back up from a nod at this share of the way to the next beat (the swung off-beat), then waits (0: it rises until it falls into the next nod)
   min_reversal_s: 0.3       # least time between two direction changes of the head, or of the torso
   dynamics: 1.0             # how much loudness shapes the gesture: soft small and close, loud broad, high and further out, with larger V's, nods and sways (0: every segment the same size)
   dynamics_neutral: 0.6     # the loudness level (0 pp, velocity 30 .. 1 ff, velocity 112) at which the sizes above apply unchanged
@@ -100,13 +103,13 @@ motion:
 
 # Named styles, each a few motion: overrides. Pick one with --preset NAME or motion.preset.
 presets:
-  e1: {l1: 0.45, v_max: 8.0, wrist_speed_max: 8.0, wrist_accel_max: 400.0}  # the paper's Figure 10, E1: large L1 (speed caps raised so it shows), large curves
+  e1: {l1: 0.8, l2: 0.2, bounce: 0.6, v_max: 14.0, wrist_speed_max: 8.0, wrist_accel_max: 400.0}  # the paper's Figure 10, E1: large L1 (speed caps raised so it shows): large curves, loops at beats
   e2: {l1: 0.08}                       # the paper's Figure 10, E2: small L1, flatter curves
   large_l1: {l1: 0.6, v_max: 10.0}     # long approaches into beats, big rebounds
   small_l1: {l1: 0.04}                 # short approaches: tight, small loops at beats
-  classical: {sweep: 0.9, l1: 0.35, l2: 0.08, bounce: 0.2, stop_fraction: 0.16, accel: 0.8, nod_deg: 3.0, sway_deg: 2.0, min_reversal_s: 0.45}  # smooth and broad: wide sweeps, gentle ictus, calm head and body
-  country: {l1: 0.2, l2: 0.22, bounce: 0.7, stop_fraction: 0.07, accel: 0.5, nod_deg: 9.0, sway_deg: 3.0, min_reversal_s: 0.25}  # bouncy: sharp drops, strong rebound, a nod on every beat it can
-  jazz: {l1: 0.3, l2: 0.18, bounce: 0.8, stop_fraction: 0.12, rest_dip: 0.08, nod_deg: 5.0, sway_deg: 5.0, nod_s: 0.35, min_reversal_s: 0.3}  # loose: more swing in the body, big rebound, soft landings, dips on rests
+  classical: {sweep: 0.9, l1: 0.35, l2: 0.06, bounce: 0.15, stop_fraction: 0.3, accel: 0.9, nod_deg: 2.0, sway_deg: 1.5, min_reversal_s: 0.5, wrist_follow: 1.5}  # smooth and broad: wide sweeps, gentle braking into beats, calm head and body
+  country: {y_scale: 0.035, l1: 0.2, l2: 0.3, bounce: 0.8, stop_fraction: 0.04, accel: 0.4, nod_deg: 11.0, sway_deg: 2.5, nod_s: 0.2, min_reversal_s: 0.22}  # bouncy: sharp drops from above, hard stops, strong rebound, a big nod on every beat it can
+  jazz: {l1: 0.3, l2: 0.18, bounce: 0.85, stop_fraction: 0.14, accel: 0.7, rest_dip: 0.08, nod_deg: 5.0, sway_deg: 7.0, nod_s: 0.35, min_reversal_s: 0.3, swing: 0.67, wrist_follow: 2.0}  # loose: swung head (back up on the off-beat), big body sway, big rebound, soft landings, dips on rests
 
 view:
   width: 1280               # window width in pixels

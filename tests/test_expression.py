@@ -73,9 +73,10 @@ def test_a_crescendo_grows_and_never_jumps(piece):
     widths = _widths(plan)
     third = len(widths) // 3
     assert widths[-third:].mean() >= 1.25 * widths[:third].mean()
-    levels = np.array([sp.params.sweep for sp in plan.plans])
-    # sizes change smoothly: the planned sweep share moves by little per segment
-    assert np.abs(np.diff(levels)).max() < 0.12, np.abs(np.diff(levels)).max()
+    levels = np.array([sp.level for sp in plan.plans])
+    assert levels[-1] > levels[0] + 0.5
+    # sizes change smoothly: the level moves by little per segment
+    assert np.abs(np.diff(levels)).max() < 0.15, np.abs(np.diff(levels)).max()
 
 
 def test_the_band_keeps_the_body_moving_while_any_part_plays():

@@ -16,7 +16,7 @@ from live.motion.params import MotionParams
 from live.motion.planner import MotionPlan, MotionState, plan_segment, plan_song
 from live.motion.reach import body_frame
 from live.motion.trajectory import turn_angle
-from tests.support.motion_support import PIECES, RIGS, planned, song, speeds
+from tests.support.motion_support import LEFT_OWN, PIECES, RIGS, planned, song, speeds
 
 HIGH_FPS = 240.0
 CASES = [(p, r) for p in PIECES for r in RIGS]
@@ -97,7 +97,7 @@ def test_wrists_never_leave_reach(piece, rig):
 
 @pytest.mark.parametrize("piece,rig", [(p, r) for p in ("demo", "folk", "drums") for r in RIGS])
 def test_left_hand_extends_during_long_notes(piece, rig):
-    P = planned(piece, rig)
+    P = planned(piece, rig, overrides=LEFT_OWN)
     frame = body_frame(P.rig, P.params)
     long_notes = [n for n in P.song.notes if not n.is_rest and longer(n.duration, P.params.long_note)]
     assert long_notes
@@ -116,7 +116,7 @@ def test_left_hand_extends_during_long_notes(piece, rig):
 
 def test_left_hand_drops_on_staccato_notes_and_stops_suddenly():
     from live.motion.gestures import inter_onset, staccato_timing
-    P = planned("drums")
+    P = planned("drums", overrides=LEFT_OWN)
     frame = body_frame(P.rig, P.params)
     drops = [staccato_timing(n, ioi, P.params) for seg in P.segments
              for n, ioi in zip(seg.notes, inter_onset(seg.notes), strict=True)]

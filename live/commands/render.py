@@ -137,6 +137,7 @@ def run(args: argparse.Namespace) -> int:
                         "end_s": round(p.end_s, 6), "direction": p.direction,
                         "y_factor": round(p.y_factor, 6)} for p in plan.plans],
             "keyframes": plan.keyframes(),
+            "followed": [f.as_json() for f in song.followed],   # who led while the melody rested
         })
         doc.update(trace(rendered, rig))
         return json.dumps(doc, separators=(",", ":")) + "\n"

@@ -280,6 +280,11 @@ class MotionSection(Section):
         "depth of the left hand's rapid drop on a staccato note (arm lengths)")
     left_ease_s: float = setting(
         0.25, Float(0.02, 2.0), "time for the left hand to extend or to return")
+    variation: float = setting(
+        0.4, Float(0.0, 1.0),
+        "seeded variation of each segment's width, heights, V's, bounce and place (0: a "
+        "repeated passage repeats exactly; 1: about +-12% width, +-30% V's)")
+    variation_seed: int = setting(0, Int(0, 1_000_000), "the seed of that variation")
     left_join_level: float = setting(
         0.75, Float(0.0, 1.01),
         "from this loudness level (0 pp .. 1 ff) on the left hand joins the right, mirroring "
@@ -297,6 +302,10 @@ class MotionSection(Section):
         3.0, Float(0.0, 15.0), "torso sway to each side on beats at full intensity (degrees)")
     nod_s: float = setting(
         0.3, Float(0.05, 2.0), "time for the head to come up after a nod, and to go down into one")
+    swing: float = setting(
+        0.0, Float(0.0, 0.8),
+        "swing feel: the head is back up from a nod at this share of the way to the next beat "
+        "(the swung off-beat), then waits (0: it rises until it falls into the next nod)")
     min_reversal_s: float = setting(
         0.3, Float(0.05, 5.0),
         "least time between two direction changes of the head, or of the torso")

@@ -121,8 +121,10 @@ def followed_notes(notes: list[Note], end_s: float, data: MidiData, melody: int,
         if w.channel not in tracked:
             tracked[w.channel] = track(w.channel - 1)
         out = _cut_rests(out, w.start_s, w.end_s)
-        out += _clipped([n for n in tracked[w.channel] if w.start_s <= n.onset_s < w.end_s],
-                        w.end_s)
+        # the leading part's notes without its rests: an accompaniment's short
+        # detached notes would make a rest keyframe a few ms after each beat
+        out += _clipped([n for n in tracked[w.channel]
+                         if w.start_s <= n.onset_s < w.end_s and not n.is_rest], w.end_s)
     out.sort(key=lambda n: n.onset_s)
     return out, tuple(windows)
 

@@ -53,6 +53,12 @@ SHIFTED = {
 }
 
 
+# Variation per segment (``variation`` 1): relative spread of these fields ...
+VARIED = {"sweep": 0.12, "y_scale": 0.12, "l1": 0.3, "l2": 0.3, "bounce": 0.25}
+# ... and absolute spread (arm lengths) of these.
+VARIED_SHIFT = {"inward": 0.04, "mid_height": 0.03}
+
+
 @dataclass(frozen=True, slots=True)
 class Expression:
     level: float      # 0 pp .. 1 ff, smoothed
@@ -142,3 +148,26 @@ def shaped(params: MotionParams, expr: Expression) -> MotionParams:
         changes[name] = float(min(hi, max(lo, value)))
     return replace(params, **changes)
 
+
+
+def varied(params: MotionParams, index: int) -> MotionParams:
+    """``params`` varied a little for the segment at ``index`` (its count in
+    the piece: the same live and offline), seeded by ``variation_seed``, so a
+    repeated passage is the same gesture, not a copy (``variation`` 0: exact)."""
+    amount = params.variation
+    if amount == 0.0:
+        return params
+    names = tuple(VARIED) + tuple(VARIED_SHIFT)
+    u = np.random.default_rng((params.variation_seed, index)).uniform(-1.0, 1.0, len(names))
+    changes = {}
+    for k, name in enumerate(names):
+        value = getattr(params, name)
+        if name in VARIED:
+            changes[name] = value * (1.0 + amount * VARIED[name] * u[k])
+        else:
+            changes[name] = value + amount * VARIED_SHIFT[name] * u[k]
+    changes["sweep"] = min(changes["sweep"], max(params.sweep, SWEEP_MAX))
+    for name, value in changes.items():
+        lo, hi = BOUNDS[name]
+        changes[name] = float(min(hi, max(lo, value)))
+    return replace(params, **changes)

@@ -144,7 +144,10 @@ def nods(beats: list[tuple[float, int]], state: RhythmState,
             values.append(0.0)
         # between sparse beats the head comes up slowly until it falls into
         # the next one, so it keeps moving with the music (never a statue)
+        # (with swing: back up at the swung off-beat, a long-short in the head)
         rise = h if nxt == math.inf else max(h, min(nxt - t - h, NOD_RISE_MAX_S))
+        if params.swing > 0.0 and nxt != math.inf:
+            rise = max(h, min(rise, params.swing * (nxt - t)))
         times += [t, t + rise]
         values += [_amplitude(params.nod_deg, intensity), 0.0]
         up = t + rise

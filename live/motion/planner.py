@@ -25,7 +25,7 @@ import numpy as np
 
 from live.body.ik import BodyTargets
 from live.body.rig import Rig
-from live.motion.expression import expression, shaped
+from live.motion.expression import expression, shaped, varied
 from live.motion.gestures import RhythmState, nods, settle_tail, sways
 from live.motion.keyframes import KIND_NAMES, Keyframes, Kind, narrowed, plan_keyframes, rescaled
 from live.motion.left_part import left_part
@@ -101,7 +101,8 @@ class SegmentPlan:
     left: Pieces
     nod: Extremes
     sway: Extremes
-    params: MotionParams
+    params: MotionParams            # as given (the level's and variation's sizes laid over them)
+    level: float = 0.5              # the segment's loudness level, 0 pp .. 1 ff (expression.py)
 
     def keyframe_records(self) -> list[dict[str, Any]]:
         kf = self.keyframes
@@ -167,8 +168,8 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
     # The ready pose stays the unshaped one: the body rests there between parts.
     expr = expression(segment.notes, segment.start_s, segment.end_s, state.rhythm.level,
                       state.rhythm.mean_level, params)
-    ready = body_frame(rig, params).neutral_right
-    params = shaped(params, expr)
+    given, ready = params, body_frame(rig, params).neutral_right
+    params = varied(shaped(params, expr), state.segments)
     state = replace(state, rhythm=replace(state.rhythm, level=expr.level, mean_level=expr.mean))
     frame = replace(body_frame(rig, params), neutral_right=ready)
     direction = state.direction
@@ -237,7 +238,8 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
         shrunk=shrunk, moved_targets=kf2.moved, chain=ctrl, right=right,
         left=left_part(notes, kf2, segment.start_s, segment.end_s, expr, frame, params),
         nod=Extremes(np.array(nod_t), np.array(nod_v)),
-        sway=settle_tail(sway_t, sway_v, segment.end_s, params.ease_s), params=params)
+        sway=settle_tail(sway_t, sway_v, segment.end_s, params.ease_s), params=given,
+        level=expr.level)
     new_state = MotionState(
         time_s=float(kf2.times[-1]), hand=kf2.points[-1],
         leave=last_leave, start=last_start, at_beat=bool(kf2.kinds[-1] == Kind.BEAT),

@@ -60,11 +60,17 @@ def song(piece: str) -> tuple[Song, tuple[Segment, ...]]:
     return s, segment_notes(s.notes, params)
 
 
+# The left hand's own gestures alone (long notes, staccato): no joining the
+# right in loud climaxes, no phrase-end marks (tests/test_expression.py has those).
+LEFT_OWN = (("left_join_level", 1.01), ("left_mark_level", 1.01))
+
+
 @cache
-def planned(piece: str, rig_name: str = "adult", preset: str | None = None) -> Planned:
+def planned(piece: str, rig_name: str = "adult", preset: str | None = None,
+            overrides: tuple[tuple[str, float], ...] = ()) -> Planned:
     s, segs = song(piece)
     rig = load_rig(rig_name)
-    params = MotionParams.from_config(config(), preset)
+    params = MotionParams.from_config(config(), preset).with_overrides(**dict(overrides))
     return Planned(s, segs, rig, params, plan_song(segs, rig, params))
 
 
