@@ -125,17 +125,21 @@ def _amplitude(deg: float, intensity: float) -> float:
     return math.radians(deg) * (0.5 + 0.5 * intensity / 120.0)
 
 
-def nods(beats: list[tuple[float, int]], state: RhythmState,
-         params: MotionParams) -> tuple[list[float], list[float], RhythmState]:
+def nods(beats: list[tuple[float, int]], state: RhythmState, params: MotionParams,
+         until: float = math.inf) -> tuple[list[float], list[float], RhythmState]:
     """Head pitch extremes: down on each accepted beat. The head falls into a
     nod over ``nod_s`` (less if the last rise ended later) and rises over
     ``nod_s``; both last at least ``min_reversal_s``, so no two reversals are
-    closer than that. A beat too soon after the last rise is skipped."""
+    closer than that. A beat too soon after the last rise is skipped.
+    Between sparse beats (the last one: until ``until``, the segment's end,
+    where the next segment's first beat usually falls) the rise is slower."""
     h = max(params.min_reversal_s, params.nod_s)
     up = state.nod_up_s
     times, values = [up], [0.0]
-    later = [b[0] for b in beats[1:]] + [math.inf] if beats else []
-    for (t, intensity), nxt in zip(beats, later, strict=True):
+    onsets = [b[0] for b in beats]
+    for k, (t, intensity) in enumerate(beats):
+        # the next beat the head can nod on (closer ones are skipped anyway)
+        nxt = next((b for b in onsets[k + 1:] if b >= t + h + params.min_reversal_s), until)
         if t - up < params.min_reversal_s:
             continue
         fall = max(up, t - h)

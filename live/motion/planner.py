@@ -226,7 +226,7 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
     off = 0 if skip_lead else 1
 
     beats = [(n_.onset_s, n_.intensity) for n_ in notes if n_.is_beat]
-    nod_t, nod_v, rhythm = nods(beats, state.rhythm, params)
+    nod_t, nod_v, rhythm = nods(beats, state.rhythm, params, segment.end_s)
     sway_t, sway_v, rhythm = sways(beats, rhythm, state.free_s, params)
     last = len(kf2) - 1
     last_leave = leaves[last + off - 1] if last + off - 1 >= 0 else first
