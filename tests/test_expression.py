@@ -1,4 +1,4 @@
-"""Issue 11 on real pieces and every rig: dynamics shape the gesture, the
+"""On real pieces and every rig: dynamics shape the gesture, the
 body keeps moving while the band plays, a left hand that takes part."""
 from __future__ import annotations
 

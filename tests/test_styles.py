@@ -1,5 +1,5 @@
 """Styles that differ by a measured margin, a swing feel for jazz, the paper's
-E1/E2 contrast, and a seeded variation of repeated passages (issue 11)."""
+E1/E2 contrast, and a seeded variation of repeated passages."""
 from __future__ import annotations
 
 import numpy as np

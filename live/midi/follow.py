@@ -1,4 +1,4 @@
-"""When the melody rests while the band plays on (issue 11): the next most
+"""When the melody rests while the band plays on: the next most
 melodic part takes over until the melody returns (docs/MOTION.md "Never frozen").
 
 Offline only: a file's melody notes are known in advance, so each stretch

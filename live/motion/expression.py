@@ -1,4 +1,4 @@
-"""Dynamics and phrase shape the gesture (issue 11; docs/MOTION.md "Expression").
+"""Dynamics and phrase shape the gesture (docs/MOTION.md "Expression").
 
 A segment's *level* (0 pianissimo .. 1 fortissimo) is its notes' loudness,
 duration-weighted, lifted by accents and by a crescendo toward its end, then

@@ -1,4 +1,4 @@
-"""A left hand that takes part (issue 11; docs/MOTION.md "Left hand").
+"""A left hand that takes part (docs/MOTION.md "Left hand").
 
 By the segment's loudness level (live/motion/expression.py):
 
