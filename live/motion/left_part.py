@@ -50,8 +50,10 @@ def mirrored(points: np.ndarray, frame: BodyFrame) -> np.ndarray:
     return np.array([inside_sphere(p, frame.shoulder_left, frame.radius_left) for p in out])
 
 
-def _pieces(moves: list[tuple[float, float, np.ndarray, np.ndarray, tuple[float, ...]]],
-            home: np.ndarray) -> Pieces:
+Move = tuple[float, float, np.ndarray, np.ndarray, tuple[float, ...]]  # t0, t1, from, to, profile
+
+
+def _pieces(moves: list[Move], home: np.ndarray) -> Pieces:
     if not moves:
         return make_pieces([], [], np.zeros((0, 4, 3)), np.zeros((0, 4)), home)
     moves.sort(key=lambda m: m[0])
@@ -76,7 +78,7 @@ def joined(kf: Keyframes, start_s: float, end_s: float, frame: BodyFrame,
     pts = mirrored(np.array([p for _, p in kept]), frame)
     snap = profile(Start.FROM_REST, End.STOP, params.stop_fraction, params.accel)
     calm = profile(Start.FROM_REST, End.SETTLE)
-    moves = [(kept[0][0] - ease, kept[0][0], home, pts[0], snap)]
+    moves: list[Move] = [(kept[0][0] - ease, kept[0][0], home, pts[0], snap)]
     for (t0, _), (t1, _), a, b in zip(kept, kept[1:], pts, pts[1:], strict=False):
         moves.append((t0, t1, a, b, snap))
     moves.append((kept[-1][0], kept[-1][0] + ease, pts[-1], home, calm))
