@@ -103,13 +103,13 @@ motion:
 
 # Named styles, each a few motion: overrides. Pick one with --preset NAME or motion.preset.
 presets:
-  e1: {l1: 0.8, l2: 0.2, bounce: 0.6, v_max: 14.0, wrist_speed_max: 8.0, wrist_accel_max: 400.0}  # the paper's Figure 10, E1: large L1 (speed caps raised so it shows): large curves, loops at beats
+  e1: {l1: 0.8, l2: 0.2, bounce: 0.6, inward: -0.1, v_max: 14.0, wrist_speed_max: 8.0, wrist_accel_max: 400.0}  # the paper's Figure 10, E1: large L1 (speed caps raised so it shows): large curves, loops at beats; the sweep a little outward so the loops stay clear of the left hand
   e2: {l1: 0.08}                       # the paper's Figure 10, E2: small L1, flatter curves
   large_l1: {l1: 0.6, v_max: 10.0}     # long approaches into beats, big rebounds
   small_l1: {l1: 0.04}                 # short approaches: tight, small loops at beats
-  classical: {sweep: 0.9, l1: 0.35, l2: 0.06, bounce: 0.15, stop_fraction: 0.3, accel: 0.9, nod_deg: 2.0, sway_deg: 1.5, min_reversal_s: 0.5, wrist_follow: 1.5}  # smooth and broad: wide sweeps, gentle braking into beats, calm head and body
+  classical: {sweep: 0.9, l1: 0.35, l2: 0.06, bounce: 0.15, stop_fraction: 0.3, accel: 0.9, nod_deg: 2.0, sway_deg: 1.5, min_reversal_s: 0.5}  # smooth and broad: wide sweeps, gentle braking into beats, calm head and body
   country: {y_scale: 0.035, l1: 0.2, l2: 0.3, bounce: 0.8, stop_fraction: 0.04, accel: 0.4, nod_deg: 11.0, sway_deg: 2.5, nod_s: 0.2, min_reversal_s: 0.22}  # bouncy: sharp drops from above, hard stops, strong rebound, a big nod on every beat it can
-  jazz: {l1: 0.3, l2: 0.18, bounce: 0.85, stop_fraction: 0.14, accel: 0.7, rest_dip: 0.08, nod_deg: 5.0, sway_deg: 7.0, nod_s: 0.35, min_reversal_s: 0.3, swing: 0.67, wrist_follow: 2.0}  # loose: swung head (back up on the off-beat), big body sway, big rebound, soft landings, dips on rests
+  jazz: {l1: 0.3, l2: 0.18, bounce: 0.85, stop_fraction: 0.14, accel: 0.7, rest_dip: 0.08, nod_deg: 5.0, sway_deg: 7.0, nod_s: 0.35, min_reversal_s: 0.3, swing: 0.67}  # loose: swung head (back up on the off-beat), big body sway, big rebound, soft landings, dips on rests
 
 view:
   width: 1280               # window width in pixels

@@ -40,7 +40,7 @@ NO_LEVEL = -1.0                 # no segment before: the first one is not smooth
 # scaled toward 1 by ``dynamics``).
 SCALED = {
     "sweep": (0.4, 1.25),
-    "y_scale": (0.4, 1.3),
+    "y_scale": (0.4, 1.05),
     "l1": (0.35, 1.35),
     "l2": (0.3, 1.35),
     "nod_deg": (0.35, 1.4),

@@ -29,8 +29,11 @@ from live.motion.speed_profiles import End, Start, profile
 from live.motion.timeline import Pieces, make_pieces
 
 CLIMAX = 0.03           # ... and only where the level rises this far over its running mean
-LEFT_CLEAR = 0.3        # the mirrored hand stays this far (arm lengths) on its side of the midline
+LEFT_CLEAR = 0.5        # the mirrored hand stays this far (arm lengths) on its side of the midline:
+                        # the hands, pointing inward, stay clear of each other
 JOIN_MIN_GAP_S = 0.3    # mirrored beats closer than this are one gesture
+HANDS_CLEAR = 0.36      # a join or mark keeps the wrists this far apart (m) ...
+CLEAR_FPS = 30.0        # ... checked at this rate
 MARK_RISE_S = 0.4       # the phrase-end mark lifts and falls back home onto the beat over this long
 MARK_FORWARD = 0.3      # share of the lift that goes forward as well as up
 
@@ -109,19 +112,33 @@ def phrase_mark(kf: Keyframes, start_s: float, frame: BodyFrame,
                     (0.5 * (a + tb), tb, top, home, snap)], home)
 
 
+def clear_of(left: Pieces, right: Pieces) -> bool:
+    """Whether the left wrist keeps HANDS_CLEAR from the right one while its
+    pieces run (sampled at CLEAR_FPS): the hands, pointing inward, must not meet."""
+    if not len(left):
+        return True
+    t = np.arange(float(left.t0[0]), float((left.t0 + left.dur).max()), 1.0 / CLEAR_FPS)
+    if not len(t):
+        return True
+    gap = np.linalg.norm(left.sample(t) - right.sample(t), axis=-1)
+    return bool(gap.min() >= HANDS_CLEAR)
+
+
 def left_part(notes: tuple[Note, ...], kf: Keyframes, start_s: float, end_s: float,
-              expr: Expression, frame: BodyFrame, params: MotionParams) -> Pieces:
-    """The left wrist's pieces for one segment of loudness ``expr``."""
+              expr: Expression, frame: BodyFrame, params: MotionParams,
+              right: Pieces) -> Pieces:
+    """The left wrist's pieces for one segment of loudness ``expr``; a join or
+    a mark that would bring the hands together (``right``) is left out."""
     level = expr.level
     if level >= params.left_join_level and expr.climax >= CLIMAX:
         join = joined(kf, start_s, end_s, frame, params)
-        if join is not None:
+        if join is not None and clear_of(join, right):
             return join
     base = left_hand(notes, frame, params)
     if level < params.left_mark_level:
         return base
     mark = phrase_mark(kf, start_s, frame, params, base)
-    if mark is None:
+    if mark is None or not clear_of(mark, right):
         return base
     return _merged(base, mark, frame.home_left)
 

@@ -236,7 +236,7 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
         start_s=segment.start_s, end_s=segment.end_s, direction=direction,
         keyframes=kf2, y_factor=kf2.y_factor,
         shrunk=shrunk, moved_targets=kf2.moved, chain=ctrl, right=right,
-        left=left_part(notes, kf2, segment.start_s, segment.end_s, expr, frame, params),
+        left=left_part(notes, kf2, segment.start_s, segment.end_s, expr, frame, params, right),
         nod=Extremes(np.array(nod_t), np.array(nod_v)),
         sway=settle_tail(sway_t, sway_v, segment.end_s, params.ease_s), params=given,
         level=expr.level)
