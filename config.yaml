@@ -89,6 +89,7 @@ motion:
   variation: 0.4            # seeded variation of each segment's width, heights, V's, bounce and place (0: a repeated passage repeats exactly; 1: about +-12% width, +-30% V's)
   variation_seed: 0         # the seed of that variation
   left_join_level: 0.75     # from this loudness level (0 pp .. 1 ff) on the left hand joins the right, mirroring its beats (above 1: never)
+  left_rest_level: 0.2      # under this loudness level (pianissimo) the left hand rests, long and staccato notes too
   left_mark_level: 0.3      # from this level on the left hand marks each phrase's last beat; below it, in soft passages, it rests (but for long and staccato notes)
   left_mark: 0.14           # how high the left hand lifts before a phrase's last beat (arm lengths)
   nod_deg: 6.0              # head nod on a beat at full intensity (degrees)

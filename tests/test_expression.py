@@ -109,15 +109,24 @@ def test_the_band_keeps_the_body_moving_while_any_part_plays():
 
 
 def test_a_long_rest_holds_the_hand_instead_of_drifting():
-    P = planned("drums")
-    rests = [(n.onset_s, n.end_s) for n in P.song.notes if n.is_rest and n.duration_s > 3.0]
-    assert rests
-    for a, b in rests[:3]:
-        t = np.linspace(a + 0.2, b - 1.0, 200)
-        x = P.plan.world_right(t)
-        drift = np.abs(x[:, 0] - x[0, 0]).max()
-        assert drift < 0.01, drift                       # holds in x ...
-        assert np.ptp(x[:, 1]) > 0.003                   # ... and breathes
+    """The folk tune with a 4 s rest put in after its 40th note (the notes
+    after it 4 s later): the hand holds in x and breathes."""
+    notes = list(song("folk")[0].notes)
+    k = next(i for i in range(40, len(notes)) if not notes[i].is_rest)
+    before = notes[k]
+    rest = dataclasses.replace(before, onset_s=before.end_s, pitch=None, intensity=0,
+                               is_beat=False, is_rest=True,
+                               duration=4.0 / before.sixteenth_s)
+    later = [dataclasses.replace(n, onset_s=n.onset_s + 4.0 + before.duration_s)
+             for n in notes[k + 1:]]
+    revised = tuple(notes[:k + 1] + [rest] + later)
+    plan, _ = _plan(revised)
+    t = np.linspace(rest.onset_s + 0.2, rest.end_s - 1.0, 200)
+    x = plan.world_right(t)
+    assert np.abs(x[:, 0] - x[0, 0]).max() < 0.01          # holds in x ...
+    assert np.ptp(x[:, 1]) > 0.003                         # ... and breathes
+    # without the hold it would drift across the sweep for the rest's length
+    assert np.linalg.norm(plan.world_right(np.array([rest.end_s + 0.3]))[0] - x[0]) > 0.02
 
 
 def _left_share(plan, notes):

@@ -289,6 +289,9 @@ class MotionSection(Section):
         0.75, Float(0.0, 1.01),
         "from this loudness level (0 pp .. 1 ff) on the left hand joins the right, mirroring "
         "its beats (above 1: never)")
+    left_rest_level: float = setting(
+        0.2, Float(0.0, 1.0),
+        "under this loudness level (pianissimo) the left hand rests, long and staccato notes too")
     left_mark_level: float = setting(
         0.3, Float(0.0, 1.01),
         "from this level on the left hand marks each phrase's last beat; below it, in soft "

@@ -39,10 +39,10 @@ NO_LEVEL = -1.0                 # no segment before: the first one is not smooth
 # Per motion field: multiplier at pp and at ff (interpolated in the level,
 # scaled toward 1 by ``dynamics``).
 SCALED = {
-    "sweep": (0.4, 1.25),
-    "y_scale": (0.4, 1.05),
-    "l1": (0.35, 1.35),
-    "l2": (0.3, 1.35),
+    "sweep": (0.35, 1.25),
+    "y_scale": (0.35, 1.05),
+    "l1": (0.3, 1.35),
+    "l2": (0.25, 1.35),
     "nod_deg": (0.35, 1.4),
     "sway_deg": (0.35, 1.3),
 }

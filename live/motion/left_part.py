@@ -10,7 +10,8 @@ By the segment's loudness level (live/motion/expression.py):
 - between: the long-note extensions and staccato drops of
   live/motion/gestures.py, and a mark of the phrase's end: a lift and a fall
   onto the segment's last beat;
-- soft (under ``left_mark_level``): only long notes and staccato, else it rests.
+- soft (under ``left_mark_level``): only long notes and staccato; pianissimo
+  (under ``left_rest_level``) it rests.
 
 Every gesture starts and ends at home within the segment, so the left hand
 still needs no state between segments.
@@ -134,6 +135,8 @@ def left_part(notes: tuple[Note, ...], kf: Keyframes, start_s: float, end_s: flo
         join = joined(kf, start_s, end_s, frame, params)
         if join is not None and clear_of(join, right):
             return join
+    if level < params.left_rest_level:
+        return _pieces([], frame.home_left)
     base = left_hand(notes, frame, params)
     if level < params.left_mark_level:
         return base

@@ -62,7 +62,7 @@ def song(piece: str) -> tuple[Song, tuple[Segment, ...]]:
 
 # The left hand's own gestures alone (long notes, staccato): no joining the
 # right in loud climaxes, no phrase-end marks (tests/test_expression.py has those).
-LEFT_OWN = (("left_join_level", 1.01), ("left_mark_level", 1.01))
+LEFT_OWN = (("left_join_level", 1.01), ("left_mark_level", 1.01), ("left_rest_level", 0.0))
 
 
 @cache
