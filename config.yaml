@@ -104,7 +104,7 @@ motion:
 
 # Named styles, each a few motion: overrides. Pick one with --preset NAME or motion.preset.
 presets:
-  e1: {l1: 0.8, l2: 0.2, bounce: 0.6, inward: -0.1, v_max: 14.0, wrist_speed_max: 8.0, wrist_accel_max: 400.0}  # the paper's Figure 10, E1: large L1 (speed caps raised so it shows): large curves, loops at beats; the sweep a little outward so the loops stay clear of the left hand
+  e1: {l1: 0.8, l2: 0.2, bounce: 0.6, inward: -0.15, v_max: 14.0, wrist_speed_max: 8.0, wrist_accel_max: 400.0}  # the paper's Figure 10, E1: large L1 (speed caps raised so it shows): large curves, loops at beats; the sweep a little outward so the loops stay clear of the left hand
   e2: {l1: 0.08}                       # the paper's Figure 10, E2: small L1, flatter curves
   large_l1: {l1: 0.6, v_max: 10.0}     # long approaches into beats, big rebounds
   small_l1: {l1: 0.04}                 # short approaches: tight, small loops at beats

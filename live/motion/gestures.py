@@ -9,7 +9,6 @@ minimum time between two direction changes holds across boundaries too.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -83,35 +82,16 @@ def _straight(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.stack([a, a + (b - a) / 3.0, b - (b - a) / 3.0, b])
 
 
-Move = tuple[float, float, np.ndarray, np.ndarray, tuple[float, ...]]  # t0, t1, from, to, profile
-
-
-def left_hand(notes: tuple[Note, ...], frame: BodyFrame, params: MotionParams,
-              keep: Callable[[list[Move]], bool] | None = None) -> Pieces:
-    """The left wrist's pieces for one segment (all start and end at home);
-    ``keep`` may leave out a gesture (its moves out and back together)."""
+def left_hand(notes: tuple[Note, ...], frame: BodyFrame, params: MotionParams) -> Pieces:
+    """The left wrist's pieces for one segment (all start and end at home)."""
     home = frame.home_left
-    gestures = left_gestures(notes, frame, params)
-    if keep is not None:
-        gestures = [g for g in gestures if keep(g)]
-    moves = sorted((m for g in gestures for m in g), key=lambda m: m[0])
-    if not moves:
-        return make_pieces([], [], np.zeros((0, 4, 3)), np.zeros((0, 4)), home)
-    return make_pieces([m[0] for m in moves], [m[1] for m in moves],
-                       np.stack([_straight(m[2], m[3]) for m in moves]),
-                       np.array([m[4] for m in moves]), home)
-
-
-def left_gestures(notes: tuple[Note, ...], frame: BodyFrame,
-                  params: MotionParams) -> list[list[Move]]:
-    """Each long-note extension and staccato drop as its moves out and back."""
-    home = frame.home_left
-    out: list[list[Move]] = []
+    moves: list[tuple[float, float, np.ndarray, np.ndarray, tuple[float, ...]]] = []
     calm = profile(Start.FROM_REST, End.SETTLE)
     for start, end, intensity in long_runs(notes, params):
         ext = left_extended(frame, params, 0.6 + 0.4 * intensity / 120.0)
         ease = min(params.left_ease_s, 0.4 * (end - start))
-        out.append([(start, start + ease, home, ext, calm), (end - ease, end, ext, home, calm)])
+        moves.append((start, start + ease, home, ext, calm))
+        moves.append((end - ease, end, ext, home, calm))
     drop = left_dropped(frame, params)
     snap = profile(Start.FROM_REST, End.STOP, params.stop_fraction)
     for note, ioi in zip(notes, inter_onset(notes), strict=True):
@@ -119,9 +99,14 @@ def left_gestures(notes: tuple[Note, ...], frame: BodyFrame,
         if timing is None:
             continue
         down_end, back_start, back_end = timing
-        out.append([(note.onset_s, down_end, home, drop, snap),
-                    (back_start, back_end, drop, home, calm)])
-    return out
+        moves.append((note.onset_s, down_end, home, drop, snap))
+        moves.append((back_start, back_end, drop, home, calm))
+    moves.sort(key=lambda m: m[0])
+    if not moves:
+        return make_pieces([], [], np.zeros((0, 4, 3)), np.zeros((0, 4)), home)
+    return make_pieces([m[0] for m in moves], [m[1] for m in moves],
+                       np.stack([_straight(m[2], m[3]) for m in moves]),
+                       np.array([m[4] for m in moves]), home)
 
 
 @dataclass(frozen=True, slots=True)

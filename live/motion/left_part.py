@@ -22,7 +22,7 @@ import numpy as np
 
 from live.midi.notes import Note
 from live.motion.expression import Expression
-from live.motion.gestures import Move, left_hand
+from live.motion.gestures import left_hand
 from live.motion.keyframes import Keyframes, Kind
 from live.motion.params import MotionParams
 from live.motion.reach import BodyFrame, inside_sphere
@@ -34,7 +34,6 @@ LEFT_CLEAR = 0.5        # the mirrored hand stays this far (arm lengths) on its 
                         # the hands, pointing inward, stay clear of each other
 JOIN_MIN_GAP_S = 0.3    # mirrored beats closer than this are one gesture
 HANDS_CLEAR = 0.36      # a join or mark keeps the wrists this far apart (m) ...
-GESTURE_CLEAR = 0.27    # ... and the long-note and staccato gestures this far (m)
 CLEAR_FPS = 30.0        # ... checked at this rate
 MARK_RISE_S = 0.4       # the phrase-end mark lifts and falls back home onto the beat over this long
 MARK_FORWARD = 0.3      # share of the lift that goes forward as well as up
@@ -53,6 +52,9 @@ def mirrored(points: np.ndarray, frame: BodyFrame) -> np.ndarray:
     out[..., 0] = 2.0 * mid - out[..., 0]
     out[..., 0] = mid + side * np.maximum(side * (out[..., 0] - mid), LEFT_CLEAR * frame.arm_left)
     return np.array([inside_sphere(p, frame.shoulder_left, frame.radius_left) for p in out])
+
+
+Move = tuple[float, float, np.ndarray, np.ndarray, tuple[float, ...]]  # t0, t1, from, to, profile
 
 
 def _pieces(moves: list[Move], home: np.ndarray) -> Pieces:
@@ -123,13 +125,6 @@ def clear_of(left: Pieces, right: Pieces, clearance: float | None = None) -> boo
     return bool(gap.min() >= (HANDS_CLEAR if clearance is None else clearance))
 
 
-def _gesture_clear(moves: list[Move], frame: BodyFrame, right: Pieces) -> bool:
-    """A long-note or staccato gesture is kept unless the right hand comes
-    within GESTURE_CLEAR of it while it runs (a large right-hand gesture
-    crossing to the left's side; rare)."""
-    return clear_of(_pieces(list(moves), frame.home_left), right, GESTURE_CLEAR)
-
-
 def left_part(notes: tuple[Note, ...], kf: Keyframes, start_s: float, end_s: float,
               expr: Expression, frame: BodyFrame, params: MotionParams,
               right: Pieces) -> Pieces:
@@ -142,7 +137,7 @@ def left_part(notes: tuple[Note, ...], kf: Keyframes, start_s: float, end_s: flo
             return join
     if level < params.left_rest_level:
         return _pieces([], frame.home_left)
-    base = left_hand(notes, frame, params, lambda g: _gesture_clear(g, frame, right))
+    base = left_hand(notes, frame, params)
     if level < params.left_mark_level:
         return base
     mark = phrase_mark(kf, start_s, frame, params, base)
