@@ -23,6 +23,7 @@ from live.motion.timeline import Extremes, Pieces, make_pieces
 MERGE_GAP_S = 0.05          # long notes closer than this form one extension
 STACCATO_DROP_S = (0.04, 0.15)   # the drop lasts the note's sounding time, within these
 STACCATO_RETURN_S = 0.35    # the longest return to the ready pose after a drop
+NOD_RISE_MAX_S = 3.0        # the slowest rise from a nod, between sparse beats
 FAR_PAST = -1e9             # the time of "no extreme yet" (finite: extremes interpolate)
 
 
@@ -116,6 +117,8 @@ class RhythmState:
     sway_s: float = FAR_PAST     # time and angle (radians) of the last sway extreme
     sway_value: float = 0.0
     sway_sign: int = 1           # side of the next sway
+    level: float = -1.0          # the loudness level the last segment left (expression.NO_LEVEL: none)
+    mean_level: float = -1.0     # ... and its slow running mean
 
 
 def amplitude(deg: float, intensity: float) -> float:
@@ -123,25 +126,36 @@ def amplitude(deg: float, intensity: float) -> float:
     return math.radians(deg) * (0.5 + 0.5 * intensity / 120.0)
 
 
-def nods(beats: list[tuple[float, int]], state: RhythmState,
-         params: MotionParams) -> tuple[list[float], list[float], RhythmState]:
+def nods(beats: list[tuple[float, int]], state: RhythmState, params: MotionParams,
+         until: float = math.inf) -> tuple[list[float], list[float], RhythmState]:
     """Head pitch extremes: down on each accepted beat. The head falls into a
     nod over ``nod_s`` (less if the last rise ended later) and rises over
     ``nod_s``; both last at least ``min_reversal_s``, so no two reversals are
-    closer than that. A beat too soon after the last rise is skipped."""
+    closer than that. A beat too soon after the last rise is skipped.
+    Between sparse beats (the last one: until ``until``, the segment's end,
+    where the next segment's first beat usually falls) the rise is slower."""
     h = max(params.min_reversal_s, params.nod_s)
     up = state.nod_up_s
     times, values = [up], [0.0]
-    for t, intensity in beats:
+    onsets = [b[0] for b in beats]
+    for k, (t, intensity) in enumerate(beats):
+        # the next beat the head can nod on (closer ones are skipped anyway)
+        nxt = next((b for b in onsets[k + 1:] if b >= t + h + params.min_reversal_s), until)
         if t - up < params.min_reversal_s:
             continue
         fall = max(up, t - h)
         if fall > up:
             times.append(fall)
             values.append(0.0)
-        times += [t, t + h]
+        # between sparse beats the head comes up slowly until it falls into
+        # the next one, so it keeps moving with the music (never a statue)
+        # (with swing: back up at the swung off-beat, a long-short in the head)
+        rise = h if nxt == math.inf else max(h, min(nxt - t - h, NOD_RISE_MAX_S))
+        if params.swing > 0.0 and nxt != math.inf:
+            rise = max(h, min(rise, params.swing * (nxt - t)))
+        times += [t, t + rise]
         values += [amplitude(params.nod_deg, intensity), 0.0]
-        up = t + h
+        up = t + rise
     return times, values, replace(state, nod_up_s=up)
 
 
