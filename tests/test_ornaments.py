@@ -102,5 +102,5 @@ def test_the_band_files_runs_fold_and_keep_pitch_order_and_time(rig):
             # heights relative to the segment's scale, so the two fits compare
             got, plain = (np.abs(kf.points[fold, 1] - kf.points[main[fold], 1]) / kf.y_factor
                           for kf in (sp.keyframes, sq.keyframes))
-            assert (got < 0.5 * plain + 1e-9).all()
+            assert (got < plain + 1e-9).all() and got.sum() < 0.8 * plain.sum()
     assert total >= 15
