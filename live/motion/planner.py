@@ -423,7 +423,7 @@ class MotionPlan:
 
     def appended(self, plan: SegmentPlan) -> MotionPlan:
         """This plan with one more segment; it rules from its parts' starts on."""
-        left = self.left.appended(plan.left) if len(plan.left) else self.left
+        left = self.left.appended(_joined(self.left, plan.left)) if len(plan.left) else self.left
         return MotionPlan(self.rig, self.pivot, self.plans + (plan,), self.right.appended(plan.right),
                           left, self.nod.appended(plan.nod), self.sway.appended(plan.sway),
                           (plan.params.wrist_follow, plan.params.wrist_lag_s))
@@ -544,6 +544,30 @@ class MotionPlan:
 
     def keyframes(self) -> list[dict[str, Any]]:
         return [k for p in self.plans for k in p.keyframe_records()]
+
+
+def _joined(line: Timeline, part: Pieces) -> Pieces:
+    """``part`` made continuous: each piece sets off from where the hand is
+    when it begins (where ``line`` has it, for the first; where the piece
+    before has it, for the rest). A segment's left-hand gestures are planned
+    from home, but a gesture may still be out when the next begins (a long
+    note's extension, a mirrored climax over the segment's end, overlapping
+    marks), and a switch must not jump."""
+    ctrl = part.ctrl.copy()
+    here = np.asarray(line.sample_one(part.start), dtype=float)
+    for i in range(len(part)):
+        if i:
+            one = Pieces(part.t0[i - 1:i], part.dur[i - 1:i], ctrl[i - 1:i], part.prof[i - 1:i],
+                         ctrl[i - 1, 0])
+            here = one.sample(np.array([part.t0[i]]))[0]
+        shift = here - ctrl[i, 0]
+        if float(np.linalg.norm(shift)) >= 1e-4:
+            ctrl[i, 0] += shift
+            ctrl[i, 1] += shift * (2.0 / 3.0)   # the piece bends over to its own end
+            ctrl[i, 2] += shift * (1.0 / 3.0)
+    if np.array_equal(ctrl, part.ctrl):
+        return part
+    return Pieces(part.t0, part.dur, ctrl, part.prof, ctrl[0, 0])
 
 
 def plan_song(segments: Iterable[Segment], rig: Rig,
