@@ -17,6 +17,9 @@ def performer(preset=None, config=None):
     return Performer(PerformerSpec("p", 0, 1, preset=preset), RIG, config, lookahead_s=1.0)
 
 
+JAZZ = load_config()["presets"]["jazz"]     # the shipped preset's values
+
+
 def live_change(p, config, name, value):
     config, _ = apply_param(config, name, value)
     p.set_config(config, live=True)
@@ -31,7 +34,7 @@ def test_a_live_change_after_a_live_preset_is_applied():
     assert p.motion.l1 == pytest.approx(0.3) and p.motion.preset == "jazz"
     live_change(p, config, "l1", 0.5)
     assert p.motion.l1 == pytest.approx(0.5)        # not jazz's 0.3 laid over it again
-    assert p.motion.bounce == pytest.approx(0.8)    # the rest of the preset stays
+    assert p.motion.bounce == pytest.approx(JAZZ["bounce"])    # the rest of the preset stays
 
 
 def test_a_performers_own_preset_survives_live_changes_and_reloads():
@@ -41,9 +44,9 @@ def test_a_performers_own_preset_survives_live_changes_and_reloads():
     config = live_change(p, config, "w2", 2.0)      # not a motion key at all
     assert p.motion.l1 == pytest.approx(0.3) and p.motion.preset == "jazz"
     config = live_change(p, config, "nod_deg", 12.0)
-    assert p.motion.nod_deg == 12.0 and p.motion.bounce == pytest.approx(0.8)
+    assert p.motion.nod_deg == 12.0 and p.motion.bounce == pytest.approx(JAZZ["bounce"])
     p.set_config(load_config())                     # a reload: rebuilt as at start, preset and all
-    assert p.motion.l1 == pytest.approx(0.3) and p.motion.nod_deg == pytest.approx(5.0)
+    assert p.motion.l1 == pytest.approx(0.3) and p.motion.nod_deg == pytest.approx(JAZZ["nod_deg"])
 
 
 def test_a_reload_naming_no_preset_restores_the_section(tmp_path):
