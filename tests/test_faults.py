@@ -204,7 +204,9 @@ def test_jack_server_killed_and_restarted(own_jack, spawn):
     ready = frames[0][1]
     # the note in flight ends when the loss is seen (All Notes Off), which can take
     # the dead server's client a second or two; the avatar is then shown at rest
-    rested = min(rotation_gap_deg(b, ready) for t, b in frames if t_kill < t <= t_back + LOOKAHEAD)
+    # (the notes after the return are sent half a second after it, shown a look-ahead later)
+    rested = min(rotation_gap_deg(b, ready) for t, b in frames
+                 if t_kill < t <= t_back + 0.5 + LOOKAHEAD)
     steps = [(ta, rotation_gap_deg(a, b)) for (ta, a), (_, b) in zip(frames, frames[1:], strict=False)]
     music_step = max(d for t, d in steps if t_kill - 3.0 < t < t_kill)
     outage_step = max(d for t, d in steps if t_kill < t < t_back)

@@ -31,10 +31,12 @@ import pytest
 from pythonosc.osc_message_builder import OscMessageBuilder
 
 from live.config.loader import load_config
+from live.config.sections import MidiSection
 from live.errors import MidiFileError
+from live.midi.follow import followed_notes
 from live.midi.notes import MAX_DURATION, MAX_INTENSITY, Note, NoteTracker
 from live.midi.smf import read_midi_bytes
-from live.midi.song import notes_from_midi, pick_channels
+from live.midi.song import ChannelPick, notes_from_midi, pick_channels
 from live.runtime.control_server import MAX_PACKET, parse_request
 from live.segmentation.dp import Segment, segment_notes
 from live.segmentation.objective import SegmentParams
@@ -162,6 +164,10 @@ def full_path(raw: bytes, name: str) -> tuple[str, list[Note]]:
     try:
         pick = pick_channels(data)
         notes = notes_from_midi(data, pick, CONFIG)
+        if notes:   # where the melody rests long, another part leads (live.midi.song.load_song)
+            notes, _ = followed_notes(
+                notes, data.duration_s, data, pick.melody, MidiSection.from_config(CONFIG).follow_gap_s,
+                lambda ch: notes_from_midi(data, ChannelPick(ch, pick.rhythm), CONFIG))
     except MidiFileError as err:
         check_refusal(err, name)
         CAUSES[_cause(err)] += 1
