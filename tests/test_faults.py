@@ -408,7 +408,10 @@ def test_midi_flood(jack_server, spawn, tmp_path):
     plan history (performer.KEEP_PAST_S) is full, and every message is accounted for."""
     seconds, rate = 40.0, 5000.0
     with KernelStampedRecorder() as vmc:
-        daemon = spawn("--virtual", "flood", *LIVE[:-4], "--lookahead", "1.0", "--fps", str(FPS),
+        # the score planner: this is the input path and the frame clock under a flood
+        # (live follow re-plans per note; its flood cost is measured in tests/test_follow.py)
+        daemon = spawn("--virtual", "flood", *LIVE[:-4], "--lookahead", "1.0", "--follow", "score",
+                       "--fps", str(FPS),
                        "--vmc", f"127.0.0.1:{vmc.port}", "--no-control")
         port = daemon.wait_for_port(":flood")
         time.sleep(1.0)

@@ -111,3 +111,32 @@ def test_a_note_is_handed_on_at_its_onset_once_its_beat_is_settled():
     # the final notes still come, once ended
     final = tracker.advance(3.0)
     assert [(n.pitch, round(n.duration_s, 3)) for n in final][:1] == [(60, 1.0)]
+
+
+def test_a_flood_is_followed_without_a_fault_and_in_bounded_memory():
+    """5000 messages/s into the live performer (tests/support/midi_flood.py's mix:
+    chords, notes no note-off ends, rhythm, clock, controls): it keeps planning,
+    every melody onset gets its cue, the plan's history stays bounded, the hand
+    stays finite and near the body."""
+    import itertools
+
+    from live.runtime.band import PerformerSetup, build_performers
+    from tests.support.midi_flood import flood_messages
+
+    perf = build_performers(load_config(), PerformerSetup(melody=1, rhythm=2, vmc=None), None,
+                            0.1, 120.0)[0]
+    cues, parts = 0, []
+    t = 10.0
+    for k, message in enumerate(itertools.islice(flood_messages(10**9), 45000)):
+        t += 1.0 / 5000.0
+        perf.feed(t, message)
+        if k % 25 == 0:                               # the worker's 5 ms tick
+            perf.advance(t)
+            cues += sum(e.kind == "note" for e in perf.take_events())
+            parts.append(len(perf.plan.right.parts))
+            hand = np.array(perf.plan.right.sample_one(t - 0.1))
+            assert np.isfinite(hand).all() and np.linalg.norm(hand - perf.rig.shoulder("right")) < 1.0
+    assert cues > 100 and perf.notes_seen > 100
+    # the history behind the render clock is KEEP_PAST_S (6 s): full by 7 s, then level
+    full = parts[int(len(parts) * 7 / 9)]
+    assert max(parts[int(len(parts) * 7 / 9):]) <= 1.15 * full + 20, (full, max(parts))
