@@ -109,7 +109,7 @@ def replay(path: str, lookahead_s: float, config: Mapping[str, Any], *, fps: flo
     wrist = fk.positions[:, perf.rig.index("r_wrist")]
     song = load_song(path, config=config)
     if isinstance(perf, ReactivePerformer):
-        keys = tuple(Keyframe(o - START_S, s - START_S, p, pitch, beat, k)
+        keys = tuple(Keyframe(o - START_S, s - START_S, np.asarray(p), pitch, beat, k)
                      for o, s, p, pitch, beat, k in perf.keyframes)
     else:
         keys = tuple(Keyframe(float(tk) - START_S, float(tk) - START_S, np.asarray(pt),

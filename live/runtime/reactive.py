@@ -41,7 +41,7 @@ from live.motion.follow import (
 from live.motion.reach import body_frame, left_extended
 from live.motion.speed_profiles import End, Start, profile
 from live.motion.timeline import Pieces, make_pieces
-from live.runtime.performer import KEEP_PAST_S, Event, Performer, PerformerSpec
+from live.runtime.performer import Event, Performer, PerformerSpec
 from live.segmentation.dp import Segment
 
 log = logging.getLogger(__name__)
@@ -53,6 +53,9 @@ FIRST_SWEEP_S = 2.0        # ... and before three notes
 FOLD_S = 0.06              # a note this soon after the last one played is folded into it
 VELOCITY_DT = 1.0 / 240.0  # the hand's velocity is read over this step of the plan
 LIVE_LOOKAHEAD_S = 0.1     # run --follow live without --lookahead
+KEEP_PAST_S = 3.0          # plan history behind the render clock: a part per note, so only the
+                           # view's trail (view/feed.py TRAIL_S) and a margin, not the score planner's 6 s
+KEYFRAME_MEMORY = 4096     # what was played, kept for replays and benchmarks
 LIVE_BELOW_S = 4.0         # live.follow auto: a look-ahead shorter than this follows live (docs/DESIGN.md 3.4)
 
 
@@ -73,10 +76,10 @@ class ReactivePerformer(Performer):
         self._beats: collections.deque[float] = collections.deque(maxlen=ONSET_MEMORY)
         self._coast_s = float("-inf")            # when the hand leaves the last keyframe
         self._part_s = float("-inf")             # when the last re-plan took over (parts stay in order)
-        self._left_out: float | None = None
-        self._stopped_s: float | None = None      # All Notes Off heard then      # onset of the long note the left hand stresses
+        self._left_out: float | None = None       # onset of the long note the left hand stresses
+        self._stopped_s: float | None = None      # All Notes Off heard then
         # what was played: (onset, keyframe time, point, pitch, is_beat, sweep)
-        self.keyframes: collections.deque[tuple[Any, ...]] = collections.deque(maxlen=4096)
+        self.keyframes: collections.deque[tuple[Any, ...]] = collections.deque(maxlen=KEYFRAME_MEMORY)
 
     # --- the worker thread ---------------------------------------------------
 
@@ -194,8 +197,8 @@ class ReactivePerformer(Performer):
             self.segments_planned += 1
         self._coast_s = step.coast_s
         self._part_s = now
-        self.keyframes.append((note.onset_s, step.keyframe_s, step.keyframe, note.pitch,
-                               note.is_beat, self.segments_planned - 1))
+        self.keyframes.append((note.onset_s, step.keyframe_s, tuple(step.keyframe.tolist()),
+                               note.pitch, note.is_beat, self.segments_planned - 1))
         self.plan = plan.with_parts(step.right, step.nod, step.sway,
                                     keep_from=render - KEEP_PAST_S, lift=step.lift)
         if self.on_events is not None:
