@@ -140,3 +140,35 @@ def test_a_flood_is_followed_without_a_fault_and_in_bounded_memory():
     # the history behind the render clock is KEEP_PAST_S (6 s): full by 7 s, then level
     full = parts[int(len(parts) * 7 / 9)]
     assert max(parts[int(len(parts) * 7 / 9):]) <= 1.15 * full + 20, (full, max(parts))
+
+
+def _revoiced(path: str, velocity: int, out) -> str:
+    """The piece with every note's velocity set to ``velocity``."""
+    midi = mido.MidiFile(path)
+    for track in midi.tracks:
+        for i, msg in enumerate(track):
+            if msg.type == "note_on" and msg.velocity > 0:
+                track[i] = msg.copy(velocity=velocity)
+    midi.save(out)
+    return str(out)
+
+
+@pytest.mark.parametrize("piece", ["demo", str(MIDI / "folk_english_william_and_nancy_magenta.mid")])
+def test_a_live_player_at_ff_plays_broader_and_further_than_at_pp(piece, tmp_path):
+    """Live follow sizes each sweep by the loudness heard so far: the same
+    music at velocity 112 against 35 sweeps wider and travels further, with no
+    bigger step than the follow's own limit."""
+    path = PIECES.get(piece, piece)
+    figures = {}
+    for velocity in (35, 112):
+        run = replay(_revoiced(path, velocity, tmp_path / f"v{velocity}.mid"), 0.1, load_config())
+        sweeps: dict[int, list[float]] = {}
+        for key in run.keyframes:
+            sweeps.setdefault(key.sweep, []).append(float(key.point[0]))
+        width = float(np.median([np.ptp(x) for x in sweeps.values() if len(x) >= 3]))
+        step = np.linalg.norm(np.diff(run.wrist, axis=0), axis=1)
+        figures[velocity] = (step.sum() / run.duration_s, width)
+        assert step.max() <= 0.015, (velocity, step.max())
+    path_ratio = figures[112][0] / figures[35][0]
+    width_ratio = figures[112][1] / figures[35][1]
+    assert path_ratio >= 1.25 and width_ratio >= 1.3, (path_ratio, width_ratio)

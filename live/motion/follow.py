@@ -59,6 +59,9 @@ FLOOR_SHARE = 0.3            # the height's share of the approach's speed when t
 LINEAR_SHARE = 0.6           # ... the recent notes' range this share of it, where tanh is near linear
 NOTES_PER_SWEEP = 8          # the expectation before the segmenter has committed a segment
 MAX_PROFILE_SLOPE = 2.7      # a speed profile's end slope (x the mean speed), below its fold at 3
+SPEED_BY_LEVEL = (0.6, 1.3)  # the approach's speed limit at pp and ff, over the neutral level's
+PLACE_STEP = 0.01            # a new sweep's heights and centre move at most this far (arm lengths) ...
+PLACED = ("plane_depth", "mid_height", "inward")   # ... from the last sweep's: a turn has the look-ahead
 
 
 @dataclass(frozen=True, slots=True)
@@ -252,6 +255,27 @@ def to_ready(now: float, hand: np.ndarray, velocity: np.ndarray, state: FollowSt
     return pieces, replace(state, sweep=None, direction=direction)
 
 
+def level_speed(speed_max: float, level: float, params: MotionParams) -> float:
+    """The mean speed allowed into a note at a loudness ``level``: softer
+    playing leaps slower (``SPEED_BY_LEVEL`` at pp and ff over the neutral
+    level's), never over ``speed_max`` (``live.follow_speed_max``)."""
+    lo, hi = SPEED_BY_LEVEL
+    gain = (lo + (hi - lo) * level) / (lo + (hi - lo) * params.dynamics_neutral)
+    return speed_max * min(1.0, 1.0 + params.dynamics * (gain - 1.0))
+
+
+def eased_place(before: MotionParams, wanted: MotionParams) -> MotionParams:
+    """``wanted`` (a new sweep's params, sized by its level) with where the hand
+    works (the plane's depth, the mid height, the centre) moved at most
+    ``PLACE_STEP`` from ``before``'s: offline a segment's level moves them
+    over a lead-in, here a turn has only the look-ahead, so a change of level
+    moves the plane over a few sweeps."""
+    moved = {name: min(getattr(before, name) + PLACE_STEP,
+                       max(getattr(before, name) - PLACE_STEP, getattr(wanted, name)))
+             for name in PLACED}
+    return replace(wanted, **moved)
+
+
 def rest(state: FollowState) -> FollowState:
     """A rest followed the last note: the sweep may turn after it."""
     if state.sweep is None:
@@ -268,7 +292,9 @@ def play_note(note: Note, now: float, hand: np.ndarray, velocity: np.ndarray,
               ahead: np.ndarray, nod_now: float, sway_now: float, state: FollowState, expect_s: float,
               max_notes: int, speed_max: float, frame: BodyFrame,
               params: MotionParams, grid: tuple[float, float, bool] | None = None,
-              lift_now: float = 0.0) -> tuple[Step, FollowState]:
+              lift_now: float = 0.0,
+              turn: tuple[MotionParams, BodyFrame, float] | None = None
+              ) -> tuple[Step, FollowState]:
     """Place ``note`` (pitched, its kind settled), its part starting at render
     time ``now`` (the render clock, or later: where the hand leaves the last
     note's keyframe, if it has not reached it yet), with the hand at ``hand``
@@ -276,13 +302,17 @@ def play_note(note: Note, now: float, hand: np.ndarray, velocity: np.ndarray,
     ``key_time``, and the head's pitch and torso's roll at ``nod_now``, ``sway_now``; ``grid``: when
     the metre expects the next beat and its period (``beat_grid``), where the
     coast slows to a stop, so a beat announced late needs no sudden brake, and
-    over which a beat's rebound runs (from ``lift_now``)."""
+    over which a beat's rebound runs (from ``lift_now``). ``params`` and
+    ``frame`` and ``speed_max`` are the running sweep's; ``turn``: those a new
+    sweep opened by this note plays with (its loudness level's sizes)."""
     assert note.pitch is not None
     t_key = key_time(note, now)
     silent = note.onset_s - state.last_onset_s > params.neutral_gap_s
     turned = silent or _turns(state.sweep, note.onset_s, max_notes)
     pitches = (state.pitches + (note.pitch,))[-PITCH_MEMORY:]
     sweep = state.sweep
+    if (turned or sweep is None) and turn is not None:
+        params, frame, speed_max = turn
     if turned or sweep is None:
         direction = state.direction if sweep is None else -sweep.direction
         x_end = sweep_end(frame, direction)
@@ -294,6 +324,8 @@ def play_note(note: Note, now: float, hand: np.ndarray, velocity: np.ndarray,
                             abs(x_end - float(ahead[0])) / expect_s, frame, params), frame.y_mid,
                       0, False)
     x_key = float(ahead[0])
+    # on this sweep's surface: its depth there is part of the way the hand goes
+    ahead = _point(frame, x_key, float(ahead[1]))
     if (x_key - sweep.x_end) * sweep.direction > 0:       # never past the sweep's end
         x_key = sweep.x_end
     wanted = _height(sweep, note.pitch)

@@ -28,10 +28,13 @@ import numpy as np
 
 from live.body.rig import Rig
 from live.midi.notes import NOTES_OFF_CONTROLS
+from live.motion.expression import NO_LEVEL, expression, shaped, varied
 from live.motion.follow import (
     MIN_APPROACH_S,
     FollowState,
     beat_grid,
+    eased_place,
+    level_speed,
     expected_length,
     key_time,
     play_note,
@@ -78,6 +81,11 @@ class ReactivePerformer(Performer):
         self._part_s = float("-inf")             # when the last re-plan took over (parts stay in order)
         self._left_out: float | None = None       # onset of the long note the left hand stresses
         self._stopped_s: float | None = None      # All Notes Off heard then
+        # the running sweep's notes, loudness level and the params its level gave
+        self._sweep_notes: list[Any] = []
+        self._level = self._level_mean = NO_LEVEL
+        self._sweep_params = self.motion
+        self._sweep_speed = self.speed_max
         # what was played: (onset, keyframe time, point, pitch, is_beat, sweep)
         self.keyframes: collections.deque[tuple[Any, ...]] = collections.deque(maxlen=KEYFRAME_MEMORY)
 
@@ -184,13 +192,36 @@ class ReactivePerformer(Performer):
         velocity = (hand - np.array(plan.right.sample_one(now - VELOCITY_DT))) / VELOCITY_DT
         ahead = np.array(plan.right.sample_one(key_time(note, now)))
         expect = expected_length(list(self._segment_starts), list(self._onsets), FIRST_SWEEP_S)
-        frame = body_frame(self.rig, self.motion)
+        # A sweep this note opens is sized by the level of the one it ends and
+        # of this note: what a segment's own notes are offline (expression.py),
+        # known here only as far as it has been played.
+        # A sweep opened from rest keeps the ready pose's plane: the hand has
+        # only the look-ahead to reach its first note, and the level of one
+        # note is not yet the music's.
+        heard = (*self._sweep_notes, note)
+        expr = expression(heard, heard[0].onset_s, note.onset_s + expect, self._level,
+                          self._level_mean, self.motion)
+        state = self.follow_state
+        from_rest = state.sweep is None or \
+            note.onset_s - state.last_onset_s > self.motion.neutral_gap_s
+        turn_speed = self.speed_max if from_rest else level_speed(self.speed_max, expr.level,
+                                                                  self.motion)
+        turn_params = self.motion if from_rest else eased_place(
+            self._sweep_params, varied(shaped(self.motion, expr), state.sweeps))
         step, self.follow_state = play_note(
             note, now, hand, velocity, ahead, plan.nod.sample_one(now),
             plan.sway.sample_one(now), self.follow_state,
-            expect, self.segmenter.params.max_notes, self.speed_max, frame, self.motion,
+            expect, self.segmenter.params.max_notes, self._sweep_speed,
+            body_frame(self.rig, self._sweep_params), self._sweep_params,
             beat_grid(list(self._beats), key_time(note, now)),
-            plan.lift.sample_one(now) if plan.lift is not None else 0.0)
+            plan.lift.sample_one(now) if plan.lift is not None else 0.0,
+            turn=(turn_params, body_frame(self.rig, turn_params), turn_speed))
+        if step.turned:
+            self._sweep_params, self._sweep_speed = turn_params, turn_speed
+            self._level, self._level_mean = expr.level, expr.mean
+            self._sweep_notes = [note]
+        else:
+            self._sweep_notes.append(note)
         if step.turned:
             self.events.append(Event(note.onset_s, "segment",
                                      (self.segments_planned, 0, expect)))
