@@ -103,7 +103,7 @@ motion:
   dynamics: 1.0             # how much loudness shapes the gesture: soft small and close, loud broad, high and further out, with larger V's, nods and sways (0: every segment the same size)
   dynamics_neutral: 0.6     # the loudness level (0 pp, velocity 30 .. 1 ff, velocity 112) at which the sizes above apply unchanged
   dynamics_follow: 0.6      # share of a segment's own loudness in its size; the rest carries over from the segments before, so sizes change smoothly
-  preset: none              # a named set of overrides from presets: below (none: the values here)
+  preset: none              # a named set of overrides from presets: below (none: the values here; auto: a blend of classical, country, jazz that follows the music)
 
 # Named styles, each a few motion: overrides. Pick one with --preset NAME or motion.preset.
 presets:

@@ -32,7 +32,7 @@ from live.config.loader import load_config
 from live.errors import OutputError, UsageError
 from live.midi.song import load_song
 from live.motion.params import MotionParams
-from live.motion.planner import plan_song
+from live.motion.planner import SegmentPlan, plan_song
 from live.render.bvh import bvh_text
 from live.render.offline import frame_times, render_plan, trace
 from live.render.plot import require_matplotlib
@@ -104,6 +104,18 @@ def check_plot_format(path: str) -> None:
                          f"(it writes {', '.join(sorted(formats))})")
 
 
+def sweep_record(plan: SegmentPlan) -> dict:
+    """A segment's sweep in the JSON trace; under ``--preset auto`` with what
+    the style heard and chose (``style``: energy, swing, the anchors' weights,
+    the values laid over the params)."""
+    out = {"segment": plan.index, "start_s": round(plan.start_s, 6),
+           "end_s": round(plan.end_s, 6), "direction": plan.direction,
+           "y_factor": round(plan.y_factor, 6)}
+    if plan.style is not None:
+        out["style"] = plan.style.as_json()
+    return out
+
+
 def run(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     config = load_config(args.config)
@@ -133,9 +145,7 @@ def run(args: argparse.Namespace) -> int:
             "rig": rig.name,
             "preset": params.preset,
             "motion": params.as_json(),
-            "sweeps": [{"segment": p.index, "start_s": round(p.start_s, 6),
-                        "end_s": round(p.end_s, 6), "direction": p.direction,
-                        "y_factor": round(p.y_factor, 6)} for p in plan.plans],
+            "sweeps": [sweep_record(p) for p in plan.plans],
             "keyframes": plan.keyframes(),
             "followed": [f.as_json() for f in song.followed],   # who led while the melody rested
         })

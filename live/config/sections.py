@@ -36,6 +36,8 @@ from live.config.schema import (
 )
 
 NO_PRESET = "none"   # motion.preset naming no preset: the motion section as it is
+AUTO_PRESET = "auto"  # motion.preset whose style follows the music (live/motion/style.py) ...
+AUTO_ANCHORS = ("classical", "country", "jazz")  # ... blending these presets, by what it hears
 COMMENT_COLUMN = 28  # where config.yaml's comments start, unless the value is longer
 
 
@@ -340,7 +342,8 @@ class MotionSection(Section):
     # last, as MotionParams.as_json has always listed it
     preset: str = setting(
         NO_PRESET, Text(60),
-        f"a named set of overrides from presets: below ({NO_PRESET}: the values here)")
+        f"a named set of overrides from presets: below ({NO_PRESET}: the values here; "
+        f"{AUTO_PRESET}: a blend of {', '.join(AUTO_ANCHORS)} that follows the music)")
 
 
 @dataclass(frozen=True, slots=True)

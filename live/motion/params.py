@@ -16,10 +16,13 @@ from dataclasses import dataclass, fields
 from typing import Any, Self
 
 from live.config.loader import check_value
-from live.config.sections import NO_PRESET, MotionSection
+from live.config.sections import AUTO_ANCHORS, AUTO_PRESET, NO_PRESET, MotionSection
 from live.errors import ConfigError
 
-__all__ = ["NO_PRESET", "MotionParams", "check_presets", "preset_names"]
+__all__ = ["AUTO_PRESET", "NO_PRESET", "AutoParams", "MotionParams", "check_presets",
+           "following", "preset_names"]
+
+Anchors = tuple[tuple[str, tuple[tuple[str, Any], ...]], ...]
 
 
 @dataclass(frozen=True, slots=True)
@@ -38,9 +41,12 @@ class MotionParams(MotionSection):
         presets = (config or {}).get("presets") or {}
         check_presets(presets)
         name = preset if preset is not None else motion["preset"]
+        if name == AUTO_PRESET:
+            motion["preset"] = name
+            return AutoParams(**motion, anchors=anchors_of(presets))
         if name not in (None, "", NO_PRESET):
             if name not in presets:
-                known = ", ".join(sorted(presets)) or "none defined"
+                known = ", ".join(sorted(presets) + [AUTO_PRESET]) or "none defined"
                 raise ConfigError(f"unknown preset {name!r}: choose one of {known}")
             motion.update(presets[name] or {})
         else:
@@ -54,7 +60,40 @@ class MotionParams(MotionSection):
         return dataclasses.replace(self, **checked)
 
     def as_json(self) -> dict[str, Any]:
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+        return {f.name: getattr(self, f.name) for f in fields(MotionSection)}
+
+
+@dataclass(frozen=True, slots=True)
+class AutoParams(MotionParams):
+    """``motion.preset: auto``: the motion section's values, and the anchor
+    presets' overrides that live/motion/style.py blends per segment by what the
+    music does (the values here are the base an anchor's missing key keeps)."""
+
+    anchors: Anchors = ()
+
+    def anchor(self, name: str) -> dict[str, Any]:
+        return dict(dict(self.anchors).get(name, ()))
+
+
+def anchors_of(presets: Mapping[str, Any]) -> Anchors:
+    """The anchor presets' overrides as a value; ConfigError if one is missing."""
+    missing = [name for name in AUTO_ANCHORS if name not in presets]
+    if missing:
+        raise ConfigError(f"preset {AUTO_PRESET!r} blends {', '.join(AUTO_ANCHORS)}: "
+                          f"presets: lacks {', '.join(missing)}")
+    return tuple((name, tuple(sorted((presets[name] or {}).items()))) for name in AUTO_ANCHORS)
+
+
+def following(params: MotionParams, config: Mapping[str, Any]) -> MotionParams:
+    """``params`` as ``AutoParams`` when its preset is auto (a live change to
+    it: the anchors from ``config``), as plain ``MotionParams`` otherwise."""
+    auto = isinstance(params, AutoParams)
+    if params.preset == AUTO_PRESET and not auto:
+        body = {f.name: getattr(params, f.name) for f in fields(MotionSection)}
+        return AutoParams(**body, anchors=anchors_of((config or {}).get("presets") or {}))
+    if params.preset != AUTO_PRESET and auto:
+        return MotionParams(**{f.name: getattr(params, f.name) for f in fields(MotionSection)})
+    return params
 
 
 def check_presets(presets: Any) -> None:

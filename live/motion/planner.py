@@ -32,6 +32,7 @@ from live.motion.left_part import left_part
 from live.motion.params import MotionParams
 from live.motion.reach import BodyFrame, body_frame, curve_in_reach, fit_factor
 from live.motion.speed_profiles import End, Start, profiles
+from live.motion.style import Style, StyleState, styled
 from live.motion.timeline import Extremes, Pieces, Timeline, make_pieces
 from live.motion.trajectory import Leave, Shape, ShapeParams, chain_controls, shrink_toward_chords
 from live.segmentation.dp import Segment
@@ -83,6 +84,7 @@ class MotionState:
     direction: int = 1              # sweep direction of the next segment (+1: toward +x)
     rhythm: RhythmState = field(default_factory=RhythmState)
     segments: int = 0               # segments planned so far
+    style: StyleState = field(default_factory=StyleState)  # what the auto style has heard
 
 
 @dataclass(frozen=True, slots=True)
@@ -103,6 +105,7 @@ class SegmentPlan:
     sway: Extremes
     params: MotionParams            # as given (the level's and variation's sizes laid over them)
     level: float = 0.5              # the segment's loudness level, 0 pp .. 1 ff (expression.py)
+    style: Style | None = None      # what the auto style chose (style.py), None for a fixed preset
 
     def keyframe_records(self) -> list[dict[str, Any]]:
         kf = self.keyframes
@@ -166,6 +169,9 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
     # Dynamics and phrase scale the params this segment is planned with; the
     # fits below (reach, contact, speed) then keep the limits whatever they ask.
     # The ready pose stays the unshaped one: the body rests there between parts.
+    # The auto style first lays the style the music so far asks for over them.
+    params, style_state, style = styled(params, state.style, segment.notes, segment.start_s,
+                                        segment.end_s)
     expr = expression(segment.notes, segment.start_s, segment.end_s, state.rhythm.level,
                       state.rhythm.mean_level, params)
     given, ready = params, body_frame(rig, params).neutral_right
@@ -239,12 +245,12 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
         left=left_part(notes, kf2, segment.start_s, segment.end_s, expr, frame, params, right),
         nod=Extremes(np.array(nod_t), np.array(nod_v)),
         sway=settle_tail(sway_t, sway_v, segment.end_s, params.ease_s), params=given,
-        level=expr.level)
+        level=expr.level, style=style)
     new_state = MotionState(
         time_s=float(kf2.times[-1]), hand=kf2.points[-1],
         leave=last_leave, start=last_start, at_beat=bool(kf2.kinds[-1] == Kind.BEAT),
         free_s=segment.end_s, ready=frame.neutral_right,
-        direction=-direction, rhythm=rhythm, segments=state.segments + 1)
+        direction=-direction, rhythm=rhythm, segments=state.segments + 1, style=style_state)
     return plan, new_state
 
 

@@ -18,7 +18,7 @@ from typing import Any
 
 from live.config.loader import check_value, with_value
 from live.config.schema import Float, FloatList, Int, Text
-from live.config.sections import SCHEMA
+from live.config.sections import AUTO_PRESET, SCHEMA
 from live.errors import ConfigError
 
 LIVE_SECTIONS = ("segment", "motion", "midi")
@@ -103,10 +103,13 @@ def current_list(config: Mapping[str, Any], key: str) -> Sequence[float]:
 
 
 def apply_preset(config: Mapping[str, Any], preset: str) -> dict[str, Any]:
-    """A new config with the named preset's values laid over the motion section."""
+    """A new config with the named preset's values laid over the motion section
+    (``auto``: only named, its style follows the music from the next segment)."""
     presets = config.get("presets") or {}
+    if preset == AUTO_PRESET:
+        return with_value(dict(config), "motion.preset", preset)
     if not isinstance(preset, str) or preset not in presets:
-        known = ", ".join(sorted(presets)) or "none"
+        known = ", ".join(sorted(presets) + [AUTO_PRESET])
         raise ConfigError(f"unknown preset {preset!r} (known: {known})")
     updated = dict(config)
     for key, value in (presets[preset] or {}).items():
