@@ -12,7 +12,7 @@ come late (swing). Two axes come of them:
   triplet (long-short) toward 1.
 
 Both are smoothed across segments (a share of the way toward each segment's
-own reading, by at most ``MAX_STEP`` per segment), so no segment jumps in
+own reading, by at most a small step per segment), so no segment jumps in
 style. They weigh the anchor presets (``ANCHORS``: classical, country, jazz):
 jazz by the swing, and the rest between classical (low energy) and country
 (high energy). The style fields are the weighted mean of the anchors' values
@@ -48,10 +48,13 @@ MIN_OFF_BEATS, MIN_OFF_SHARE = 3, 0.15  # fewer off-beats than this (or share of
 SWUNG_SHARE = (0.3, 0.7)            # the swung places' share of off-beats read as swing 0 and 1
 HEAD_SWING = (0.6, 0.72)            # the head's swing is the off-beat phase, within these
 HEAD_SWING_OFF = 0.8                # ... eased from this (where it is all but straight) by the swing
-SWING_ON = 0.05                     # below this swing the head rises straight (swing 0)
+SWING_ON = 0.2                      # below this swing the head rises straight (swing 0; at 0.2
+                                    # its swing would be 0.77: all but the same rise)
 
 FOLLOW = 0.4                        # share of the way toward a segment's reading ...
-MAX_STEP = 0.15                     # ... but at most this far per segment (each axis)
+ENERGY_STEP = 0.05                  # ... but at most this far per segment: the energy (its
+                                    # classical-to-country span is 0.38, steepest 1.5x that) ...
+SWING_STEP = 0.15                   # ... and the swing (the jazz share itself)
 NONE = -1.0                         # no segment before: the first one is read as it is
 
 
@@ -148,21 +151,21 @@ def reading(notes: tuple[Note, ...], start_s: float, end_s: float) -> Reading:
     return Reading(float(energy), swing, off_beat)
 
 
-def _toward(before: float, raw: float | None) -> float:
+def _toward(before: float, raw: float | None, step: float) -> float:
     if raw is None:
         return before
     if before == NONE:
         return raw
-    return before + float(np.clip(FOLLOW * (raw - before), -MAX_STEP, MAX_STEP))
+    return before + float(np.clip(FOLLOW * (raw - before), -step, step))
 
 
 def followed(state: StyleState, read: Reading) -> StyleState:
     """The axes moved toward ``read`` from where the last segment left them.
     What a segment does not read stays; a first segment is read as it is
     (what it cannot read starts in the middle: energy 0.5, straight)."""
-    energy = _toward(state.energy, read.energy)
-    swing = _toward(state.swing, read.swing)
-    off_beat = _toward(NONE if state.swing == NONE else state.off_beat, read.off_beat)
+    energy = _toward(state.energy, read.energy, ENERGY_STEP)
+    swing = _toward(state.swing, read.swing, SWING_STEP)
+    off_beat = _toward(NONE if state.swing == NONE else state.off_beat, read.off_beat, 1.0)
     return StyleState(0.5 if energy == NONE else energy, 0.0 if swing == NONE else swing,
                       0.5 if off_beat == NONE else off_beat)
 
