@@ -58,7 +58,7 @@ def test_a_hand_on_the_chest_is_a_contact():
     assert arm_penetration(rig, fk.positions, fk.rotations) > 0.05
 
 
-PRESETS = (None, "e1", "e2", "large_l1", "small_l1", "classical", "country", "jazz")
+PRESETS = (None, "e1", "e2", "large_l1", "small_l1", "classical", "country", "jazz", "auto")
 
 
 def _worst(piece, rig, preset):

@@ -10,7 +10,7 @@ from tests.support.motion_support import PIECES, RIGS, planned
 
 HIGH_FPS = 240.0
 VIEW_FPS = 60.0
-PRESETS = (None, "large_l1", "classical", "country", "jazz")
+PRESETS = (None, "large_l1", "classical", "country", "jazz", "auto")
 
 
 def _wrist(P, fps):

@@ -20,11 +20,11 @@ from live.motion.params import AutoParams, MotionParams
 from live.motion.planner import plan_song
 from live.motion.style import HEAD_SWING, Style, StyleState, styled
 from live.runtime.band import PerformerSetup, build_performers
-from live.runtime.control import apply_preset
+from live.runtime.control import apply_param, apply_preset
 from live.runtime.performer import Performer, PerformerSpec
 from live.segmentation.dp import segment_notes
 from live.segmentation.objective import SegmentParams
-from tests.support.motion_support import MIDI, PIECES, config, planned
+from tests.support.motion_support import MIDI, PIECES, config, planned, song
 from tests.test_contact import DEPTH_LIMIT, _worst
 from tests.test_styles import nod_and_sway_deg, stop_hardness
 
@@ -195,6 +195,15 @@ def test_a_live_preset_change_to_auto_and_back(tmp_path):
     to_auto = apply_preset(cfg, "auto")
     perf.set_config(to_auto, live=True)
     assert isinstance(perf.motion, AutoParams) and perf.motion.preset == "auto"
+    assert perf.motion.pinned == ()
+    knob = apply_param(to_auto, "l1", 0.5)[0]   # a knob under auto: the blend leaves it
+    perf.set_config(knob, live=True)
+    assert perf.motion.pinned == ("l1",)
+    seg = song("reel")[1][3]
+    params, _, style = styled(perf.motion, StyleState(), seg.notes, seg.start_s, seg.end_s)
+    assert params.l1 == 0.5 and "l1" not in dict(style.values)
+    assert params.bounce == dict(style.values)["bounce"] != cfg["motion"]["bounce"]
+    to_auto = knob
     perf.set_config(apply_preset(to_auto, "jazz"), live=True)
     assert type(perf.motion) is MotionParams and perf.motion.preset == "jazz"
     assert perf.motion.swing == cfg["presets"]["jazz"]["swing"]

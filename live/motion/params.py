@@ -11,7 +11,7 @@ preset, a knob) takes effect from the next planned segment on.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, fields
 from typing import Any, Self
 
@@ -67,12 +67,18 @@ class MotionParams(MotionSection):
 class AutoParams(MotionParams):
     """``motion.preset: auto``: the motion section's values, and the anchor
     presets' overrides that live/motion/style.py blends per segment by what the
-    music does (the values here are the base an anchor's missing key keeps)."""
+    music does (the values here are the base an anchor's missing key keeps).
+    ``pinned`` keys were set live (a knob, ``/live/param``): the blend leaves them."""
 
     anchors: Anchors = ()
+    pinned: tuple[str, ...] = ()
 
     def anchor(self, name: str) -> dict[str, Any]:
         return dict(dict(self.anchors).get(name, ()))
+
+    def pinning(self, keys: Iterable[str]) -> AutoParams:
+        return dataclasses.replace(
+            self, pinned=tuple(sorted(set(self.pinned) | set(keys) - {"preset"})))
 
 
 def anchors_of(presets: Mapping[str, Any]) -> Anchors:

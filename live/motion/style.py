@@ -185,11 +185,12 @@ def weights(state: StyleState) -> tuple[float, float, float]:
 def blend(params: AutoParams, state: StyleState) -> Style:
     """The style for ``state``: each anchor key's weighted mean over the
     anchors (``params``' own value where an anchor leaves the key), within its
-    bounds; the head's swing follows the measured off-beat when the music swings."""
+    bounds; the head's swing follows the measured off-beat when the music swings.
+    Keys set live (``params.pinned``) keep their value."""
     w = weights(state)
     anchors = [params.anchor(name) for name in ANCHORS]
     values = {}
-    for key in sorted({k for a in anchors for k in a} - {"swing"}):
+    for key in sorted({k for a in anchors for k in a} - {"swing"} - set(params.pinned)):
         mean = sum(wk * float(a.get(key, getattr(params, key)))
                    for a, wk in zip(anchors, w, strict=True))
         lo, hi = BOUNDS[key]
@@ -198,7 +199,8 @@ def blend(params: AutoParams, state: StyleState) -> Style:
     if state.swing >= SWING_ON:
         off = float(np.clip(state.off_beat, *HEAD_SWING))
         head = HEAD_SWING_OFF + state.swing * (off - HEAD_SWING_OFF)
-    values["swing"] = head
+    if "swing" not in params.pinned:
+        values["swing"] = head
     return Style(state.energy, state.swing, state.off_beat, w, tuple(sorted(values.items())))
 
 

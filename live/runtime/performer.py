@@ -22,7 +22,7 @@ from typing import Any
 from live.body.ik import solve_pose
 from live.body.rig import DEFAULT_RIG, Pose, Rig
 from live.midi.notes import retune_tracker, tracker_from_config
-from live.motion.params import MotionParams, following
+from live.motion.params import AUTO_PRESET, AutoParams, MotionParams, following
 from live.motion.planner import MotionPlan, MotionState, part_start, plan_segment
 from live.segmentation.dp import Segment
 from live.segmentation.objective import SegmentParams
@@ -160,7 +160,10 @@ class Performer:
             changed = {k: v for k, v in section.items()
                        if k in fields and self._motion_section.get(k) != v}
             if changed:   # (to or from auto: its anchors from the presets, or dropped)
-                self.motion = following(self.motion.with_overrides(**changed), config)
+                motion = following(self.motion.with_overrides(**changed), config)
+                if isinstance(motion, AutoParams) and self.motion.preset == AUTO_PRESET:
+                    motion = motion.pinning(changed)   # a knob under auto: the blend leaves it
+                self.motion = motion
         else:
             self.motion = MotionParams.from_config(config, self.spec.preset)
         self._motion_section = section
