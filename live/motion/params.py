@@ -121,4 +121,6 @@ def check_presets(presets: Any) -> None:
 
 
 def preset_names(config: Mapping[str, Any]) -> tuple[str, ...]:
-    return tuple(sorted((config.get("presets") or {}).keys()))
+    """The presets to choose from: those of ``presets:``, then auto when its anchors are there."""
+    names = tuple(sorted((config.get("presets") or {}).keys()))
+    return names + ((AUTO_PRESET,) if all(a in names for a in AUTO_ANCHORS) else ())
