@@ -163,6 +163,21 @@ def test_wrist_speed_stays_human_and_beats_stop_under_auto(piece, rig):
     assert np.mean(seen) >= 0.95, np.mean(seen)
 
 
+@pytest.mark.parametrize("rig", ["adult", "child", "tall"])
+@pytest.mark.parametrize("piece", ["demo", "reel"])
+def test_upper_arms_turn_at_human_speed_under_auto(piece, rig):
+    from tests.test_arm_speed import MAX_DEG, VIEW_FPS
+    P = planned(piece, rig, "auto")
+    _, rot = P.fk(np.arange(0.0, P.song.duration_s + 1.0, 1.0 / VIEW_FPS))
+    for joint in ("r_shoulder", "l_shoulder"):
+        q = rot[:, P.rig.index(joint)]
+        deg = np.degrees(2.0 * np.arccos(np.clip(np.abs(np.sum(q[1:] * q[:-1], axis=-1)), 0.0, 1.0)))
+        if (piece, rig) == ("reel", "child"):   # as tests/test_arm_speed.py allows it
+            assert (deg > MAX_DEG).mean() < 0.01 and deg.max() < 18.0, (joint, deg.max())
+        else:
+            assert deg.max() <= MAX_DEG, f"{joint}: {deg.max():.1f} deg at frame {deg.argmax()}"
+
+
 def test_live_plays_what_offline_plans_under_auto(tmp_path):
     from tests.test_daemon_jack import BPM, PIECE_S, first_bars
     from tests.test_live_equals_offline import RIG
