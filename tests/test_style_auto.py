@@ -12,6 +12,7 @@ import pytest
 
 from live.config.loader import load_config
 from live.config.sections import AUTO_ANCHORS
+from live.errors import ConfigError
 from live.midi.file_player import schedule
 from live.midi.smf import read_midi
 from live.midi.song import load_song
@@ -222,6 +223,8 @@ def test_a_live_preset_change_to_auto_and_back(tmp_path):
     perf.set_config(apply_preset(to_auto, "jazz"), live=True)
     assert type(perf.motion) is MotionParams and perf.motion.preset == "jazz"
     assert perf.motion.swing == cfg["presets"]["jazz"]["swing"]
+    with pytest.raises(ConfigError, match="lacks jazz"):   # refused before any performer sees it
+        apply_preset(dict(cfg, presets={"classical": {}, "country": {}}), "auto")
 
 
 def test_render_json_says_what_auto_chose(tmp_path):

@@ -20,6 +20,7 @@ from live.config.loader import check_value, with_value
 from live.config.schema import Float, FloatList, Int, Text
 from live.config.sections import AUTO_PRESET, SCHEMA
 from live.errors import ConfigError
+from live.motion.params import anchors_of
 
 LIVE_SECTIONS = ("segment", "motion", "midi")
 # midi keys that describe the wiring, not the music: fixed for a run
@@ -107,6 +108,7 @@ def apply_preset(config: Mapping[str, Any], preset: str) -> dict[str, Any]:
     (``auto``: only named, its style follows the music from the next segment)."""
     presets = config.get("presets") or {}
     if preset == AUTO_PRESET:
+        anchors_of(presets)   # refused here (not in a performer) if its anchors are missing
         return with_value(dict(config), "motion.preset", preset)
     if not isinstance(preset, str) or preset not in presets:
         known = ", ".join(sorted(presets) + [AUTO_PRESET])
