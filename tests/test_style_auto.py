@@ -205,6 +205,25 @@ def test_live_plays_what_offline_plans_under_auto(tmp_path):
     assert np.allclose(live_energy, offline_energy, atol=1e-6)
 
 
+def test_following_live_plays_the_style_auto_reads():
+    """A short look-ahead follows live (live/runtime/reactive.py): its notes
+    are played with the style the committed segments read, country on the reel
+    (nods like country's, beyond the motion section's), the structure kept."""
+    from live.bench.follow_replay import measure, replay
+    nod = {}
+    for preset in ("none", "auto"):
+        cfg = load_config()
+        cfg["motion"]["preset"] = preset
+        run = replay(PIECES["reel"], 0.1, cfg)
+        m = measure(run)
+        assert run.mode == "live"
+        assert m["alternation"] == 1.0 and m["beat_stops_seen"] >= 0.9, m
+        assert m["max_step_m"] <= 0.015 and m["reversals"] == 0, m
+        head = run.rotations[:, run.rig.index("skullbase")]
+        nod[preset] = float(np.percentile(np.abs(head[:, 0]), 99))
+    assert nod["auto"] > 1.5 * nod["none"], nod
+
+
 def test_a_live_preset_change_to_auto_and_back(tmp_path):
     cfg = load_config()
     perf = Performer(PerformerSpec("solo", 1, 2), planned("demo").rig, cfg, 4.0)

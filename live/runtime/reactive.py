@@ -22,6 +22,7 @@ from __future__ import annotations
 import collections
 import logging
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -38,8 +39,10 @@ from live.motion.follow import (
     rest,
     to_ready,
 )
+from live.motion.params import AutoParams, MotionParams
 from live.motion.reach import body_frame, left_extended
 from live.motion.speed_profiles import End, Start, profile
+from live.motion.style import StyleState, styled
 from live.motion.timeline import Pieces, make_pieces
 from live.runtime.performer import KEEP_PAST_S, Event, Performer, PerformerSpec
 from live.segmentation.dp import Segment
@@ -75,6 +78,9 @@ class ReactivePerformer(Performer):
         self._part_s = float("-inf")             # when the last re-plan took over (parts stay in order)
         self._left_out: float | None = None
         self._stopped_s: float | None = None      # All Notes Off heard then      # onset of the long note the left hand stresses
+        # the auto style as the committed segments read (they lag SEGMENTER_LAG_S behind)
+        self._style_state = StyleState()
+        self._style_values: dict[str, float] = {}
         # what was played: (onset, keyframe time, point, pitch, is_beat, sweep)
         self.keyframes: collections.deque[tuple[Any, ...]] = collections.deque(maxlen=4096)
 
@@ -149,6 +155,17 @@ class ReactivePerformer(Performer):
         for segment in segments:
             self._segment_starts.append(segment.start_s)
             self.last_segment = segment
+            _, self._style_state, style = styled(self.motion, self._style_state, segment.notes,
+                                                 segment.start_s, segment.end_s)
+            self._style_values = dict(style.values) if style is not None else {}
+
+    def _played(self) -> MotionParams:
+        """The params notes are played with: under auto, the style the music so
+        far asks for (but for keys set live since)."""
+        if not isinstance(self.motion, AutoParams) or not self._style_values:
+            return self.motion
+        return replace(self.motion, **{k: v for k, v in self._style_values.items()
+                                       if k not in self.motion.pinned})
 
     def _play(self, note: Any, render: float) -> None:
         try:
@@ -181,11 +198,12 @@ class ReactivePerformer(Performer):
         velocity = (hand - np.array(plan.right.sample_one(now - VELOCITY_DT))) / VELOCITY_DT
         ahead = np.array(plan.right.sample_one(key_time(note, now)))
         expect = expected_length(list(self._segment_starts), list(self._onsets), FIRST_SWEEP_S)
-        frame = body_frame(self.rig, self.motion)
+        params = self._played()
+        frame = body_frame(self.rig, params)
         step, self.follow_state = play_note(
             note, now, hand, velocity, ahead, plan.nod.sample_one(now),
             plan.sway.sample_one(now), self.follow_state,
-            expect, self.segmenter.params.max_notes, self.speed_max, frame, self.motion,
+            expect, self.segmenter.params.max_notes, self.speed_max, frame, params,
             beat_grid(list(self._beats), key_time(note, now)),
             plan.lift.sample_one(now) if plan.lift is not None else 0.0)
         if step.turned:
