@@ -22,6 +22,7 @@ from __future__ import annotations
 import collections
 import logging
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -41,8 +42,10 @@ from live.motion.follow import (
     rest,
     to_ready,
 )
+from live.motion.params import AutoParams, MotionParams
 from live.motion.reach import body_frame, left_extended
 from live.motion.speed_profiles import End, Start, profile
+from live.motion.style import StyleState, styled
 from live.motion.timeline import Pieces, make_pieces
 from live.runtime.performer import Event, Performer, PerformerSpec
 from live.segmentation.dp import Segment
@@ -86,6 +89,9 @@ class ReactivePerformer(Performer):
         self._level = self._level_mean = NO_LEVEL
         self._sweep_params = self.motion
         self._sweep_speed = self.speed_max
+        # the auto style as the committed segments read (they lag SEGMENTER_LAG_S behind)
+        self._style_state = StyleState()
+        self._style_values: dict[str, float] = {}
         # what was played: (onset, keyframe time, point, pitch, is_beat, sweep)
         self.keyframes: collections.deque[tuple[Any, ...]] = collections.deque(maxlen=KEYFRAME_MEMORY)
 
@@ -160,6 +166,18 @@ class ReactivePerformer(Performer):
         for segment in segments:
             self._segment_starts.append(segment.start_s)
             self.last_segment = segment
+            _, self._style_state, style = styled(self.motion, self._style_state, segment.notes,
+                                                 segment.start_s, segment.end_s)
+            self._style_values = dict(style.values) if style is not None else {}
+
+    def _played(self) -> MotionParams:
+        """The params notes are played with: under auto, the style the music so
+        far asks for (but for keys set live since)."""
+        if not isinstance(self.motion, AutoParams) or not self._style_values:
+            return self.motion
+        values: dict[str, Any] = {k: v for k, v in self._style_values.items()
+                                  if k not in self.motion.pinned}
+        return replace(self.motion, **values)
 
     def _play(self, note: Any, render: float) -> None:
         try:
@@ -198,16 +216,17 @@ class ReactivePerformer(Performer):
         # A sweep opened from rest keeps the ready pose's plane: the hand has
         # only the look-ahead to reach its first note, and the level of one
         # note is not yet the music's.
+        base = self._played()
         heard = (*self._sweep_notes, note)
         expr = expression(heard, heard[0].onset_s, note.onset_s + expect, self._level,
-                          self._level_mean, self.motion)
+                          self._level_mean, base)
         state = self.follow_state
         from_rest = state.sweep is None or \
-            note.onset_s - state.last_onset_s > self.motion.neutral_gap_s
+            note.onset_s - state.last_onset_s > base.neutral_gap_s
         turn_speed = self.speed_max if from_rest else level_speed(self.speed_max, expr.level,
-                                                                  self.motion)
-        turn_params = self.motion if from_rest else eased_place(
-            self._sweep_params, varied(shaped(self.motion, expr), state.sweeps))
+                                                                  base)
+        turn_params = base if from_rest else eased_place(
+            self._sweep_params, varied(shaped(base, expr), state.sweeps))
         step, self.follow_state = play_note(
             note, now, hand, velocity, ahead, plan.nod.sample_one(now),
             plan.sway.sample_one(now), self.follow_state,
