@@ -12,6 +12,7 @@ midi:
   chord_window_s: 0.02      # melody onsets this close together are one chord (skyline keeps the top)
   beat_window_s: 0.04       # a rhythm onset within +- this of a melody onset makes it a beat
   max_note_s: 10.0          # a note still sounding after this long is closed (stuck note)
+  metre_beats: auto         # a melody note on a beat of the metre (a file's time signatures and tempo map, or MIDI clock live) is a beat too: auto where the rhythm part is silent or rarely meets the melody, always, or never
   follow_gap_s: 4.0         # a file's melody silent longer than this while other parts play: the next most melodic part leads until it returns (0: never)
 
 segment:

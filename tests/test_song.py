@@ -66,9 +66,11 @@ def test_a_single_part_takes_its_beats_from_the_metre():
 
 def test_prelude_melody_never_meets_the_bass():
     # The WTC prelude's right hand starts after the left hand on every beat: with
-    # beats read from the rhythm channel (docs/DESIGN.md §1) almost none coincide.
+    # beats read from the rhythm channel alone (docs/DESIGN.md §1) almost none
+    # coincide (tests/test_metre_beats.py: the metre gives them).
+    config = {**CONFIG, "midi": {**CONFIG["midi"], "metre_beats": "never"}}
     song = load_song(DATA / "rendered/classical_bach_wtc1_prelude1_bwv846_mutopia.mid",
-                     config=CONFIG)
+                     config=config)
     assert sum(n.is_beat for n in song.notes) <= 5
 
 

@@ -76,6 +76,11 @@ class MidiSection(Section):
         0.04, Float(0.0, 0.2), "a rhythm onset within +- this of a melody onset makes it a beat")
     max_note_s: float = setting(
         10.0, Float(0.5, 120.0), "a note still sounding after this long is closed (stuck note)")
+    metre_beats: str = setting(
+        "auto", Choice(("auto", "always", "never")),
+        "a melody note on a beat of the metre (a file's time signatures and tempo map, or MIDI "
+        "clock live) is a beat too: auto where the rhythm part is silent or rarely meets the "
+        "melody, always, or never")
     follow_gap_s: float = setting(
         4.0, Float(0.0, 600.0),
         "a file's melody silent longer than this while other parts play: the next most melodic "

@@ -7,6 +7,13 @@ One code path for files and live input: a file is replayed into
 A melody note becomes final once it has ended (its note_off, the next melody
 onset, or ``max_note_s`` for a stuck note) and the beat window after its onset
 has passed, so its skyline pitch and ``is_beat`` are settled.
+
+Beats come from the rhythm part (a rhythm onset within the beat window) and,
+where that part is silent or never meets the melody, from the metre: the grid
+of MIDI clock (a file's tempo map and time signatures turned into clock, or a
+sequencer's clock and song position live), ``midi.metre_beats``. Every rule
+looks only at what has arrived by the note's beat window, so a file and the
+same music played live get the same beats.
 """
 from __future__ import annotations
 
@@ -25,7 +32,15 @@ SPP_CLOCKS = 6           # one song-position unit (a MIDI beat, a sixteenth) in 
 _MAX_RHYTHM_ONSETS = 4096  # bound on remembered rhythm onsets under a flood
 _MIDI = MidiSection()      # the midi section's defaults
 # The midi keys a running tracker takes over at once (a live change or a reload).
-TRACKER_KEYS = ("chord_window_s", "beat_window_s", "max_note_s")
+TRACKER_KEYS = ("chord_window_s", "beat_window_s", "max_note_s", "metre_beats")
+# metre_beats "auto": the metre gives a beat where the rhythm part has been
+# silent for SILENT_BEATS metre beats, or met fewer than RARELY_SHARE of the last
+# COINCIDE_NOTES melody notes (judged once COINCIDE_MIN_NOTES are in).
+SILENT_BEATS = 2.0
+COINCIDE_NOTES = 16
+COINCIDE_MIN_NOTES = 8
+RARELY_SHARE = 0.15
+RHYTHM, METRE = "rhythm", "metre"    # where a beat came from (Note.beat_from)
 
 
 @dataclass(frozen=True, slots=True)
@@ -41,6 +56,7 @@ class Note:
     is_beat: bool
     is_rest: bool
     sixteenth_s: float = 0.125  # seconds per sixteenth at the onset
+    beat_from: str = ""         # a beat's source: RHYTHM (a rhythm part's onset) or METRE (the clock's grid)
 
     @property
     def duration_s(self) -> float:
@@ -51,7 +67,7 @@ class Note:
         return self.onset_s + self.duration_s
 
     def as_json(self) -> dict[str, Any]:
-        return {
+        doc = {
             "onset_s": round(self.onset_s, 6),
             "pitch": self.pitch,
             "duration": round(self.duration, 6),
@@ -59,6 +75,9 @@ class Note:
             "is_beat": self.is_beat,
             "is_rest": self.is_rest,
         }
+        if self.beat_from:
+            doc["beat_from"] = self.beat_from
+        return doc
 
 
 def sixteenth_seconds(bpm: float) -> float:
@@ -81,6 +100,7 @@ class TrackerStats:
     stuck_closed: int = 0
     chord_merged: int = 0
     ignored: int = 0
+    metre_beats: int = 0        # beats the metre gave (the rhythm part gave the others)
 
 
 @dataclass(slots=True)
@@ -90,7 +110,10 @@ class NoteTracker:
     ``melody`` and ``rhythm`` are mido channels (0-15). ``rhythm=None`` takes
     beats from MIDI clock instead (a beat every quarter, or every dotted
     quarter in compound metre): that is how a file with a single part gets beats.
-    Messages must come in non-decreasing time.
+    With a rhythm channel, ``metre_beats`` says when that clock grid gives
+    beats too: ``never``; ``always`` (every melody note on it); ``auto`` (where
+    the rhythm part is silent or rarely meets the melody). Messages must come
+    in non-decreasing time.
     """
 
     melody: int
@@ -99,6 +122,7 @@ class NoteTracker:
     chord_window_s: float = _MIDI.chord_window_s
     beat_window_s: float = _MIDI.beat_window_s
     max_note_s: float = _MIDI.max_note_s
+    metre_beats: str = _MIDI.metre_beats
     fixed_tempo: bool = False
     stats: TrackerStats = field(default_factory=TrackerStats)
 
@@ -112,6 +136,11 @@ class NoteTracker:
     _clock_running: bool = True
     _clock_times: deque[float] = field(default_factory=lambda: deque(maxlen=CLOCKS_PER_QUARTER + 1))
     _clocks_per_beat: int = CLOCKS_PER_QUARTER
+    _metre_anchor: int = 0            # the clock count the time signature took effect at
+    _metre_onsets: deque[float] = field(default_factory=lambda: deque(maxlen=_MAX_RHYTHM_ONSETS))
+    _last_forgotten_rhythm_s: float = float("-inf")   # the latest rhythm onset forgotten
+    _coincided: deque[bool] = field(default_factory=lambda: deque(maxlen=COINCIDE_NOTES))
+    _decided: deque[tuple[float, str]] = field(default_factory=lambda: deque(maxlen=COINCIDE_NOTES))
     _announced_s: float = float("-inf")   # onset of the last note ``onsets`` handed over
 
     # --- input ---------------------------------------------------------------
@@ -149,6 +178,7 @@ class NoteTracker:
             self._clock(t)
         elif kind == "start":
             self._clock_count = 0
+            self._metre_anchor = 0
             self._clock_running = True
             self._clock_times.clear()
         elif kind == "continue":
@@ -164,14 +194,18 @@ class NoteTracker:
                 self._tempo_from_meta = True
         elif kind == "time_signature":
             self._clocks_per_beat = _clocks_per_beat(msg.numerator, msg.denominator)
+            self._metre_anchor = self._clock_count   # a new metre starts its bar here
         else:
             self.stats.ignored += 1
 
     def _clock(self, t: float) -> None:
         if not self._clock_running:
             return
-        if self.rhythm is None and self._clock_count % self._clocks_per_beat == 0:
-            self._rhythm_onsets.append(t)
+        if (self._clock_count - self._metre_anchor) % self._clocks_per_beat == 0:
+            if self.rhythm is None:
+                self._rhythm_onsets.append(t)
+            elif self.metre_beats != "never":
+                self._metre_onsets.append(t)
         self._clock_count += 1
         times = self._clock_times
         times.append(t)
@@ -286,18 +320,54 @@ class NoteTracker:
         return self._with_beat(note)
 
     def _with_beat(self, note: Note) -> Note:
-        lo, hi = note.onset_s - self.beat_window_s, note.onset_s + self.beat_window_s
-        is_beat = any(lo <= r <= hi for r in self._rhythm_onsets)
-        if not is_beat:
+        source = self._beat_source(note.onset_s, note.sixteenth_s)
+        if not source:
             return note
         return Note(note.onset_s, note.pitch, note.duration, note.intensity, True, False,
-                    note.sixteenth_s)
+                    note.sixteenth_s, source)
+
+    def _beat_source(self, onset_s: float, sixteenth_s: float) -> str:
+        """RHYTHM, METRE or "" for the melody onset at ``onset_s``: decided once
+        (``onsets`` and ``advance`` may both ask), from what arrived by the
+        end of its beat window, so the answer does not depend on when it is asked."""
+        for decided_s, source in reversed(self._decided):
+            if decided_s == onset_s:
+                return source
+        lo, hi = onset_s - self.beat_window_s, onset_s + self.beat_window_s
+        met = any(lo <= r <= hi for r in self._rhythm_onsets)
+        source = (RHYTHM if self.rhythm is not None else METRE) if met else ""
+        if not met and self._metre_applies(onset_s, sixteenth_s) \
+                and any(lo <= m <= hi for m in self._metre_onsets):
+            source = METRE
+        if source == METRE:
+            self.stats.metre_beats += 1
+        if self.rhythm is not None:
+            self._coincided.append(met)
+        self._decided.append((onset_s, source))
+        return source
+
+    def _metre_applies(self, onset_s: float, sixteenth_s: float) -> bool:
+        if self.rhythm is None or self.metre_beats == "never":
+            return False
+        if self.metre_beats == "always":
+            return True
+        judged = len(self._coincided)
+        if judged >= COINCIDE_MIN_NOTES and sum(self._coincided) < RARELY_SHARE * judged:
+            return True
+        hi = onset_s + self.beat_window_s
+        latest = max((r for r in self._rhythm_onsets if r <= hi),
+                     default=self._last_forgotten_rhythm_s)
+        beat_s = self._clocks_per_beat / CLOCKS_PER_QUARTER * 4.0 * sixteenth_s  # the tempo at the onset
+        return latest < onset_s - SILENT_BEATS * beat_s
 
     def _forget_rhythm_before(self, onset_s: float) -> None:
         horizon = onset_s - self.beat_window_s - 1e-6
         onsets = self._rhythm_onsets
         while onsets and onsets[0] < horizon:
-            onsets.popleft()
+            self._last_forgotten_rhythm_s = onsets.popleft()
+        metre = self._metre_onsets
+        while metre and metre[0] < horizon:
+            metre.popleft()
 
 
 def tracker_from_config(config: Mapping[str, Any] | None, melody: int, rhythm: int | None,

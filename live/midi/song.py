@@ -6,6 +6,7 @@ same code path a live port feeds, so offline and live notes agree.
 from __future__ import annotations
 
 import heapq
+import logging
 import statistics
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
@@ -19,6 +20,8 @@ from live.errors import MidiFileError
 from live.midi.follow import Followed, followed_notes
 from live.midi.notes import CLOCKS_PER_QUARTER, Note, tracker_from_config
 from live.midi.smf import MidiData, read_midi
+
+log = logging.getLogger(__name__)
 
 DRUM_CHANNEL = 9          # channel 10 as musicians count
 DEMO_NAME = "demo"
@@ -135,15 +138,23 @@ def initial_tempo(data: MidiData, default_bpm: float) -> float:
 
 def notes_from_midi(data: MidiData, pick: ChannelPick,
                     config: Mapping[str, Any] | None) -> list[Note]:
+    """The notes of ``pick.melody``, the file replayed through a tracker with
+    MIDI clock made from its tempo map (as the file source plays it live), so
+    the metre can give beats."""
     tracker = tracker_from_config(config, pick.melody, pick.rhythm)
-    if pick.rhythm is None:
-        quarters = data.events[-1].tick / data.ticks_per_beat if data.events else 0.0
-        if quarters > MAX_GRID_QUARTERS:
+    with_clock = pick.rhythm is None or tracker.metre_beats != "never"
+    quarters = (data.events[-1].tick / data.ticks_per_beat
+                if data.events and data.ticks_per_beat > 0 else 0.0)
+    if quarters > MAX_GRID_QUARTERS:
+        if pick.rhythm is None:
             raise MidiFileError(data.path, f"{quarters:.0f} quarter notes long: too long to take "
                                 f"beats from the metre (limit {MAX_GRID_QUARTERS}); "
                                 "name a rhythm channel")
+        with_clock = False     # the rhythm part alone gives the beats
+        log.warning("%s: %.0f quarter notes long: no beats from the metre (limit %d)",
+                    data.path, quarters, MAX_GRID_QUARTERS)
     notes: list[Note] = []
-    for t, msg in timed_messages(data, with_clock=pick.rhythm is None):
+    for t, msg in timed_messages(data, with_clock=with_clock):
         tracker.feed(t, msg)
         notes.extend(tracker.advance(t))
     notes.extend(tracker.flush(data.duration_s))
