@@ -23,6 +23,7 @@ from live.midi.notes import Note
 from live.midi.song import load_song
 from live.motion.params import MotionParams
 from live.motion.planner import plan_song
+from live.render.beat_alignment import beat_alignment
 from live.render.bvh import bvh_text
 from live.render.offline import frame_times, render_plan
 from live.segmentation.dp import segment_notes
@@ -103,6 +104,7 @@ def run(args: argparse.Namespace) -> int:
     t_motion = _best(lambda: render_plan(plan, rig, times), args.repeats)
     rendered = render_plan(plan, rig, times)
     t_bvh = _best(lambda: bvh_text(rig, rendered.pose, args.fps), args.repeats)
+    alignment = beat_alignment(rendered.positions, args.fps, [n.onset_s for n in notes if n.is_beat])
     total = t_segment + t_plan + t_motion + t_bvh
     motion_only = t_plan + t_motion
 
@@ -137,6 +139,8 @@ def run(args: argparse.Namespace) -> int:
                  ["sample + solve_pose + FK", frame_ms["median"], frame_ms["p99"],
                   frame_ms["max"]]]))
     x_total = duration / total
+    score = "-" if alignment.score is None else f"{alignment.score:.3f}"
+    print(f"\nbeat alignment (Bailando's BAS over {alignment.music_beats} beats): {score}")
     ok_offline = x_total >= GOAL_REALTIME
     ok_live = frame_ms["p99"] <= GOAL_P99_MS
     print(f"\ngoals: offline >= {GOAL_REALTIME:.0f}x real time: {x_total:,.0f}x "
@@ -155,6 +159,7 @@ def run(args: argparse.Namespace) -> int:
         "live_sample_ms": sample_ms,
         "live_frame_ms": frame_ms,
         "live_frame_p99_ms_rounds": all_p99,
+        "beat_alignment": alignment.as_json(),
         "goals": {"x_realtime": GOAL_REALTIME, "p99_ms": GOAL_P99_MS,
                   "offline_met": ok_offline, "live_met": ok_live},
     })

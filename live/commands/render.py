@@ -30,9 +30,11 @@ from live.commands.outputs import save_all
 from live.commands.segment import add_song_arguments
 from live.config.loader import load_config
 from live.errors import OutputError, UsageError
+from live.midi.notes import METRE, RHYTHM
 from live.midi.song import load_song
 from live.motion.params import MotionParams
 from live.motion.planner import plan_song
+from live.render.beat_alignment import beat_alignment
 from live.render.bvh import bvh_text
 from live.render.offline import frame_times, render_plan, trace
 from live.render.plot import require_matplotlib
@@ -45,7 +47,7 @@ from live.render.video import (
 )
 from live.segmentation.dp import segment_notes
 from live.segmentation.objective import SegmentParams
-from live.segmentation.report import segment_report
+from live.segmentation.report import beat_counts, segment_report
 
 PROGRESS_MIN_FRAMES = 3000     # shorter renders finish before a bar is worth drawing
 FPS = Bounded(1.0, 1000.0)     # an offline frame rate (the live one is live.fps)
@@ -124,6 +126,8 @@ def run(args: argparse.Namespace) -> int:
     stderr_tty = hasattr(sys.stderr, "isatty") and sys.stderr.isatty()
     progress = Progress(sys.stderr, "rendering", stderr_tty and len(times) >= PROGRESS_MIN_FRAMES)
     rendered = render_plan(plan, rig, times, progress)
+    alignment = beat_alignment(rendered.positions, args.fps,
+                               [n.onset_s for n in song.notes if n.is_beat])
 
     def json_trace() -> str:
         doc = segment_report(song, segments, seg_params)
@@ -138,6 +142,7 @@ def run(args: argparse.Namespace) -> int:
                         "y_factor": round(p.y_factor, 6)} for p in plan.plans],
             "keyframes": plan.keyframes(),
             "followed": [f.as_json() for f in song.followed],   # who led while the melody rested
+            "beat_alignment": alignment.as_json(),
         })
         doc.update(trace(rendered, rig))
         return json.dumps(doc, separators=(",", ":")) + "\n"
@@ -172,6 +177,10 @@ def run(args: argparse.Namespace) -> int:
     print(f"{song.path}: melody ch {song.melody_channel}, rhythm ch {song.rhythm_channel} "
           f"({song.rhythm_source}), {len(segments)} segments, {len(times)} frames at "
           f"{args.fps:g} fps ({song.duration_s:.1f} s), rig {rig.name}, preset {params.preset}")
+    counts = beat_counts(song.notes)
+    score = "-" if alignment.score is None else f"{alignment.score:.2f}"
+    print(f"beats: {counts[RHYTHM]} from the rhythm part, {counts[METRE]} from the metre; "
+          f"beat alignment {score} ({alignment.kinematic_beats} kinematic beats)")
     if wrote:
         print(f"wrote {', '.join(wrote)} in {elapsed:.2f} s")
     if failed:

@@ -4,6 +4,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+from live.midi.notes import METRE, RHYTHM, Note
 from live.midi.song import Song
 from live.segmentation.dp import Segment, total_cost
 from live.segmentation.objective import SegmentParams
@@ -17,12 +18,19 @@ def segment_report(song: Song, segments: Sequence[Segment],
         "rhythm_channel": song.rhythm_channel,
         "rhythm_source": song.rhythm_source,
         "tempo_bpm": round(song.tempo_bpm, 3),
+        "beats": beat_counts(song.notes),
         "duration_s": round(song.duration_s, 6),
         "notes": [n.as_json() for n in song.notes],
         "segments": [s.as_json() for s in segments],
         "total_cost": round(total_cost(segments), 9),
         "params": params.as_json(),
     }
+
+
+def beat_counts(notes: Sequence[Note]) -> dict[str, int]:
+    """How many beats each source gave: the rhythm part, or the metre."""
+    return {source: sum(1 for n in notes if n.is_beat and n.beat_from == source)
+            for source in (RHYTHM, METRE)}
 
 
 def end_kind(segment: Segment) -> str:
