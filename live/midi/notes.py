@@ -40,6 +40,7 @@ SILENT_BEATS = 2.0
 COINCIDE_NOTES = 16
 COINCIDE_MIN_NOTES = 8
 RARELY_SHARE = 0.15
+SAME_CLOCK_S = 0.001   # a time signature this soon after a clock takes effect at that clock
 RHYTHM, METRE = "rhythm", "metre"    # where a beat came from (Note.beat_from)
 
 
@@ -82,6 +83,15 @@ class Note:
 
 def sixteenth_seconds(bpm: float) -> float:
     return 60.0 / bpm / 4.0
+
+
+@dataclass(frozen=True, slots=True)
+class ClockAt:
+    """Not a MIDI message: the clock count jumps to ``count`` (a file replayed
+    offline leaves out the clocks no melody note is near, live/midi/song.py)."""
+
+    count: int
+    type: str = "clock_at"
 
 
 @dataclass(slots=True)
@@ -188,13 +198,21 @@ class NoteTracker:
             self._clock_times.clear()
         elif kind == "songpos":
             self._clock_count = msg.pos * SPP_CLOCKS
+        elif kind == "clock_at":
+            self._clock_count = msg.count
+            self._clock_times.clear()    # the clocks between were not sent: no rate across them
         elif kind == "set_tempo":
             if not self.fixed_tempo:
                 self.tempo_bpm = min(400.0, max(20.0, 60_000_000 / max(1, msg.tempo)))
                 self._tempo_from_meta = True
         elif kind == "time_signature":
             self._clocks_per_beat = _clocks_per_beat(msg.numerator, msg.denominator)
-            self._metre_anchor = self._clock_count   # a new metre starts its bar here
+            # a new metre starts its bar here: at the clock that came with it
+            # (a file source may send that clock just before the meta or just after)
+            came_with = bool(self._clock_times) and t - self._clock_times[-1] <= SAME_CLOCK_S
+            self._metre_anchor = self._clock_count - came_with
+            if came_with:
+                self._grid_beat(self._clock_times[-1])
         else:
             self.stats.ignored += 1
 
@@ -202,10 +220,7 @@ class NoteTracker:
         if not self._clock_running:
             return
         if (self._clock_count - self._metre_anchor) % self._clocks_per_beat == 0:
-            if self.rhythm is None:
-                self._rhythm_onsets.append(t)
-            elif self.metre_beats != "never":
-                self._metre_onsets.append(t)
+            self._grid_beat(t)
         self._clock_count += 1
         times = self._clock_times
         times.append(t)
@@ -214,6 +229,13 @@ class NoteTracker:
             if span > 0:
                 bpm = 60.0 * (len(times) - 1) / (CLOCKS_PER_QUARTER * span)
                 self.tempo_bpm = min(400.0, max(20.0, bpm))
+
+    def _grid_beat(self, t: float) -> None:
+        """A beat of the metre at ``t``: with no rhythm channel, a rhythm onset."""
+        onsets = self._rhythm_onsets if self.rhythm is None else self._metre_onsets
+        if self.rhythm is None or self.metre_beats != "never":
+            if not onsets or onsets[-1] != t:
+                onsets.append(t)
 
     def _melody_on(self, t: float, pitch: int, velocity: int) -> None:
         cur = self._sounding

@@ -8,17 +8,18 @@ from __future__ import annotations
 import heapq
 import logging
 import statistics
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import mido
+import numpy as np
 
 from live.config.sections import MidiSection
 from live.errors import MidiFileError
 from live.midi.follow import Followed, followed_notes
-from live.midi.notes import CLOCKS_PER_QUARTER, Note, tracker_from_config
+from live.midi.notes import CLOCKS_PER_QUARTER, ClockAt, Note, tracker_from_config
 from live.midi.smf import MidiData, read_midi
 
 log = logging.getLogger(__name__)
@@ -33,6 +34,9 @@ MIN_BUSY_SHARE = 0.02     # ... or with under 2% of the notes
 # (tests/test_fuzz.py: test_grid_beats_of_an_absurdly_long_file_are_refused_fast).
 # 8192 quarters is 68 minutes at 120 bpm, about a quarter of a second of clocks.
 MAX_GRID_QUARTERS = 8192
+# The clocks fed for the metre: those this near a melody onset (a beat window
+# and the chord window are far less; the rest only move the count).
+CLOCK_NEAR_S = 0.5
 
 
 @dataclass(frozen=True, slots=True)
@@ -107,24 +111,68 @@ def _channel_list(profile: Mapping[int, list[int]]) -> str:
     return ", ".join(str(ch + 1) for ch in sorted(profile))
 
 
-def clock_events(data: MidiData) -> Iterator[tuple[float, mido.Message]]:
-    """MIDI clock at 24 per quarter note over the file, as a sequencer sends it."""
+def clock_events(data: MidiData, near: Sequence[float] | None = None
+                 ) -> Iterator[tuple[float, Any]]:
+    """MIDI clock at 24 per quarter note over the file, as a sequencer sends it.
+    With ``near`` (times, sorted), only the clocks within ``CLOCK_NEAR_S`` of
+    one, each run led by a ``ClockAt`` that sets the clock count: the metre's
+    beats matter only at melody notes, and a long file's clocks cost time."""
     if data.ticks_per_beat <= 0:
         return
     step = data.ticks_per_beat / CLOCKS_PER_QUARTER
     clock = mido.Message("clock")
     last_tick = data.events[-1].tick if data.events else 0
-    k = 0
-    while k * step <= last_tick:
-        yield data.seconds_at(k * step), clock
-        k += 1
+    count = int(last_tick // step) + 1
+    while count > 0 and (count - 1) * step > last_tick:   # k * step <= last_tick, in floats
+        count -= 1
+    while count * step <= last_tick:
+        count += 1
+    keep = _near(data, step, count, near) if near is not None else None
+    skipped = False
+    for k in range(count):
+        if keep is not None and not keep[k]:
+            skipped = True
+            continue
+        t = data.seconds_at(k * step)
+        if skipped:
+            yield t, ClockAt(k)
+            skipped = False
+        yield t, clock
 
 
-def timed_messages(data: MidiData, with_clock: bool) -> Iterator[tuple[float, Any]]:
+def _near(data: MidiData, step: float, count: int, near: Sequence[float]) -> np.ndarray:
+    """Which of the file's ``count`` clocks lie within CLOCK_NEAR_S of a time in ``near``."""
+    ticks = np.arange(count) * step
+    if data.tempo_map:
+        starts = np.array([m[0] for m in data.tempo_map], dtype=float)
+        i = np.maximum(np.searchsorted(starts, ticks, side="right") - 1, 0)
+        seconds = np.array([m[1] for m in data.tempo_map])[i] + \
+            (ticks - starts[i]) * np.array([m[2] for m in data.tempo_map])[i]
+    else:
+        seconds = ticks * data.seconds_at(1.0)
+    times = np.asarray(near, dtype=float)
+    if not len(times):
+        return np.zeros(count, dtype=bool)
+    after = np.clip(np.searchsorted(times, seconds), 0, len(times) - 1)
+    before = np.clip(after - 1, 0, len(times) - 1)
+    gap = np.minimum(np.abs(times[after] - seconds), np.abs(times[before] - seconds))
+    return gap <= CLOCK_NEAR_S
+
+
+def timed_messages(data: MidiData, with_clock: bool,
+                   near: Sequence[float] | None = None) -> Iterator[tuple[float, Any]]:
     messages = ((e.time_s, e.message) for e in data.events)
     if not with_clock:
         return messages
-    return heapq.merge(messages, clock_events(data), key=lambda pair: pair[0])
+    return heapq.merge(messages, clock_events(data, near), key=lambda pair: pair[0])
+
+
+def metre_moments(data: MidiData, channel: int) -> list[float]:
+    """When the metre's clock matters: the onsets of ``channel``, and each time
+    signature (its grid starts at the clock it comes with)."""
+    return [e.time_s for e in data.events
+            if (e.message.type == "note_on" and e.message.channel == channel
+                and e.message.velocity > 0) or e.message.type == "time_signature"]
 
 
 def initial_tempo(data: MidiData, default_bpm: float) -> float:
@@ -154,7 +202,8 @@ def notes_from_midi(data: MidiData, pick: ChannelPick,
         log.warning("%s: %.0f quarter notes long: no beats from the metre (limit %d)",
                     data.path, quarters, MAX_GRID_QUARTERS)
     notes: list[Note] = []
-    for t, msg in timed_messages(data, with_clock=with_clock):
+    near = metre_moments(data, pick.melody)
+    for t, msg in timed_messages(data, with_clock=with_clock, near=near):
         tracker.feed(t, msg)
         notes.extend(tracker.advance(t))
     notes.extend(tracker.flush(data.duration_s))
