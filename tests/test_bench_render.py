@@ -21,7 +21,8 @@ def test_bench_render_writes_its_figures(tmp_path, capsys):
     assert main(["bench", "render", "--minutes", "0.25", "--frames", "300", "--repeats", "1",
                  "--out", str(out)]) == 0
     text = capsys.readouterr().out
-    assert "x real time" in text and "p99" in text
+    assert "x real time" in text and "p99" in text and "beat alignment" in text
     doc = json.loads(out.read_text())
     assert doc["frames"] == 900 and doc["offline_x_realtime"] > 0
     assert doc["live_frame_ms"]["p99"] > 0 and doc["live_sample_ms"]["median"] > 0
+    assert 0.0 < doc["beat_alignment"]["score"] <= 1.0 and doc["beat_alignment"]["music_beats"] > 0

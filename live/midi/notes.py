@@ -68,7 +68,7 @@ class Note:
         return self.onset_s + self.duration_s
 
     def as_json(self) -> dict[str, Any]:
-        doc = {
+        doc: dict[str, Any] = {
             "onset_s": round(self.onset_s, 6),
             "pitch": self.pitch,
             "duration": round(self.duration, 6),
@@ -233,9 +233,9 @@ class NoteTracker:
     def _grid_beat(self, t: float) -> None:
         """A beat of the metre at ``t``: with no rhythm channel, a rhythm onset."""
         onsets = self._rhythm_onsets if self.rhythm is None else self._metre_onsets
-        if self.rhythm is None or self.metre_beats != "never":
-            if not onsets or onsets[-1] != t:
-                onsets.append(t)
+        wanted = self.rhythm is None or self.metre_beats != "never"
+        if wanted and (not onsets or onsets[-1] != t):
+            onsets.append(t)
 
     def _melody_on(self, t: float, pitch: int, velocity: int) -> None:
         cur = self._sounding

@@ -156,7 +156,8 @@ def _near(data: MidiData, step: float, count: int, near: Sequence[float]) -> np.
     after = np.clip(np.searchsorted(times, seconds), 0, len(times) - 1)
     before = np.clip(after - 1, 0, len(times) - 1)
     gap = np.minimum(np.abs(times[after] - seconds), np.abs(times[before] - seconds))
-    return gap <= CLOCK_NEAR_S
+    near_enough: np.ndarray = gap <= CLOCK_NEAR_S
+    return near_enough
 
 
 def timed_messages(data: MidiData, with_clock: bool,
