@@ -32,7 +32,9 @@ def test_json_document_follows_the_contract(demo_doc):
     assert 1 <= doc["melody_channel"] <= 16 and 1 <= doc["rhythm_channel"] <= 16
     assert doc["tempo_bpm"] > 0
     keys = {"onset_s", "pitch", "duration", "intensity", "is_beat", "is_rest"}
-    assert all(set(n) == keys for n in doc["notes"])
+    assert all(set(n) == keys | ({"beat_from"} if n["is_beat"] else set()) for n in doc["notes"])
+    assert {n["beat_from"] for n in doc["notes"] if n["is_beat"]} == {"rhythm"}   # the demo's guitar
+    assert doc["beats"] == {"rhythm": sum(n["is_beat"] for n in doc["notes"]), "metre": 0}
     assert set(doc["params"]) == {"weights", "ideal_pitch_range", "ideal_duration",
                                   "min_notes", "max_notes", "max_duration", "rho_ref"}
     segs = doc["segments"]
