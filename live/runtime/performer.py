@@ -32,6 +32,8 @@ log = logging.getLogger(__name__)
 
 PLAN_MARGIN_S = 0.05   # commit a segment this long before the render clock reaches it
 KEEP_PAST_S = 6.0      # plan history kept behind the render clock: the view's trail (view/feed.py TRAIL_S) and more
+FEW_NOTES = 3          # a forced segment of fewer pending notes waits ...
+LATE_LEAD_S = 0.4      # ... until this long before its first note
 MAX_EVENTS = 4096      # musical events of planned segments not yet handed to the sinks
 
 
@@ -99,6 +101,12 @@ class Performer:
             # before its own first note: rule (b) of docs/DESIGN.md §3.2, one step early.
             due = part_start(pending[0].onset_s, self.state, self.motion)
             if render + PLAN_MARGIN_S < due:
+                break
+            if len(pending) < FEW_NOTES and render + PLAN_MARGIN_S < pending[0].onset_s - LATE_LEAD_S:
+                # Forced now, the segment would be these few notes (after a long
+                # note, only it is final): a sweep across in a note's time.
+                # Later, the notes after them are known; the part then sets off
+                # from where the body is, LATE_LEAD_S before the first note.
                 break
             segment = self.segmenter.commit_first(at_rest=self.tracker.idle)
             self._plan(segment, render)
