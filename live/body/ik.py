@@ -234,6 +234,13 @@ def solve_pose(rig: Rig, targets: BodyTargets, root_position: np.ndarray | None 
 
     ``root_position`` (..., 3) defaults to the rig's rest root position."""
     c = _constants(rig)
+    one = _one_frame(targets, root_position)
+    if one is not None:
+        # one frame (the live path): plain floats throughout, live/body/ik_frame.py
+        from live.body.ik_frame import solve_pose_one
+        rot, rest_root = solve_pose_one(rig, c, *one)
+        return Pose(np.array(rest_root if root_position is None else root_position, dtype=float),
+                    rot)
     wrists = _pair(targets.right_wrist, targets.left_wrist)
     spin = _pair(targets.torso, targets.head)
     lead = np.broadcast_shapes(wrists.shape[:-2], spin.shape[:-2])
@@ -250,6 +257,22 @@ def solve_pose(rig: Rig, targets: BodyTargets, root_position: np.ndarray | None 
     else:
         root = np.broadcast_to(np.asarray(root_position, dtype=float), lead + (3,)).copy()
     return Pose(root, rot)
+
+
+def _one_frame(targets: BodyTargets, root_position: np.ndarray | None
+               ) -> tuple[np.ndarray, ...] | None:
+    """The targets as float arrays if they are one frame's ((3,) each, hands
+    (2, 3) or None, a (3,) root or None); None otherwise."""
+    parts = tuple(np.asarray(v, dtype=float) for v in
+                  (targets.right_wrist, targets.left_wrist, targets.torso, targets.head))
+    if any(p.shape != (3,) for p in parts):
+        return None
+    if root_position is not None and np.shape(root_position) != (3,):
+        return None
+    hands = None if targets.hands is None else np.asarray(targets.hands, dtype=float)
+    if hands is not None and hands.shape != (2, 3):
+        return None
+    return parts + (hands,)
 
 
 def _wrists(c: _ArmConstants, rig: Rig, shoulder_q: np.ndarray, elbow_q: np.ndarray,

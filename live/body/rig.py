@@ -23,6 +23,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from live.body.fk_frame import fk_one
 from live.body.rotations import SMALL_ARRAY, quat_multiply, quat_multiply_rows, quat_rotate_rows
 from live.config.loader import load_yaml
 from live.errors import RigError
@@ -259,6 +260,9 @@ class FK(NamedTuple):
 
 def forward_kinematics(rig: Rig, pose: Pose) -> FK:
     """World joint positions (..., n, 3) and rotations (..., n, 4) of ``pose``."""
+    if pose.rotations.ndim == 2:
+        # one pose (the live path): plain floats, live/body/fk_frame.py
+        return FK(*fk_one(rig, pose.root_position, pose.rotations))
     if pose.rotations.size < SMALL_ARRAY:
         return _fk_few(rig, pose)
     return _fk_many(rig, pose)

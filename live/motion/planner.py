@@ -481,10 +481,11 @@ class MotionPlan:
 
     def sample(self, t: float) -> BodyTargets:
         """Body targets at one time (the live path: plain floats inside)."""
-        x, y, z = self.right.sample_one(t)
+        here_right, here_left = self.right.sample_one(t), self.left.sample_one(t)
+        x, y, z = here_right
         if self.lift is not None:
             y += self.lift.sample_one(t)
-        lx, ly, lz = self.left.sample_one(t)
+        lx, ly, lz = here_left
         roll = self.sway.sample_one(t)
         nod = self.nod.sample_one(t)
         # Hands hold still in the world while the torso sways: the IK carries
@@ -495,18 +496,21 @@ class MotionPlan:
         rows = np.array(((px + c * dx + s * dy, py - s * dx + c * dy, z),
                          (px + c * lx + s * ly, py - s * lx + c * ly, lz),
                          (0.0, 0.0, roll), (nod, 0.0, 0.0))
-                        + self._leads_one(t))                 # one numpy call, all views
+                        + self._leads_one(t, here_right, here_left))   # one numpy call, all views
         return BodyTargets(rows[0], rows[1], rows[2], rows[3], rows[4:6])
 
-    def _leads_one(self, t: float) -> tuple[tuple[float, ...], ...]:
-        """Each hand's follow-through (see ``_leads``), in plain floats."""
+    def _leads_one(self, t: float, here_right: tuple[float, float, float],
+                   here_left: tuple[float, float, float]) -> tuple[tuple[float, ...], ...]:
+        """Each hand's follow-through (see ``_leads``), in plain floats; ``here``
+        is each hand at ``t`` (sampled once for the target and the lead)."""
         gain, lag = self.follow
         if gain == 0.0:
             return ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
         out = []
-        for line in (self.right, self.left):
-            a, b, c = line.sample_one(t), line.sample_one(t - lag), line.sample_one(t - 2.0 * lag)
-            out.append(tuple(gain * (2.0 * b[i] - c[i] - a[i]) for i in range(3)))
+        for line, a in ((self.right, here_right), (self.left, here_left)):
+            b, c = line.sample_one(t - lag), line.sample_one(t - 2.0 * lag)
+            out.append((gain * (2.0 * b[0] - c[0] - a[0]), gain * (2.0 * b[1] - c[1] - a[1]),
+                        gain * (2.0 * b[2] - c[2] - a[2])))
         return tuple(out)
 
     def _leads(self, times: np.ndarray) -> np.ndarray:
