@@ -35,20 +35,35 @@ def _table(rig: Rig) -> tuple[tuple[int, float, float, float], ...]:
 
 
 def fk_one(rig: Rig, root: np.ndarray, local: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """World positions (n, 3) and rotations (n, 4) of one pose: root (3,), local (n, 4)."""
+    """World positions (n, 3) and rotations (n, 4) of one pose: root (3,), local (n, 4).
+
+    A joint whose local rotation and parent's world rotation are both the
+    identity (the legs, the pelvis: most of a solved pose) keeps the identity
+    and its offset unturned, which is what the product and the turn give
+    exactly (times 0 and 1, plus 0), at a fraction of the cost."""
     quats = local.tolist()
-    world = [tuple(quats[0])]
+    world = [_IDENTITY if quats[0] == _IDENTITY_LIST else tuple(quats[0])]
     pos = [tuple(root.tolist())]
     for j, (p, ox, oy, oz) in enumerate(_table(rig), start=1):
-        ax, ay, az, aw = world[p]
-        bx, by, bz, bw = quats[j]
+        parent = world[p]
+        px, py, pz = pos[p]
+        q = quats[j]
+        if parent is _IDENTITY:
+            world.append(_IDENTITY if q == _IDENTITY_LIST else tuple(q))
+            pos.append((px + ox, py + oy, pz + oz))
+            continue
+        ax, ay, az, aw = parent
+        bx, by, bz, bw = q
         world.append((aw * bx + ax * bw + ay * bz - az * by,
                       aw * by - ax * bz + ay * bw + az * bx,
                       aw * bz + ax * by - ay * bx + az * bw,
                       aw * bw - ax * bx - ay * by - az * bz))
         tx, ty, tz = 2 * (ay * oz - az * oy), 2 * (az * ox - ax * oz), 2 * (ax * oy - ay * ox)
-        px, py, pz = pos[p]
         pos.append((px + (ox + aw * tx + ay * tz - az * ty),
                     py + (oy + aw * ty + az * tx - ax * tz),
                     pz + (oz + aw * tz + ax * ty - ay * tx)))
     return np.array(pos), np.array(world)
+
+
+_IDENTITY = (0.0, 0.0, 0.0, 1.0)
+_IDENTITY_LIST = list(_IDENTITY)

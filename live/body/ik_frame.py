@@ -149,37 +149,47 @@ _MEAN = 1.0 / len(_STEPS)
 def _least(s: _Side, along: Vec, rho: float, ref: Vec, q: Vec, turn: float, goal: float) -> float:
     """The share of the way out along which the elbow is short of the goal
     (ik._swivel_angle's ``least``). The samples' elbows are
-    along + rho (cos ang ref + sin ang q), so their projections on the torso
-    axis and their squared distances from its end are sums of a few scalars
-    projected once here: per sample a cosine, a sine and a dozen products,
-    instead of 24 points' vector sums."""
+    along + rho (cos ang ref + sin ang q), ref and q unit and perpendicular
+    to each other and to along, so |elbow|^2 = |along|^2 + rho^2 for all of
+    them, and their projections on the torso axis and its end are sums of a
+    few scalars projected once here: per sample a cosine, a sine and a few
+    dozen flops for both points (the elbow, k = 1, and the upper arm's
+    middle, k = 1/2), instead of 24 points' vector sums."""
     a, ab, span = s.torso_a, s.torso_ab, s.span
     al_ab, ref_ab, q_ab, a_ab = _dot(along, ab), _dot(ref, ab), _dot(q, ab), _dot(a, ab)
     al_a, ref_a, q_a = _dot(along, a), _dot(ref, a), _dot(q, a)
+    e_e = _dot(along, along) + rho * rho
     aa = _dot(a, a)
-    # |elbow|^2 per sample, exact for any ref, q (not assumed unit or orthogonal)
-    al_al, ref_ref, q_q = _dot(along, along), _dot(ref, ref), _dot(q, q)
-    al_ref, al_q, ref_q = _dot(along, ref), _dot(along, q), _dot(ref, q)
-    soft2 = 2.0 * ik.SOFT_M
+    full = e_e + aa                      # |k e - a|^2 = k^2 e.e - 2 k e.a + a.a
+    half = 0.25 * e_e + aa
+    inv_soft2 = 1.0 / (2.0 * ik.SOFT_M)
     top = goal + ik.SOFT_M
     total = 0.0
+    cos, sin, sqrt = math.cos, math.sin, math.sqrt
     for step in _STEPS:
         ang = turn * step
-        cs, sn = rho * math.cos(ang), rho * math.sin(ang)
+        cs, sn = rho * cos(ang), rho * sin(ang)
         e_ab = al_ab + cs * ref_ab + sn * q_ab         # elbow . ab
         e_a = al_a + cs * ref_a + sn * q_a             # elbow . a
-        e_e = (al_al + cs * cs * ref_ref + sn * sn * q_q
-               + 2.0 * (cs * al_ref + sn * al_q + cs * sn * ref_q))
-        best = math.inf
-        for k in (1.0, 0.5):
-            along_k = k * e_ab - a_ab                  # (k elbow - a) . ab
-            t = along_k / span
-            t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
-            d2 = k * k * e_e - 2.0 * k * e_a + aa - t * (2.0 * along_k - t * span)
-            gap = math.sqrt(d2) if d2 > 0.0 else 0.0
-            if gap < best:
-                best = gap
-        total += _smooth((top - best) / soft2)
+        # the elbow (k = 1)
+        along_k = e_ab - a_ab
+        t = along_k / span
+        t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+        d2 = full - 2.0 * e_a - t * (2.0 * along_k - t * span)
+        best = sqrt(d2) if d2 > 0.0 else 0.0
+        # the upper arm's middle (k = 1/2)
+        along_k = 0.5 * e_ab - a_ab
+        t = along_k / span
+        t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+        d2 = half - e_a - t * (2.0 * along_k - t * span)
+        gap = sqrt(d2) if d2 > 0.0 else 0.0
+        if gap < best:
+            best = gap
+        x = (top - best) * inv_soft2
+        if x >= 1.0:
+            total += 1.0
+        elif x > 0.0:
+            total += x * x * (3.0 - 2.0 * x)
     return total * _MEAN
 
 
