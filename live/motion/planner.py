@@ -501,7 +501,7 @@ class MotionPlan:
 
     def _leads_one(self, t: float, here_right: tuple[float, float, float],
                    here_left: tuple[float, float, float]) -> tuple[tuple[float, ...], ...]:
-        """Each hand's follow-through (see ``_leads``), in plain floats; ``here``
+        """Each hand's follow-through (see ``_hands``), in plain floats; ``here``
         is each hand at ``t`` (sampled once for the target and the lead)."""
         gain, lag = self.follow
         if gain == 0.0:
@@ -513,18 +513,30 @@ class MotionPlan:
                         gain * (2.0 * b[2] - c[2] - a[2])))
         return tuple(out)
 
-    def _leads(self, times: np.ndarray) -> np.ndarray:
-        """Living wrists: each hand (n, 2, 3) leads toward where its motion of a
-        lag ago would have carried it: 2 p(t - lag) - p(t - 2 lag) - p(t), zero
-        at steady speed (relaxed in legato), onward just after a sudden stop (the
-        follow-through of an ictus), trailing as the hand speeds up."""
+    def _hands(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The planned right and left hands (..., 3) at ``times`` (before the
+        lift and the sway's turn-back) and their leads, the living wrists
+        (..., 2, 3): each hand leads toward where its motion of a lag ago
+        would have carried it: 2 p(t - lag) - p(t - 2 lag) - p(t), zero at
+        steady speed (relaxed in legato), onward just after a sudden stop (the
+        follow-through of an ictus), trailing as the hand speeds up. Each
+        hand's three times go through its timeline in one call (offline that
+        call's per-part overhead, not the arithmetic, is much of the cost)."""
         gain, lag = self.follow
         if gain == 0.0:
-            return np.zeros(times.shape + (2, 3))
-        def lead(line: Timeline) -> np.ndarray:
-            return gain * (2.0 * line.sample(times - lag) - line.sample(times - 2.0 * lag)
-                           - line.sample(times))
-        return np.stack([lead(self.right), lead(self.left)], axis=-2)
+            return (self.right.sample(times), self.left.sample(times),
+                    np.zeros(times.shape + (2, 3)))
+        flat = times.reshape(-1)
+        n = len(flat)
+        at = np.concatenate([flat, flat - lag, flat - 2.0 * lag])
+
+        def three(line: Timeline) -> tuple[np.ndarray, np.ndarray]:
+            p = line.sample(at).reshape(3, n, 3)
+            here = p[0].reshape(times.shape + (3,))
+            return here, (gain * (2.0 * p[1] - p[2] - p[0])).reshape(times.shape + (3,))
+        right, lead_right = three(self.right)
+        left, lead_left = three(self.left)
+        return right, left, np.stack([lead_right, lead_left], axis=-2)
 
     def sample_many(self, times: np.ndarray) -> BodyTargets:
         """Body targets (n, 3) at many times at once (offline)."""
@@ -534,9 +546,13 @@ class MotionPlan:
         def back(p: np.ndarray) -> np.ndarray:
             return self.pivot + _rotate_z(p - self.pivot, -roll)
         zeros = np.zeros_like(times)
-        return BodyTargets(back(self.world_right(times)), back(self.left.sample(times)),
+        right, left, leads = self._hands(times)
+        if self.lift is not None:
+            right = right.copy()
+            right[..., 1] += self.lift.sample(times)
+        return BodyTargets(back(right), back(left),
                            np.stack([zeros, zeros, roll], axis=-1),
-                           np.stack([nod, zeros, zeros], axis=-1), self._leads(times))
+                           np.stack([nod, zeros, zeros], axis=-1), leads)
 
     def world_right(self, times: np.ndarray) -> np.ndarray:
         """The planned right wrist (character frame, before the sway turn-back)."""

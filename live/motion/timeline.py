@@ -75,15 +75,17 @@ class Pieces:
         idx = np.searchsorted(self.t0, times, side="right") - 1
         before = idx < 0
         i = np.maximum(idx, 0)
-        x = np.clip((times - self.t0[i]) / self.dur[i], 0.0, 1.0)
+        # (np.minimum / np.maximum: np.clip's own bookkeeping costs more here)
+        x = np.minimum(np.maximum((times - self.t0[i]) / self.dur[i], 0.0), 1.0)
         x = np.where(before, 0.0, x)
         sigma = arc_share(self.prof[i], x)
         table = self.arc[i]
         k = table.shape[-1] - 1
-        j = np.clip(np.sum(table <= sigma[..., None], axis=-1) - 1, 0, k - 1)
+        j = np.minimum(np.maximum(np.count_nonzero(table <= sigma[..., None], axis=-1) - 1, 0),
+                       k - 1)
         lo = np.take_along_axis(table, j[..., None], axis=-1)[..., 0]
         hi = np.take_along_axis(table, j[..., None] + 1, axis=-1)[..., 0]
-        frac = np.clip((sigma - lo) / np.where(hi > lo, hi - lo, 1.0), 0.0, 1.0)
+        frac = np.minimum(np.maximum((sigma - lo) / np.where(hi > lo, hi - lo, 1.0), 0.0), 1.0)
         u = (j + frac) / k
         return bezier.point(self.ctrl[i], u)
 
@@ -239,7 +241,18 @@ class Timeline:
         which = np.maximum(np.searchsorted(np.asarray(self.starts), times, side="right") - 1, 0)
         first = self.parts[0].sample(times[:1])
         out = np.empty(times.shape + first.shape[1:])
-        for k in np.unique(which):
-            mask = which == k
-            out[mask] = self.parts[k].sample(times[mask])
+        if len(self.parts) == 1:
+            out[...] = self.parts[0].sample(times)
+            return out
+        # each part's times as one slice of a stable sort (not a mask per part:
+        # a long song has hundreds of parts)
+        flat_which = which.reshape(-1)
+        order = np.argsort(flat_which, kind="stable")
+        flat_times = times.reshape(-1)[order]
+        flat_out = out.reshape((-1,) + first.shape[1:])
+        cuts = np.searchsorted(flat_which[order], np.arange(len(self.parts) + 1))
+        for k in range(len(self.parts)):
+            lo, hi = cuts[k], cuts[k + 1]
+            if hi > lo:
+                flat_out[order[lo:hi]] = self.parts[k].sample(flat_times[lo:hi])
         return out
