@@ -25,6 +25,7 @@ import numpy as np
 
 from live.body.ik import BodyTargets
 from live.body.rig import Rig
+from live.motion import bezier
 from live.motion.expression import expression, shaped, varied
 from live.motion.gestures import RhythmState, nods, settle_tail, sways
 from live.motion.keyframes import KIND_NAMES, Keyframes, Kind, narrowed, plan_keyframes, rescaled
@@ -32,7 +33,7 @@ from live.motion.left_part import left_part
 from live.motion.params import MotionParams
 from live.motion.reach import BodyFrame, body_frame, curve_in_reach, fit_factor
 from live.motion.speed_profiles import End, Start, profiles
-from live.motion.timeline import Extremes, Pieces, Timeline, make_pieces
+from live.motion.timeline import Extremes, Pieces, Timeline, make_pieces, sample_pieces
 from live.motion.trajectory import Leave, Shape, ShapeParams, chain_controls, shrink_toward_chords
 from live.segmentation.dp import Segment
 
@@ -577,9 +578,10 @@ def _joined(line: Timeline, part: Pieces) -> Pieces:
     here = np.asarray(line.sample_one(part.start), dtype=float)
     for i in range(len(part)):
         if i:
-            one = Pieces(part.t0[i - 1:i], part.dur[i - 1:i], ctrl[i - 1:i], part.prof[i - 1:i],
-                         ctrl[i - 1, 0])
-            here = one.sample(np.array([part.t0[i]]))[0]
+            before = slice(i - 1, i)
+            here = sample_pieces(part.t0[before], part.dur[before],
+                                 ctrl[before], part.prof[before], bezier.arc_table(ctrl[before])[0],
+                                 part.t0[i:i + 1])[0]
         shift = here - ctrl[i, 0]
         if float(np.linalg.norm(shift)) >= 1e-4:
             ctrl[i, 0] += shift

@@ -72,22 +72,7 @@ class Pieces:
         times = np.asarray(times, dtype=float)
         if not len(self):
             return np.broadcast_to(self.hold, times.shape + (3,)).copy()
-        idx = np.searchsorted(self.t0, times, side="right") - 1
-        before = idx < 0
-        i = np.maximum(idx, 0)
-        # (np.minimum / np.maximum: np.clip's own bookkeeping costs more here)
-        x = np.minimum(np.maximum((times - self.t0[i]) / self.dur[i], 0.0), 1.0)
-        x = np.where(before, 0.0, x)
-        sigma = arc_share(self.prof[i], x)
-        table = self.arc[i]
-        k = table.shape[-1] - 1
-        j = np.minimum(np.maximum(np.count_nonzero(table <= sigma[..., None], axis=-1) - 1, 0),
-                       k - 1)
-        lo = np.take_along_axis(table, j[..., None], axis=-1)[..., 0]
-        hi = np.take_along_axis(table, j[..., None] + 1, axis=-1)[..., 0]
-        frac = np.minimum(np.maximum((sigma - lo) / np.where(hi > lo, hi - lo, 1.0), 0.0), 1.0)
-        u = (j + frac) / k
-        return bezier.point(self.ctrl[i], u)
+        return sample_pieces(self.t0, self.dur, self.ctrl, self.prof, self.arc, times)
 
     def sample_one(self, t: float) -> tuple[float, float, float]:
         """The position at one time, in plain floats (the live path)."""
@@ -121,6 +106,28 @@ class Pieces:
         return (b0 * c[0] + b1 * c[3] + b2 * c[6] + b3 * c[9],
                 b0 * c[1] + b1 * c[4] + b2 * c[7] + b3 * c[10],
                 b0 * c[2] + b1 * c[5] + b2 * c[8] + b3 * c[11])
+
+
+def sample_pieces(t0: np.ndarray, dur: np.ndarray, ctrl: np.ndarray, prof: np.ndarray,
+                  arc: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """``Pieces.sample`` on its arrays (at least one piece; ``arc`` from
+    ``bezier.arc_table(ctrl)``): for a piece or two sampled once, without
+    making a Pieces (its checks and plain-float copies)."""
+    idx = np.searchsorted(t0, times, side="right") - 1
+    before = idx < 0
+    i = np.maximum(idx, 0)
+    # (np.minimum / np.maximum: np.clip's own bookkeeping costs more here)
+    x = np.minimum(np.maximum((times - t0[i]) / dur[i], 0.0), 1.0)
+    x = np.where(before, 0.0, x)
+    sigma = arc_share(prof[i], x)
+    table = arc[i]
+    k = table.shape[-1] - 1
+    j = np.minimum(np.maximum(np.count_nonzero(table <= sigma[..., None], axis=-1) - 1, 0), k - 1)
+    lo = np.take_along_axis(table, j[..., None], axis=-1)[..., 0]
+    hi = np.take_along_axis(table, j[..., None] + 1, axis=-1)[..., 0]
+    frac = np.minimum(np.maximum((sigma - lo) / np.where(hi > lo, hi - lo, 1.0), 0.0), 1.0)
+    u = (j + frac) / k
+    return bezier.point(ctrl[i], u)
 
 
 def make_pieces(t0: Sequence[float] | np.ndarray, t1: Sequence[float] | np.ndarray,
