@@ -246,7 +246,7 @@ class Timeline:
     def sample(self, times: np.ndarray) -> np.ndarray:
         times = np.asarray(times, dtype=float)
         which = np.maximum(np.searchsorted(np.asarray(self.starts), times, side="right") - 1, 0)
-        first = self.parts[0].sample(times[:1])
+        first = self.parts[0].sample(times.reshape(-1)[:1])     # a value's shape: (3,) or ()
         out = np.empty(times.shape + first.shape[1:])
         if len(self.parts) == 1:
             out[...] = self.parts[0].sample(times)
