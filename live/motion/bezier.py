@@ -71,12 +71,10 @@ def invert_cubic_1d(c1: np.ndarray, c2: np.ndarray, x: np.ndarray) -> np.ndarray
     """v in [0, 1] with cubic_1d(c1, c2, v) == x, for 0 < c1 <= c2 < 1 (so the
     cubic is strictly increasing). Newton from v = x, a fixed number of steps:
     the same arithmetic as the scalar path of live.motion.timeline, so both agree."""
-    # (np.minimum / np.maximum, not np.clip: the same values, less bookkeeping per call)
-    v = np.minimum(np.maximum(np.asarray(x, dtype=float), 0.0), 1.0)
+    v = np.clip(np.asarray(x, dtype=float), 0.0, 1.0)
     target = v
     for _ in range(NEWTON_STEPS):
-        v = np.minimum(np.maximum(v - (cubic_1d(c1, c2, v) - target) / cubic_1d_slope(c1, c2, v),
-                                  0.0), 1.0)
+        v = np.clip(v - (cubic_1d(c1, c2, v) - target) / cubic_1d_slope(c1, c2, v), 0.0, 1.0)
     return v
 
 
