@@ -25,3 +25,4 @@ def test_bench_render_writes_its_figures(tmp_path, capsys):
     doc = json.loads(out.read_text())
     assert doc["frames"] == 900 and doc["offline_x_realtime"] > 0
     assert doc["live_frame_ms"]["p99"] > 0 and doc["live_sample_ms"]["median"] > 0
+    assert 0 < doc["live_frame_cpu_ms"]["median"] <= doc["live_frame_cpu_ms"]["p99"]

@@ -66,23 +66,30 @@ def _best(fn, repeats: int) -> float:
     return best
 
 
-def _live_round(plan, rig, times: np.ndarray) -> tuple[dict, dict]:
-    sample_s, frame_s = [], []
+def _live_round(plan, rig, times: np.ndarray) -> tuple[dict, dict, dict]:
+    """Per-frame wall times of the sample and of the whole frame, and the
+    frame's CPU time (this thread's: what the work costs without the time
+    other processes on a shared machine take from it)."""
+    sample_s, frame_s, cpu_s = [], [], []
     gc_was = gc.isenabled()
     gc.disable()          # a collection pause is the daemon's GC policy, not this work
+    clock, cpu_clock = time.perf_counter, time.thread_time
     try:
         for t in times:
-            t0 = time.perf_counter()
+            c0 = cpu_clock()
+            t0 = clock()
             targets = plan.sample(float(t))
-            t1 = time.perf_counter()
+            t1 = clock()
             forward_kinematics(rig, solve_pose(rig, targets))
-            t2 = time.perf_counter()
+            t2 = clock()
+            c1 = cpu_clock()
             sample_s.append((t1 - t0) * 1e3)
             frame_s.append((t2 - t0) * 1e3)
+            cpu_s.append((c1 - c0) * 1e3)
     finally:
         if gc_was:
             gc.enable()
-    return summary(sample_s), summary(frame_s)
+    return summary(sample_s), summary(frame_s), summary(cpu_s)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -113,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
     # Other work on a shared machine preempts single frames: time several
     # rounds and keep the quietest (the lowest p99), reporting every round's p99.
     rounds = [_live_round(plan, rig, live_times) for _ in range(max(1, args.repeats))]
-    sample_ms, frame_ms = min(rounds, key=lambda r: r[1]["p99"])
+    sample_ms, frame_ms, cpu_ms = min(rounds, key=lambda r: r[1]["p99"])
     all_p99 = [r[1]["p99"] for r in rounds]
 
     def rate(seconds: float) -> tuple[float, float]:
@@ -135,7 +142,8 @@ def run(args: argparse.Namespace) -> int:
     print(table(["cost", "median ms", "p99 ms", "max ms"],
                 [["MotionPlan.sample", sample_ms["median"], sample_ms["p99"], sample_ms["max"]],
                  ["sample + solve_pose + FK", frame_ms["median"], frame_ms["p99"],
-                  frame_ms["max"]]]))
+                  frame_ms["max"]],
+                 ["the same, CPU time", cpu_ms["median"], cpu_ms["p99"], cpu_ms["max"]]]))
     x_total = duration / total
     ok_offline = x_total >= GOAL_REALTIME
     ok_live = frame_ms["p99"] <= GOAL_P99_MS
@@ -154,6 +162,7 @@ def run(args: argparse.Namespace) -> int:
         "motion_x_realtime": duration / motion_only,
         "live_sample_ms": sample_ms,
         "live_frame_ms": frame_ms,
+        "live_frame_cpu_ms": cpu_ms,
         "live_frame_p99_ms_rounds": all_p99,
         "goals": {"x_realtime": GOAL_REALTIME, "p99_ms": GOAL_P99_MS,
                   "offline_met": ok_offline, "live_met": ok_live},
