@@ -26,7 +26,8 @@ def _table(rig: Rig) -> tuple[tuple[int, float, float, float], ...]:
     """(parent, offset x, y, z) for joints 1..n-1, as floats."""
     table = _TABLES.get(rig)
     if table is None:
-        table = tuple((int(p), *(float(v) for v in rig.offsets[j]))
+        off = rig.offsets
+        table = tuple((int(p), float(off[j, 0]), float(off[j, 1]), float(off[j, 2]))
                       for j, p in enumerate(rig.parents) if j > 0)
         if any(p >= j + 1 for j, (p, *_) in enumerate(table)):
             raise ValueError(f"rig {rig.name}: joints must come after their parents")

@@ -260,7 +260,7 @@ def solve_pose(rig: Rig, targets: BodyTargets, root_position: np.ndarray | None 
 
 
 def _one_frame(targets: BodyTargets, root_position: np.ndarray | None
-               ) -> tuple[np.ndarray, ...] | None:
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray | None] | None:
     """The targets as float arrays if they are one frame's ((3,) each, hands
     (2, 3) or None, a (3,) root or None); None otherwise."""
     parts = tuple(np.asarray(v, dtype=float) for v in
@@ -272,7 +272,7 @@ def _one_frame(targets: BodyTargets, root_position: np.ndarray | None
     hands = None if targets.hands is None else np.asarray(targets.hands, dtype=float)
     if hands is not None and hands.shape != (2, 3):
         return None
-    return parts + (hands,)
+    return parts[0], parts[1], parts[2], parts[3], hands
 
 
 def _wrists(c: _ArmConstants, rig: Rig, shoulder_q: np.ndarray, elbow_q: np.ndarray,

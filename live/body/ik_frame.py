@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from live.body import ik
+from live.body.rig import Rig
 
 Vec = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
@@ -94,11 +95,18 @@ class _Side:
 
 _SIDE_CACHE: weakref.WeakKeyDictionary[ik._ArmConstants, tuple[_Side, _Side]] = \
     weakref.WeakKeyDictionary()
-_POSE_CACHE: weakref.WeakKeyDictionary[object, tuple] = weakref.WeakKeyDictionary()
+# per rig: both sides (their base in the character frame), the spine's joints,
+# the rest root position and the rest rotations
+_PoseFloats = tuple[tuple[_Side, _Side], tuple[int, int], Vec, list[Quat]]
+_POSE_CACHE: weakref.WeakKeyDictionary[Rig, _PoseFloats] = weakref.WeakKeyDictionary()
 
 
-def _vec(a: np.ndarray) -> tuple[float, ...]:
-    return tuple(float(v) for v in a)
+def _vec(a: np.ndarray) -> Vec:
+    return (float(a[0]), float(a[1]), float(a[2]))
+
+
+def _quat(a: np.ndarray) -> Quat:
+    return (float(a[0]), float(a[1]), float(a[2]), float(a[3]))
 
 
 def _side_floats(c: ik._ArmConstants, base: np.ndarray | None = None) -> tuple[_Side, _Side]:
@@ -115,9 +123,9 @@ def _side_floats(c: ik._ArmConstants, base: np.ndarray | None = None) -> tuple[_
             base=_vec(c.shoulder[i] + (0.0 if base is None else base)), ray=_vec(c.ray[i]),
             upper=float(c.upper[i]), fore=float(c.fore[i]),
             d_min=float(c.d_min[i]), d_max=float(c.d_max[i]), rest_dir=_vec(c.rest_dir[i]),
-            hinge=_vec(c.hinge[i]), hinge_ref=_vec(c.hinge_ref[i]), frame_fix=_vec(c.frame_fix[i]),
+            hinge=_vec(c.hinge[i]), hinge_ref=_vec(c.hinge_ref[i]), frame_fix=_quat(c.frame_fix[i]),
             rest_cos=float(c.rest_half[i, 0]), rest_sin=float(c.rest_half[i, 1]),
-            p_ref=_vec(c.p_ref[i]), hinge_ref_q=_vec(c.hinge_ref_q[i]),
+            p_ref=_vec(c.p_ref[i]), hinge_ref_q=_quat(c.hinge_ref_q[i]),
             torso_a=_vec(a), torso_ab=_vec(ab), span=float(ab @ ab),
             mid_x=float(mid[0]), mid_z=float(mid[2]), outward=_vec(c.outward[i]),
             fore_dir=_vec(c.fore_dir[i]), hand=float(c.hand[i]), joint=int(c.joints[i])))
@@ -309,7 +317,7 @@ def wrists_one(c: ik._ArmConstants, wrist_bend: float, shoulder_q: np.ndarray,
                      for i in range(2)])
 
 
-def _pose_floats(rig, c: ik._ArmConstants) -> tuple:
+def _pose_floats(rig: Rig, c: ik._ArmConstants) -> _PoseFloats:
     """Per rig: both sides (their base the rest shoulder in the character frame),
     the spine's joints, the root's rest position and the rest rotations."""
     cached = _POSE_CACHE.get(rig)
@@ -320,7 +328,7 @@ def _pose_floats(rig, c: ik._ArmConstants) -> tuple:
     return cached
 
 
-def solve_pose_one(rig, c: ik._ArmConstants, right: np.ndarray, left: np.ndarray,
+def solve_pose_one(rig: Rig, c: ik._ArmConstants, right: np.ndarray, left: np.ndarray,
                    torso: np.ndarray, head: np.ndarray,
                    hands: np.ndarray | None) -> tuple[np.ndarray, tuple[float, float, float]]:
     """ik.solve_pose for one frame of (3,) targets: the (n, 4) local rotations
