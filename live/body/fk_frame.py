@@ -6,7 +6,8 @@ for the level-by-level FK) costs several times the arithmetic; Python floats
 do each product in well under a microsecond. The sums are those of
 ``rig._fk_many`` (``rotations.quat_multiply_rows``, ``quat_rotate_rows``),
 joint by joint in the rig's order (parents before children);
-tests/test_rig.py checks both agree.
+tests/test_rig.py (``test_fk_matches_joint_by_joint_reference``) and
+tests/test_one_frame.py check it against them.
 """
 from __future__ import annotations
 

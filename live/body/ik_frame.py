@@ -13,7 +13,8 @@ The maths is ``ik._solve_arms``'s, ``ik._swivel_angle``'s and
 scalars projected once per arm (below, ``_least``) instead of 24 elbow
 points. tests/test_ik.py checks the two paths agree to 1e-12
 (``test_batch_equals_frame_by_frame`` and
-``test_one_frame_path_equals_the_vectorised_one``).
+``test_one_frame_path_equals_the_vectorised_one``), and tests/test_one_frame.py
+that a live frame, hands bent, equals the offline render on every rig.
 """
 from __future__ import annotations
 
