@@ -26,3 +26,4 @@ def test_bench_render_writes_its_figures(tmp_path, capsys):
     assert doc["frames"] == 900 and doc["offline_x_realtime"] > 0
     assert doc["live_frame_ms"]["p99"] > 0 and doc["live_sample_ms"]["median"] > 0
     assert 0.0 < doc["beat_alignment"]["score"] <= 1.0 and doc["beat_alignment"]["music_beats"] > 0
+    assert 0 < doc["live_frame_cpu_ms"]["median"] <= doc["live_frame_cpu_ms"]["p99"]

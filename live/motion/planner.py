@@ -25,6 +25,7 @@ import numpy as np
 
 from live.body.ik import BodyTargets
 from live.body.rig import Rig
+from live.motion import bezier
 from live.motion.expression import expression, shaped, varied
 from live.motion.gestures import RhythmState, nods, settle_tail, sways
 from live.motion.keyframes import KIND_NAMES, Keyframes, Kind, narrowed, plan_keyframes, rescaled
@@ -33,7 +34,7 @@ from live.motion.params import MotionParams
 from live.motion.reach import BodyFrame, body_frame, curve_in_reach, fit_factor
 from live.motion.speed_profiles import End, Start, profiles
 from live.motion.style import Style, StyleState, styled
-from live.motion.timeline import Extremes, Pieces, Timeline, make_pieces
+from live.motion.timeline import Extremes, Pieces, Timeline, make_pieces, sample_pieces
 from live.motion.trajectory import Leave, Shape, ShapeParams, chain_controls, shrink_toward_chords
 from live.segmentation.dp import Segment
 
@@ -487,10 +488,11 @@ class MotionPlan:
 
     def sample(self, t: float) -> BodyTargets:
         """Body targets at one time (the live path: plain floats inside)."""
-        x, y, z = self.right.sample_one(t)
+        here_right, here_left = self.right.sample_one(t), self.left.sample_one(t)
+        x, y, z = here_right
         if self.lift is not None:
             y += self.lift.sample_one(t)
-        lx, ly, lz = self.left.sample_one(t)
+        lx, ly, lz = here_left
         roll = self.sway.sample_one(t)
         nod = self.nod.sample_one(t)
         # Hands hold still in the world while the torso sways: the IK carries
@@ -501,32 +503,47 @@ class MotionPlan:
         rows = np.array(((px + c * dx + s * dy, py - s * dx + c * dy, z),
                          (px + c * lx + s * ly, py - s * lx + c * ly, lz),
                          (0.0, 0.0, roll), (nod, 0.0, 0.0))
-                        + self._leads_one(t))                 # one numpy call, all views
+                        + self._leads_one(t, here_right, here_left))   # one numpy call, all views
         return BodyTargets(rows[0], rows[1], rows[2], rows[3], rows[4:6])
 
-    def _leads_one(self, t: float) -> tuple[tuple[float, ...], ...]:
-        """Each hand's follow-through (see ``_leads``), in plain floats."""
+    def _leads_one(self, t: float, here_right: tuple[float, float, float],
+                   here_left: tuple[float, float, float]) -> tuple[tuple[float, ...], ...]:
+        """Each hand's follow-through (see ``_hands``), in plain floats; ``here``
+        is each hand at ``t`` (sampled once for the target and the lead)."""
         gain, lag = self.follow
         if gain == 0.0:
             return ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
         out = []
-        for line in (self.right, self.left):
-            a, b, c = line.sample_one(t), line.sample_one(t - lag), line.sample_one(t - 2.0 * lag)
-            out.append(tuple(gain * (2.0 * b[i] - c[i] - a[i]) for i in range(3)))
+        for line, a in ((self.right, here_right), (self.left, here_left)):
+            b, c = line.sample_one(t - lag), line.sample_one(t - 2.0 * lag)
+            out.append((gain * (2.0 * b[0] - c[0] - a[0]), gain * (2.0 * b[1] - c[1] - a[1]),
+                        gain * (2.0 * b[2] - c[2] - a[2])))
         return tuple(out)
 
-    def _leads(self, times: np.ndarray) -> np.ndarray:
-        """Living wrists: each hand (n, 2, 3) leads toward where its motion of a
-        lag ago would have carried it: 2 p(t - lag) - p(t - 2 lag) - p(t), zero
-        at steady speed (relaxed in legato), onward just after a sudden stop (the
-        follow-through of an ictus), trailing as the hand speeds up."""
+    def _hands(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The planned right and left hands (..., 3) at ``times`` (before the
+        lift and the sway's turn-back) and their leads, the living wrists
+        (..., 2, 3): each hand leads toward where its motion of a lag ago
+        would have carried it: 2 p(t - lag) - p(t - 2 lag) - p(t), zero at
+        steady speed (relaxed in legato), onward just after a sudden stop (the
+        follow-through of an ictus), trailing as the hand speeds up. Each
+        hand's three times go through its timeline in one call (offline that
+        call's per-part overhead, not the arithmetic, is much of the cost)."""
         gain, lag = self.follow
         if gain == 0.0:
-            return np.zeros(times.shape + (2, 3))
-        def lead(line: Timeline) -> np.ndarray:
-            return gain * (2.0 * line.sample(times - lag) - line.sample(times - 2.0 * lag)
-                           - line.sample(times))
-        return np.stack([lead(self.right), lead(self.left)], axis=-2)
+            return (self.right.sample(times), self.left.sample(times),
+                    np.zeros(times.shape + (2, 3)))
+        flat = times.reshape(-1)
+        n = len(flat)
+        at = np.concatenate([flat, flat - lag, flat - 2.0 * lag])
+
+        def three(line: Timeline) -> tuple[np.ndarray, np.ndarray]:
+            p = line.sample(at).reshape(3, n, 3)
+            here = p[0].reshape(times.shape + (3,))
+            return here, (gain * (2.0 * p[1] - p[2] - p[0])).reshape(times.shape + (3,))
+        right, lead_right = three(self.right)
+        left, lead_left = three(self.left)
+        return right, left, np.stack([lead_right, lead_left], axis=-2)
 
     def sample_many(self, times: np.ndarray) -> BodyTargets:
         """Body targets (n, 3) at many times at once (offline)."""
@@ -536,9 +553,13 @@ class MotionPlan:
         def back(p: np.ndarray) -> np.ndarray:
             return self.pivot + _rotate_z(p - self.pivot, -roll)
         zeros = np.zeros_like(times)
-        return BodyTargets(back(self.world_right(times)), back(self.left.sample(times)),
+        right, left, leads = self._hands(times)
+        if self.lift is not None:
+            right = right.copy()
+            right[..., 1] += self.lift.sample(times)
+        return BodyTargets(back(right), back(left),
                            np.stack([zeros, zeros, roll], axis=-1),
-                           np.stack([nod, zeros, zeros], axis=-1), self._leads(times))
+                           np.stack([nod, zeros, zeros], axis=-1), leads)
 
     def world_right(self, times: np.ndarray) -> np.ndarray:
         """The planned right wrist (character frame, before the sway turn-back)."""
@@ -563,9 +584,10 @@ def _joined(line: Timeline, part: Pieces) -> Pieces:
     here = np.asarray(line.sample_one(part.start), dtype=float)
     for i in range(len(part)):
         if i:
-            one = Pieces(part.t0[i - 1:i], part.dur[i - 1:i], ctrl[i - 1:i], part.prof[i - 1:i],
-                         ctrl[i - 1, 0])
-            here = one.sample(np.array([part.t0[i]]))[0]
+            before = slice(i - 1, i)
+            here = sample_pieces(part.t0[before], part.dur[before],
+                                 ctrl[before], part.prof[before], bezier.arc_table(ctrl[before])[0],
+                                 part.t0[i:i + 1])[0]
         shift = here - ctrl[i, 0]
         if float(np.linalg.norm(shift)) >= 1e-4:
             ctrl[i, 0] += shift

@@ -72,20 +72,7 @@ class Pieces:
         times = np.asarray(times, dtype=float)
         if not len(self):
             return np.broadcast_to(self.hold, times.shape + (3,)).copy()
-        idx = np.searchsorted(self.t0, times, side="right") - 1
-        before = idx < 0
-        i = np.maximum(idx, 0)
-        x = np.clip((times - self.t0[i]) / self.dur[i], 0.0, 1.0)
-        x = np.where(before, 0.0, x)
-        sigma = arc_share(self.prof[i], x)
-        table = self.arc[i]
-        k = table.shape[-1] - 1
-        j = np.clip(np.sum(table <= sigma[..., None], axis=-1) - 1, 0, k - 1)
-        lo = np.take_along_axis(table, j[..., None], axis=-1)[..., 0]
-        hi = np.take_along_axis(table, j[..., None] + 1, axis=-1)[..., 0]
-        frac = np.clip((sigma - lo) / np.where(hi > lo, hi - lo, 1.0), 0.0, 1.0)
-        u = (j + frac) / k
-        return bezier.point(self.ctrl[i], u)
+        return sample_pieces(self.t0, self.dur, self.ctrl, self.prof, self.arc, times)
 
     def sample_one(self, t: float) -> tuple[float, float, float]:
         """The position at one time, in plain floats (the live path)."""
@@ -119,6 +106,27 @@ class Pieces:
         return (b0 * c[0] + b1 * c[3] + b2 * c[6] + b3 * c[9],
                 b0 * c[1] + b1 * c[4] + b2 * c[7] + b3 * c[10],
                 b0 * c[2] + b1 * c[5] + b2 * c[8] + b3 * c[11])
+
+
+def sample_pieces(t0: np.ndarray, dur: np.ndarray, ctrl: np.ndarray, prof: np.ndarray,
+                  arc: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """``Pieces.sample`` on its arrays (at least one piece; ``arc`` from
+    ``bezier.arc_table(ctrl)``): for a piece or two sampled once, without
+    making a Pieces (its checks and plain-float copies)."""
+    idx = np.searchsorted(t0, times, side="right") - 1
+    before = idx < 0
+    i = np.maximum(idx, 0)
+    x = np.clip((times - t0[i]) / dur[i], 0.0, 1.0)
+    x = np.where(before, 0.0, x)
+    sigma = arc_share(prof[i], x)
+    table = arc[i]
+    k = table.shape[-1] - 1
+    j = np.clip(np.sum(table <= sigma[..., None], axis=-1) - 1, 0, k - 1)
+    lo = np.take_along_axis(table, j[..., None], axis=-1)[..., 0]
+    hi = np.take_along_axis(table, j[..., None] + 1, axis=-1)[..., 0]
+    frac = np.clip((sigma - lo) / np.where(hi > lo, hi - lo, 1.0), 0.0, 1.0)
+    u = (j + frac) / k
+    return bezier.point(ctrl[i], u)
 
 
 def make_pieces(t0: Sequence[float] | np.ndarray, t1: Sequence[float] | np.ndarray,
@@ -237,9 +245,20 @@ class Timeline:
     def sample(self, times: np.ndarray) -> np.ndarray:
         times = np.asarray(times, dtype=float)
         which = np.maximum(np.searchsorted(np.asarray(self.starts), times, side="right") - 1, 0)
-        first = self.parts[0].sample(times[:1])
+        first = self.parts[0].sample(times.reshape(-1)[:1])     # a value's shape: (3,) or ()
         out = np.empty(times.shape + first.shape[1:])
-        for k in np.unique(which):
-            mask = which == k
-            out[mask] = self.parts[k].sample(times[mask])
+        if len(self.parts) == 1:
+            out[...] = self.parts[0].sample(times)
+            return out
+        # each part's times as one slice of a stable sort (not a mask per part:
+        # a long song has hundreds of parts)
+        flat_which = which.reshape(-1)
+        order = np.argsort(flat_which, kind="stable")
+        flat_times = times.reshape(-1)[order]
+        flat_out = out.reshape((-1,) + first.shape[1:])
+        cuts = np.searchsorted(flat_which[order], np.arange(len(self.parts) + 1))
+        for k in range(len(self.parts)):
+            lo, hi = cuts[k], cuts[k + 1]
+            if hi > lo:
+                flat_out[order[lo:hi]] = self.parts[k].sample(flat_times[lo:hi])
         return out
