@@ -83,6 +83,7 @@ motion:
   wrist_lag_s: 0.1          # the lag of that follow-through (seconds)
   ease_s: 0.6               # time to ease into or out of the neutral ready pose
   neutral_gap_s: 2.5        # a silence between segments longer than this returns the body to the ready pose
+  idle: 1.0                 # with nothing to play: a quiet breath (wrists ~8 mm) and weight shift (torso 1.2 deg), this many times that size, eased in and out (0: stand still)
   long_note: 4.0            # a note longer than this (sixteenths) extends the left hand outward
   staccato_ratio: 0.5       # a note sounding under this share of its inter-onset interval is staccato
   left_extend: 0.35         # how far the left hand reaches outward on a long note (arm lengths)

@@ -277,6 +277,10 @@ class MotionSection(Section):
     neutral_gap_s: float = setting(
         2.5, Float(0.1, 60.0),
         "a silence between segments longer than this returns the body to the ready pose")
+    idle: float = setting(
+        1.0, Float(0.0, 3.0),
+        "with nothing to play: a quiet breath (wrists ~8 mm) and weight shift (torso 1.2 deg), "
+        "this many times that size, eased in and out (0: stand still)")
     # left hand
     long_note: float = setting(
         4.0, Float(1.0, 64.0), "a note longer than this (sixteenths) extends the left hand outward")

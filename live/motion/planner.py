@@ -27,6 +27,7 @@ from live.body.ik import BodyTargets
 from live.body.rig import Rig
 from live.motion.expression import expression, shaped, varied
 from live.motion.gestures import RhythmState, nods, settle_tail, sways
+from live.motion.idle import Gaps, idle_at, idle_many, still_gaps
 from live.motion.keyframes import KIND_NAMES, Keyframes, Kind, narrowed, plan_keyframes, rescaled
 from live.motion.left_part import left_part
 from live.motion.params import MotionParams
@@ -406,27 +407,51 @@ class MotionPlan:
     sway: Timeline
     follow: tuple[float, float] = (0.0, 0.1)   # wrist_follow, wrist_lag_s of the latest params
     lift: Timeline | None = None     # live follow: the beat's rebound, added to the right hand's height
+    # the quiet idle (live/motion/idle.py): when the body may first idle (the
+    # show's start; +inf: not yet), and (its scale, the arm length in m)
+    idle_from: float = 0.0
+    idle: tuple[float, float] = (0.0, 0.0)
     _pivot_xy: tuple[float, float] = field(init=False, repr=False, compare=False)
+    _gaps: Gaps | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_pivot_xy", (float(self.pivot[0]), float(self.pivot[1])))
+        object.__setattr__(self, "_gaps", None)
+
+    def still(self) -> Gaps:
+        """Where the body has nothing to do (computed once per plan, on first use)."""
+        gaps = self._gaps
+        if gaps is None:
+            lines = [self.right, self.left, self.nod, self.sway]
+            if self.lift is not None:
+                lines.append(self.lift)
+            gaps = still_gaps(((line.starts, line.parts) for line in lines), self.idle_from)
+            object.__setattr__(self, "_gaps", gaps)
+        return gaps
+
+    def idling_from(self, t: float) -> MotionPlan:
+        """This plan, the body free to idle from ``t`` on (a live show's start)."""
+        return replace(self, idle_from=t)
 
     @classmethod
-    def empty(cls, rig: Rig, params: MotionParams) -> MotionPlan:
-        """A plan with no segments yet: the body holds its ready pose."""
+    def empty(cls, rig: Rig, params: MotionParams, idle_from: float = 0.0) -> MotionPlan:
+        """A plan with no segments yet: the body holds its ready pose (and
+        idles, from ``idle_from`` on)."""
         frame = body_frame(rig, params)
         def still(p: np.ndarray) -> Timeline:
             return Timeline((make_pieces([], [], np.zeros((0, 4, 3)), np.zeros((0, 4)), p),))
         zero = Timeline((Extremes(np.array([-1e9]), np.array([0.0])),))
         return cls(rig, frame.pivot, (), still(frame.neutral_right), still(frame.home_left),
-                   zero, zero, (params.wrist_follow, params.wrist_lag_s))
+                   zero, zero, (params.wrist_follow, params.wrist_lag_s),
+                   idle_from=idle_from, idle=(params.idle, frame.arm))
 
     def appended(self, plan: SegmentPlan) -> MotionPlan:
         """This plan with one more segment; it rules from its parts' starts on."""
         left = self.left.appended(_joined(self.left, plan.left)) if len(plan.left) else self.left
         return MotionPlan(self.rig, self.pivot, self.plans + (plan,), self.right.appended(plan.right),
                           left, self.nod.appended(plan.nod), self.sway.appended(plan.sway),
-                          (plan.params.wrist_follow, plan.params.wrist_lag_s))
+                          (plan.params.wrist_follow, plan.params.wrist_lag_s),
+                          idle_from=self.idle_from, idle=(plan.params.idle, self.idle[1]))
 
     def with_parts(self, right: Pieces | None, nod: Extremes | None, sway: Extremes | None,
                    left: Pieces | None = None, keep_from: float = -math.inf,
@@ -441,7 +466,7 @@ class MotionPlan:
             lifted = Timeline((lift,)) if lifted is None else add(lifted, lift)
         return MotionPlan(self.rig, self.pivot, self.plans, add(self.right, right),
                           add(self.left, left), add(self.nod, nod), add(self.sway, sway),
-                          self.follow, lifted)
+                          self.follow, lifted, self.idle_from, self.idle)
 
     def since(self, t: float) -> MotionPlan:
         """Drop the oldest segment plans whose every part is over or superseded
@@ -456,7 +481,7 @@ class MotionPlan:
                 break
         if not drop:
             return self
-        out = MotionPlan.empty(self.rig, self.plans[drop].params)
+        out = MotionPlan.empty(self.rig, self.plans[drop].params, self.idle_from)
         for p in self.plans[drop:]:
             out = out.appended(p)
         return out
@@ -487,6 +512,15 @@ class MotionPlan:
         lx, ly, lz = self.left.sample_one(t)
         roll = self.sway.sample_one(t)
         nod = self.nod.sample_one(t)
+        idle = idle_at(self._gaps or self.still(), t, *self.idle)
+        if idle is not None:            # nothing to play: breathe, shift the weight
+            rise, forward, head, shift = idle
+            y += rise
+            ly += rise
+            z += forward
+            lz += forward
+            nod += head
+            roll += shift
         # Hands hold still in the world while the torso sways: the IK carries
         # wrist targets with the spine, so turn them back by the sway first.
         c, s = math.cos(roll), math.sin(roll)
@@ -525,22 +559,34 @@ class MotionPlan:
     def sample_many(self, times: np.ndarray) -> BodyTargets:
         """Body targets (n, 3) at many times at once (offline)."""
         times = np.asarray(times, dtype=float)
-        roll = self.sway.sample(times)
-        nod = self.nod.sample(times)
+        idle = self.idle_many(times)
+        roll = self.sway.sample(times) + idle[..., 3]
+        nod = self.nod.sample(times) + idle[..., 2]
         def back(p: np.ndarray) -> np.ndarray:
             return self.pivot + _rotate_z(p - self.pivot, -roll)
         zeros = np.zeros_like(times)
-        return BodyTargets(back(self.world_right(times)), back(self.left.sample(times)),
+        left = self.left.sample(times)
+        left[..., 1] += idle[..., 0]
+        left[..., 2] += idle[..., 1]
+        return BodyTargets(back(self.world_right(times, idle)), back(left),
                            np.stack([zeros, zeros, roll], axis=-1),
                            np.stack([nod, zeros, zeros], axis=-1), self._leads(times))
 
-    def world_right(self, times: np.ndarray) -> np.ndarray:
-        """The planned right wrist (character frame, before the sway turn-back)."""
+    def world_right(self, times: np.ndarray, idle: np.ndarray | None = None) -> np.ndarray:
+        """The planned right wrist (character frame, before the sway turn-back),
+        the idle's breath included."""
         times = np.asarray(times, dtype=float)
         right = self.right.sample(times)
         if self.lift is not None:
             right[..., 1] += self.lift.sample(times)
+        idle = self.idle_many(times) if idle is None else idle
+        right[..., 1] += idle[..., 0]
+        right[..., 2] += idle[..., 1]
         return right
+
+    def idle_many(self, times: np.ndarray) -> np.ndarray:
+        """The idle's (rise, forward, head, roll) at ``times`` (..., 4)."""
+        return idle_many(self.still(), times, *self.idle)
 
     def keyframes(self) -> list[dict[str, Any]]:
         return [k for p in self.plans for k in p.keyframe_records()]

@@ -1,0 +1,124 @@
+"""A quiet idle when nothing plays (docs/MOTION.md "Never frozen"): a slow
+breath and a small weight shift, eased in once every part of the plan is
+over and eased out as the next part sets off, so the body is never a statue.
+
+Pure functions of time and of the plan's parts. Where the body moves is
+where any timeline's part rules and has not ended; the rest are gaps. In a
+gap that began at ``g0`` the idle's weight rises (smoothstep) over
+``IN_S``; from the gap's end ``g1`` (the next part's start) it falls over
+``OUT_S``. A part appended live starts no earlier than the render clock, so
+it changes the idle only from then on: live equals offline. The phases count
+from the gap's start, so a plan shifted in time idles the same way.
+
+What moves (the LOA1 torso is one joint at vl5, so the chest itself cannot
+rise): both wrists rise and come forward a little with each breath and the
+head lifts with it; the torso rolls a degree to either side as the weight
+shifts, and the hands hold still in the world meanwhile (the planner turns
+wrist targets back by the roll, as for the sway).
+"""
+from __future__ import annotations
+
+import math
+from bisect import bisect_right
+from collections.abc import Iterable
+
+import numpy as np
+
+IN_S = 1.5            # the idle eases in over this, once everything is still
+OUT_S = 0.5           # ... and out over this as the next part sets off (under ease_s: done
+                      # before the lead-in from the ready pose reaches its first keyframe)
+BREATH_S = 4.0        # a breath's period
+BREATH_RISE = 0.014   # the wrists' rise at the top of a breath (arm lengths; ~8 mm)
+BREATH_FORWARD = 0.005  # ... and how far they come forward
+BREATH_HEAD = math.radians(-0.8)  # the head lifts (a nod backward) with the breath
+SHIFT_S = 10.0        # the weight shift's period, side to side and back
+SHIFT_ROLL = math.radians(1.2)    # the torso's roll at either side
+
+Gaps = tuple[tuple[float, ...], tuple[float, ...]]   # (starts, ends) of the still stretches
+
+
+def part_end(part: object) -> float:
+    """When a timeline part's motion is over: a hand's last piece ends, an
+    angle reaches its last extreme."""
+    times = getattr(part, "times", None)
+    return float(times[-1]) if times is not None else float(part.end)  # type: ignore[attr-defined]
+
+
+def still_gaps(lines: Iterable[tuple[tuple[float, ...], tuple[object, ...]]],
+               origin: float) -> Gaps:
+    """The stretches from ``origin`` on where no part of any timeline moves.
+    Each line is (starts, parts); a part rules from its start until the next
+    part's start or its own end."""
+    busy: list[tuple[float, float]] = []
+    for starts, parts in lines:
+        for k, part in enumerate(parts):
+            a = starts[k]
+            b = part_end(part)
+            if k + 1 < len(parts):
+                b = min(b, starts[k + 1])
+            if b > a:
+                busy.append((a, b))
+    busy.sort()
+    g0s: list[float] = []
+    g1s: list[float] = []
+    free = origin
+    for a, b in busy:
+        if b <= free:
+            continue
+        if a > free:
+            g0s.append(free)
+            g1s.append(a)
+        free = max(free, b)
+    g0s.append(free)
+    g1s.append(math.inf)
+    return tuple(g0s), tuple(g1s)
+
+
+def _ease(x: float) -> float:
+    x = 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)
+    return x * x * (3.0 - 2.0 * x)
+
+
+def idle_at(gaps: Gaps, t: float, scale: float, arm: float) -> tuple[float, ...] | None:
+    """(rise, forward, head, roll) at ``t``: the wrists' rise and forward
+    offsets (m), the head's nod and the torso's roll (radians); None where
+    the body is not idle (the common case in music: a bisect and no more)."""
+    g0s, g1s = gaps
+    k = bisect_right(g0s, t) - 1
+    if k < 0 or scale == 0.0:
+        return None
+    g0, g1 = g0s[k], g1s[k]
+    if t < g1:
+        w = _ease((t - g0) / IN_S)
+    elif t < g1 + OUT_S:
+        w = _ease((g1 - g0) / IN_S) * (1.0 - _ease((t - g1) / OUT_S))
+    else:
+        return None
+    if w == 0.0:
+        return None
+    u = t - g0
+    breath = w * scale * 0.5 * (1.0 - math.cos(2.0 * math.pi * u / BREATH_S))
+    shift = w * scale * math.sin(2.0 * math.pi * u / SHIFT_S)
+    return (breath * BREATH_RISE * arm, breath * BREATH_FORWARD * arm, breath * BREATH_HEAD,
+            shift * SHIFT_ROLL)
+
+
+def idle_many(gaps: Gaps, times: np.ndarray, scale: float, arm: float) -> np.ndarray:
+    """``idle_at`` at many times at once, (..., 4) (zeros where not idle)."""
+    times = np.asarray(times, dtype=float)
+    g0s, g1s = np.asarray(gaps[0]), np.asarray(gaps[1])
+    k = np.searchsorted(g0s, times, side="right") - 1
+    inside = k >= 0
+    g0 = np.where(inside, g0s[np.maximum(k, 0)], 0.0)
+    g1 = np.where(inside, g1s[np.maximum(k, 0)], 0.0)
+    def ease(x: np.ndarray) -> np.ndarray:
+        x = np.clip(x, 0.0, 1.0)
+        return x * x * (3.0 - 2.0 * x)
+    with np.errstate(invalid="ignore"):
+        fade = np.where(times < g1, 1.0, 1.0 - ease((times - g1) / OUT_S))
+        w = np.where(inside, ease((np.minimum(times, g1) - g0) / IN_S) * fade, 0.0) * scale
+    u = times - g0
+    breath = w * 0.5 * (1.0 - np.cos(2.0 * np.pi * u / BREATH_S))
+    shift = w * np.sin(2.0 * np.pi * u / SHIFT_S)
+    return np.stack([breath * BREATH_RISE * arm, breath * BREATH_FORWARD * arm,
+                     breath * BREATH_HEAD, shift * SHIFT_ROLL], axis=-1)
