@@ -481,4 +481,5 @@ def _performer_snapshot(station: Station) -> PerformerSnapshot:
         tempo_bpm=p.tracker.tempo_bpm,
         plan=p.plan,
         sinks=tuple(sink.stats() for sink in station.sinks),
+        followed=p.followed,
     )

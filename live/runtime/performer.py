@@ -15,12 +15,15 @@ from __future__ import annotations
 import collections
 import dataclasses
 import logging
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
 from live.body.ik import solve_pose
 from live.body.rig import DEFAULT_RIG, Pose, Rig
+from live.config.sections import MidiSection
+from live.midi.follow import Followed, LiveLead
 from live.midi.notes import retune_tracker, tracker_from_config
 from live.motion.params import MotionParams
 from live.motion.planner import MotionPlan, MotionState, part_start, plan_segment
@@ -62,13 +65,17 @@ class Performer:
         self.spec = spec
         self.rig = rig
         self.lookahead_s = lookahead_s
-        self.tracker = tracker_from_config(
-            config, spec.melody if spec.melody is not None else 0, spec.rhythm, fixed_bpm)
+        melody = spec.melody if spec.melody is not None else 0
+        self.tracker = tracker_from_config(config, melody, spec.rhythm, fixed_bpm)
+        # the melody's long silences led by another part (docs/MOTION.md "Never frozen")
+        self.lead = LiveLead(melody, MidiSection.from_config(config).follow_gap_s)
+        self._heard_s = -math.inf          # the latest input time seen
         self.segmenter = OnlineSegmenter(SegmentParams.from_config(config))
         self.motion = MotionParams.from_config(config, spec.preset)
         self._motion_section = dict(config["motion"])  # what ``motion`` was last set from
         self.state = MotionState()
-        self.plan = MotionPlan.empty(rig, self.motion)
+        # still until the show starts (the first advance), then idle whenever nothing plays
+        self.plan = MotionPlan.empty(rig, self.motion, idle_from=math.inf)
         self.events: collections.deque[Event] = collections.deque(maxlen=MAX_EVENTS)
         self.notes_seen = 0
         self.segments_planned = 0
@@ -81,10 +88,27 @@ class Performer:
     # --- the worker thread ---------------------------------------------------
 
     def feed(self, t: float, msg: Any) -> None:
-        self.tracker.feed(t, msg)
+        self._heard_s = max(self._heard_s, t)
+        for stamp, message in self.lead.feed(t, msg):
+            self.tracker.feed(stamp, message)
+
+    def _time_passes(self, now: float) -> None:
+        """What ``now`` alone brings: the show's start (the body may idle from
+        then on) and what the live lead releases."""
+        if self.plan.idle_from == math.inf:
+            self.plan = self.plan.idling_from(now)
+        self._heard_s = max(self._heard_s, now)
+        for stamp, message in self.lead.advance(now):
+            self.tracker.feed(stamp, message)
+
+    @property
+    def followed(self) -> tuple[Followed, ...]:
+        """Where another part led while the melody rested (input times), so far."""
+        return self.lead.followed(self._heard_s)
 
     def advance(self, now: float) -> list[Segment]:
         """Take what became final by ``now``; return the segments planned."""
+        self._time_passes(now)
         planned: list[Segment] = []
         render = now - self.lookahead_s
         for note in self.tracker.advance(now):
@@ -108,6 +132,7 @@ class Performer:
 
     def finish(self, now: float) -> list[Segment]:
         """End of input: close what sounds, commit and plan everything left."""
+        self._time_passes(now)
         committed: list[Segment] = []
         for note in self.tracker.flush(now):
             self.notes_seen += 1
@@ -165,6 +190,7 @@ class Performer:
             self.motion = MotionParams.from_config(config, self.spec.preset)
         self._motion_section = section
         retune_tracker(self.tracker, config)
+        self.lead.gap_s = MidiSection.from_config(config).follow_gap_s
 
     # --- the frame thread ----------------------------------------------------
 
@@ -172,8 +198,9 @@ class Performer:
         return solve_pose(self.rig, self.plan.sample(render_s))
 
     def rest_pose(self) -> Pose:
-        """The ready pose (arms down), what a stopped show leaves on screen."""
-        return solve_pose(self.rig, MotionPlan.empty(self.rig, self.motion).sample(0.0))
+        """The ready pose (arms down), what a stopped show leaves on screen:
+        still, not breathing (it is the last frame a receiver holds)."""
+        return solve_pose(self.rig, MotionPlan.empty(self.rig, self.motion, math.inf).sample(0.0))
 
     def take_events(self) -> list[Event]:
         """The musical events of the segments planned since the last call, in

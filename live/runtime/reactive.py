@@ -87,6 +87,7 @@ class ReactivePerformer(Performer):
             self._stopped_s = t
 
     def advance(self, now: float) -> list[Segment]:
+        self._time_passes(now)
         render = now - self.lookahead_s
         for note in self.tracker.onsets(now):
             if note.is_rest:
@@ -106,6 +107,7 @@ class ReactivePerformer(Performer):
         return committed
 
     def finish(self, now: float) -> list[Segment]:
+        self._time_passes(now)
         render = now - self.lookahead_s
         for note in self.tracker.onsets(float("inf")):
             if not note.is_rest:

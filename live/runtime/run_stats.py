@@ -2,6 +2,7 @@
 the last two read from ``DaemonSnapshot`` records (live.runtime.snapshot)."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from dataclasses import asdict, dataclass, field
@@ -55,6 +56,10 @@ def report(snap: DaemonSnapshot) -> dict[str, Any]:
             "tracker": asdict(p.tracker),
             "segmenter": asdict(p.segmenter),
             "tempo_bpm": round(p.tempo_bpm, 3),
+            # where another part led while the melody rested, in seconds since the run started
+            "followed": [dataclasses.replace(f, start_s=f.start_s - snap.started_s,
+                                             end_s=f.end_s - snap.started_s).as_json()
+                         for f in p.followed],
         }
         for key in SINK_KEYS:
             stats = p.sink(key)

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from live.body.rig import Rig
+from live.midi.follow import Followed
 from live.midi.notes import TrackerStats
 from live.motion.planner import MotionPlan
 from live.output.sink import SinkStats, ThruStats
@@ -55,6 +56,7 @@ class PerformerSnapshot:
     tempo_bpm: float
     plan: MotionPlan
     sinks: tuple[SinkStats, ...]
+    followed: tuple[Followed, ...] = ()   # where another part led (input times)
 
     def sink(self, name: str) -> SinkStats | None:
         """The counters of this performer's sink called ``name``, if it has one."""
