@@ -222,7 +222,7 @@ class LiveLead:
         if is_on:
             self._heard(ch, t, msg.note)
             if not self._melody_sounding and t - self._silent_since > self.gap_s:
-                self._pick(t)
+                self._pick(t, ch)
         if ch == self.leader:
             as_melody = msg.copy(channel=self.melody)
             if is_on:
@@ -263,19 +263,20 @@ class LiveLead:
         self._rank[ch] = -1.0 if ch == DRUM_CHANNEL else float(statistics.median(
             p for _, p in onsets))
 
-    def _pick(self, t: float) -> None:
+    def _pick(self, t: float, ch: int) -> None:
         """The highest-pitched part playing now (``MIN_NOTES`` onsets without a
         pause of ``gap_s``; the drums last) leads; it takes over from a leader
         ``TAKE_OVER_SEMITONES`` under it (offline the highest of the whole
-        stretch leads, which live is known only as the parts come in)."""
+        stretch leads, which live is known only as the parts come in). It
+        takes over with its own note: ``ch``'s, just heard."""
         best: tuple[float, int] | None = None
-        for ch, count in self._run.items():
-            if count < MIN_NOTES or self._onsets[ch][-1][0] < t - self.gap_s:
+        for part, count in self._run.items():
+            if count < MIN_NOTES or self._onsets[part][-1][0] < t - self.gap_s:
                 continue
-            rank = (self._rank[ch], -ch)
+            rank = (self._rank[part], -part)
             if best is None or rank > best:
                 best = rank
-        if best is None or -best[1] == self.leader:
+        if best is None or -best[1] != ch or ch == self.leader:
             return
         if self.leader is not None:
             if best[0] < self._rank[self.leader] + TAKE_OVER_SEMITONES:

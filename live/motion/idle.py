@@ -33,31 +33,43 @@ BREATH_FORWARD = 0.005  # ... and how far they come forward
 BREATH_HEAD = math.radians(-0.8)  # the head lifts (a nod backward) with the breath
 SHIFT_S = 10.0        # the weight shift's period, side to side and back
 SHIFT_ROLL = math.radians(1.2)    # the torso's roll at either side
+MIN_GAP_S = 0.5       # a stillness shorter than this is part of the music (the idle would not show)
 
 Gaps = tuple[tuple[float, ...], tuple[float, ...]]   # (starts, ends) of the still stretches
 
 
-def part_end(part: object) -> float:
-    """When a timeline part's motion is over: a hand's last piece ends, an
-    angle reaches its last extreme."""
+def moving_spans(part: object, until: float) -> list[tuple[float, float]]:
+    """When a timeline part moves, up to ``until`` (the next part's start): a
+    hand's pieces that go somewhere (a still piece, the hold after a beat,
+    does not), an angle's eases between two different extremes (holding one
+    across a silence does not)."""
     times = getattr(part, "times", None)
-    return float(times[-1]) if times is not None else float(part.end)  # type: ignore[attr-defined]
+    if times is not None:
+        values = part.values  # type: ignore[attr-defined]
+        moving = values[1:] != values[:-1]
+        a, b = times[:-1][moving], times[1:][moving]
+    else:
+        ctrl = part.ctrl  # type: ignore[attr-defined]
+        if not len(ctrl):
+            return []
+        moving = np.any(ctrl != ctrl[:, :1], axis=(1, 2))
+        a = part.t0[moving]  # type: ignore[attr-defined]
+        b = a + part.dur[moving]  # type: ignore[attr-defined]
+    b = np.minimum(b, until)
+    keep = b > a
+    return list(zip(a[keep].tolist(), b[keep].tolist(), strict=True))
 
 
 def still_gaps(lines: Iterable[tuple[tuple[float, ...], tuple[object, ...]]],
                origin: float) -> Gaps:
-    """The stretches from ``origin`` on where no part of any timeline moves.
-    Each line is (starts, parts); a part rules from its start until the next
-    part's start or its own end."""
+    """The stretches from ``origin`` on, at least ``MIN_GAP_S`` long, where no
+    part of any timeline moves. Each line is (starts, parts); a part rules
+    from its start until the next part's start."""
     busy: list[tuple[float, float]] = []
     for starts, parts in lines:
         for k, part in enumerate(parts):
-            a = starts[k]
-            b = part_end(part)
-            if k + 1 < len(parts):
-                b = min(b, starts[k + 1])
-            if b > a:
-                busy.append((a, b))
+            until = starts[k + 1] if k + 1 < len(parts) else math.inf
+            busy += moving_spans(part, until)
     busy.sort()
     g0s: list[float] = []
     g1s: list[float] = []
@@ -65,7 +77,7 @@ def still_gaps(lines: Iterable[tuple[tuple[float, ...], tuple[object, ...]]],
     for a, b in busy:
         if b <= free:
             continue
-        if a > free:
+        if a > free + MIN_GAP_S:
             g0s.append(free)
             g1s.append(a)
         free = max(free, b)
