@@ -320,3 +320,60 @@ def test_an_empty_plan_before_its_origin_is_the_ready_pose():
     ready = plan.sample(0.0)
     assert np.array_equal(plan.sample(4.99).right_wrist, ready.right_wrist)
     assert not np.array_equal(plan.sample(5.0 + IN_S + 2.0).right_wrist, ready.right_wrist)
+
+
+# --- the daemon: it streams the idle, and its stats say who led when ----------------------
+
+
+def silence_then_band(path, quiet_s: float = 4.0):
+    """Nothing for ``quiet_s``; then a melody (channel 1) for 2 s, silent 6 s
+    while channel 2 plays on with the drums, and back for 2 s."""
+    mid = mido.MidiFile(ticks_per_beat=480)                 # 120 bpm: 960 ticks a second
+    events = []
+    for k in range(8):
+        for at in (quiet_s + k * 0.25, quiet_s + 8.0 + k * 0.25):
+            events += [(at, on(0, 72 + k % 4)), (at + 0.2, off(0, 72 + k % 4))]
+    for k in range(20):
+        at = quiet_s + k * 0.5
+        events += [(at, on(1, 55 + k % 3)), (at + 0.3, off(1, 55 + k % 3)),
+                   (at, on(9, 36)), (at + 0.1, off(9, 36))]
+    track = mido.MidiTrack()
+    mid.tracks.append(track)
+    now = 0
+    for at, msg in sorted(events, key=lambda e: e[0]):
+        tick = round(at * 960)
+        track.append(msg.copy(time=tick - now))
+        now = tick
+    mid.save(path)
+    return path
+
+
+def test_the_daemon_streams_the_idle_and_reports_who_led(tmp_path):
+    from live.runtime.daemon import Daemon, RunOptions
+    from tests.support.oscwire import UdpRecorder, vmc_frames
+    path = silence_then_band(tmp_path / "band.mid")
+    with UdpRecorder() as vmc:
+        options = RunOptions(source=str(path), lookahead_s=0.5, control=None,
+                             setup=PerformerSetup(vmc=("127.0.0.1", vmc.port)))
+        daemon = Daemon(options, status=lambda line: None).start()
+        try:
+            assert daemon.wait(60.0), "the file never played out"
+        finally:
+            daemon.close()
+        frames = vmc_frames(vmc.datagrams)
+    doc = daemon.stats.summary
+    led = doc["performers"][0]["followed"]
+    assert [f["channel"] for f in led] == [2], led
+    # the melody is silent from 6 s (file time): channel 2 leads from its first note
+    # over 4 s later until the melody's return at 12 s
+    assert 9.5 <= led[0]["start_s"] <= 11.0 and 11.5 <= led[0]["end_s"] <= 13.0, led
+    rig = load_rig("adult")
+    spine = rig.unity_bones[rig.index("vl5")]
+    first = frames[0][0]
+    quiet = [np.array(args[4:8]) for t, messages in frames if t - first < 3.0
+             for address, _, args in messages
+             if address == "/VMC/Ext/Bone/Pos" and args[0] == spine]
+    assert len(quiet) > 100                                   # frames stream while nothing plays
+    angles = np.degrees(2 * np.arcsin(np.linalg.norm(np.array(quiet)[:, :3], axis=1)))
+    assert 0.2 < angles.max() < 3.0, angles.max()             # the weight shifts by a degree or so
+    assert np.abs(np.diff(angles)).max() < 0.05               # and smoothly
