@@ -204,7 +204,7 @@ def pose_points(rig, targets):
 @pytest.mark.parametrize("rig", RIGS)
 def test_after_the_music_the_body_breathes_and_shifts_its_weight(rig):
     p = planned("demo", rig)
-    g0 = p.plan.still()[0][-1]                  # the last ease back to the ready pose is over
+    g0 = p.plan.still().body[0][-1]             # the last ease back to the ready pose is over
     assert p.song.notes[-1].end_s < g0 < p.song.notes[-1].end_s + 3.0
     ready = pose_points(p.rig, p.plan.sample_many(np.array([g0])))
     long = pose_points(p.rig, p.plan.sample_many(g0 + IN_S + np.arange(0.0, 20.0, 1.0 / FPS)))
@@ -238,14 +238,18 @@ def test_a_long_silence_idles_and_the_idle_is_gone_by_the_next_first_keyframe():
     notes = with_silence(p.song.notes, first.end - 1, 8.0)
     segments = segment_notes(notes, params.for_notes(notes))
     plan = plan_song(segments, p.rig, p.params)
-    g0s, g1s = plan.still()
+    g0s, g1s = plan.still().body
     inner = [(a, b) for a, b in zip(g0s, g1s, strict=True) if b < np.inf and b - a > 4.0]
     assert len(inner) == 1, (g0s, g1s)
     a, b = inner[0]
     during = plan.idle_many(np.arange(a, b, 0.1))
     assert np.abs(during[:, 0]).max() > 0.004                   # the wrists rise with the breath
     nxt = next(s for s in plan.plans if s.keyframes.times[0] > b)
-    assert np.all(plan.idle_many(np.array([nxt.keyframes.times[0]])) == 0.0)
+    key = nxt.keyframes.times[0]
+    assert np.all(plan.idle_many(np.array([key]))[0, :3] == 0.0)    # the breath is over
+    # the weight shift may still be easing out, but the hands hold still in the world
+    at_key = pose_points(p.rig, plan.sample_many(np.array([key])))["r_wrist"][0]
+    assert np.abs(at_key - nxt.keyframes.points[0]).max() < 1e-9
     # no jump where the next part sets off while the idle eases out
     t = np.arange(b - 0.5, nxt.keyframes.times[0] + 0.2, 0.001)
     path = pose_points(p.rig, plan.sample_many(t))
@@ -255,7 +259,7 @@ def test_a_long_silence_idles_and_the_idle_is_gone_by_the_next_first_keyframe():
 
 def test_idle_zero_stands_still_and_the_frame_path_matches_the_offline_one():
     p = planned("demo")
-    g0 = p.plan.still()[0][-1]
+    g0 = p.plan.still().body[0][-1]
     times = g0 + np.arange(0.0, 12.0, 0.37)
     many = p.plan.sample_many(times)
     for k, t in enumerate(times):
@@ -301,17 +305,23 @@ def test_the_idle_is_the_same_live_and_offline(tmp_path):
     params = SegmentParams.from_config(config).for_notes(song.notes)
     config["segment"]["rho_ref"] = params.rho_ref
     offline = plan_song(segment_notes(song.notes, params), rig, MotionParams.from_config(config))
-    perf = build_performers(config, PerformerSetup(vmc=None), None, 30.0, None)[0]
+    # beats from MIDI clock, as offline takes them from the metre for this one-part file
+    setup = PerformerSetup(melody=1, rhythm="clock", vmc=None)
+    perf = build_performers(config, setup, None, 30.0, None)[0]
     for t, message in schedule(read_midi(path)):
         perf.feed(START_S + t, message)
         perf.advance(START_S + t)
     perf.finish(START_S + song.duration_s + 1.0)
     times = np.arange(0.0, song.duration_s + 20.0, 1.0 / FPS)
     assert np.abs(offline.idle_many(times)).max() > 0.004          # it idles, in the silence too
-    # (the motion itself differs here: offline takes this one-part file's beats
-    # from the metre; tests/test_live_equals_offline.py compares the motion)
-    d = np.abs(offline.idle_many(times) - perf.plan.idle_many(times + START_S)).max()
-    assert d < 1e-9
+    off, live = offline.idle_many(times), perf.plan.idle_many(times + START_S)
+    assert np.abs(off[:, :3] - live[:, :3]).max() < 1e-9          # the breath, everywhere
+    # the weight shift once the music is over (in the music the online segmenter
+    # cuts this file a little differently, so head and torso wait differently)
+    after = times > song.notes[-1].end_s + 3.0
+    assert np.abs(off[after] - live[after]).max() < 1e-9
+    w = np.linalg.norm(offline.world_right(times) - perf.plan.world_right(times + START_S), axis=1)
+    assert w[after].max() < 1e-9 and w.max() < 0.003
 
 
 def test_an_empty_plan_before_its_origin_is_the_ready_pose():

@@ -12,15 +12,18 @@ from the gap's start, so a plan shifted in time idles the same way.
 
 What moves (the LOA1 torso is one joint at vl5, so the chest itself cannot
 rise): both wrists rise and come forward a little with each breath and the
-head lifts with it; the torso rolls a degree to either side as the weight
-shifts, and the hands hold still in the world meanwhile (the planner turns
-wrist targets back by the roll, as for the sway).
+head lifts with it, where nothing else moves; the torso rolls a degree to
+either side as the weight shifts, wherever head and torso have had nothing
+to do for ``TORSO_GAP_S`` (between the sparse beats of a part that seldom
+meets the rhythm too), and the hands hold still in the world meanwhile (the
+planner turns wrist targets back by the roll, as for the sway).
 """
 from __future__ import annotations
 
 import math
 from bisect import bisect_right
 from collections.abc import Iterable
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -35,7 +38,15 @@ SHIFT_S = 10.0        # the weight shift's period, side to side and back
 SHIFT_ROLL = math.radians(1.2)    # the torso's roll at either side
 MIN_GAP_S = 0.5       # a stillness shorter than this is part of the music (the idle would not show)
 
+TORSO_GAP_S = 2.0     # head and torso with nothing to do this long (sparse beats): the weight shifts
+STILL_TOL = 1e-9     # m or rad: a part moving less than this holds (live and offline round differently)
 Gaps = tuple[tuple[float, ...], tuple[float, ...]]   # (starts, ends) of the still stretches
+
+
+@dataclass(frozen=True, slots=True)
+class Stillness:
+    body: Gaps            # nothing moves at all: the breath
+    torso: Gaps           # head and torso have nothing to do: the weight shift
 
 
 def moving_spans(part: object, until: float) -> list[tuple[float, float]]:
@@ -46,13 +57,13 @@ def moving_spans(part: object, until: float) -> list[tuple[float, float]]:
     times = getattr(part, "times", None)
     if times is not None:
         values = part.values  # type: ignore[attr-defined]
-        moving = values[1:] != values[:-1]
+        moving = np.abs(values[1:] - values[:-1]) > STILL_TOL
         a, b = times[:-1][moving], times[1:][moving]
     else:
         ctrl = part.ctrl  # type: ignore[attr-defined]
         if not len(ctrl):
             return []
-        moving = np.any(ctrl != ctrl[:, :1], axis=(1, 2))
+        moving = np.any(np.abs(ctrl - ctrl[:, :1]) > STILL_TOL, axis=(1, 2))
         a = part.t0[moving]  # type: ignore[attr-defined]
         b = a + part.dur[moving]  # type: ignore[attr-defined]
     b = np.minimum(b, until)
@@ -61,8 +72,8 @@ def moving_spans(part: object, until: float) -> list[tuple[float, float]]:
 
 
 def still_gaps(lines: Iterable[tuple[tuple[float, ...], tuple[object, ...]]],
-               origin: float) -> Gaps:
-    """The stretches from ``origin`` on, at least ``MIN_GAP_S`` long, where no
+               origin: float, min_gap_s: float = MIN_GAP_S) -> Gaps:
+    """The stretches from ``origin`` on, at least ``min_gap_s`` long, where no
     part of any timeline moves. Each line is (starts, parts); a part rules
     from its start until the next part's start."""
     busy: list[tuple[float, float]] = []
@@ -77,7 +88,7 @@ def still_gaps(lines: Iterable[tuple[tuple[float, ...], tuple[object, ...]]],
     for a, b in busy:
         if b <= free:
             continue
-        if a > free + MIN_GAP_S:
+        if a > free + min_gap_s:
             g0s.append(free)
             g1s.append(a)
         free = max(free, b)
@@ -91,13 +102,12 @@ def _ease(x: float) -> float:
     return x * x * (3.0 - 2.0 * x)
 
 
-def idle_at(gaps: Gaps, t: float, scale: float, arm: float) -> tuple[float, ...] | None:
-    """(rise, forward, head, roll) at ``t``: the wrists' rise and forward
-    offsets (m), the head's nod and the torso's roll (radians); None where
-    the body is not idle (the common case in music: a bisect and no more)."""
+def _weight(gaps: Gaps, t: float) -> tuple[float, float] | None:
+    """(the idle's weight, the time since its stillness began) at ``t``; None
+    where it has none (the common case in music: a bisect and no more)."""
     g0s, g1s = gaps
     k = bisect_right(g0s, t) - 1
-    if k < 0 or scale == 0.0:
+    if k < 0:
         return None
     g0, g1 = g0s[k], g1s[k]
     if t < g1:
@@ -106,18 +116,30 @@ def idle_at(gaps: Gaps, t: float, scale: float, arm: float) -> tuple[float, ...]
         w = _ease((g1 - g0) / IN_S) * (1.0 - _ease((t - g1) / OUT_S))
     else:
         return None
-    if w == 0.0:
+    return (w, t - g0) if w > 0.0 else None
+
+
+def idle_at(still: Stillness, t: float, scale: float, arm: float) -> tuple[float, ...] | None:
+    """(rise, forward, head, roll) at ``t``: the wrists' rise and forward
+    offsets (m), the head's nod and the torso's roll (radians); None where
+    nothing idles."""
+    if scale == 0.0:
         return None
-    u = t - g0
-    breath = w * scale * 0.5 * (1.0 - math.cos(2.0 * math.pi * u / BREATH_S))
-    shift = w * scale * math.sin(2.0 * math.pi * u / SHIFT_S)
-    return (breath * BREATH_RISE * arm, breath * BREATH_FORWARD * arm, breath * BREATH_HEAD,
-            shift * SHIFT_ROLL)
+    body, torso = _weight(still.body, t), _weight(still.torso, t)
+    if body is None and torso is None:
+        return None
+    breath = roll = 0.0
+    if body is not None:
+        w, u = body
+        breath = w * scale * 0.5 * (1.0 - math.cos(2.0 * math.pi * u / BREATH_S))
+    if torso is not None:
+        w, u = torso
+        roll = w * scale * SHIFT_ROLL * math.sin(2.0 * math.pi * u / SHIFT_S)
+    return breath * BREATH_RISE * arm, breath * BREATH_FORWARD * arm, breath * BREATH_HEAD, roll
 
 
-def idle_many(gaps: Gaps, times: np.ndarray, scale: float, arm: float) -> np.ndarray:
-    """``idle_at`` at many times at once, (..., 4) (zeros where not idle)."""
-    times = np.asarray(times, dtype=float)
+def _weights(gaps: Gaps, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``_weight`` at many times at once (weight 0 where none)."""
     g0s, g1s = np.asarray(gaps[0]), np.asarray(gaps[1])
     k = np.searchsorted(g0s, times, side="right") - 1
     inside = k >= 0
@@ -126,11 +148,17 @@ def idle_many(gaps: Gaps, times: np.ndarray, scale: float, arm: float) -> np.nda
     def ease(x: np.ndarray) -> np.ndarray:
         x = np.clip(x, 0.0, 1.0)
         return x * x * (3.0 - 2.0 * x)
-    with np.errstate(invalid="ignore"):
-        fade = np.where(times < g1, 1.0, 1.0 - ease((times - g1) / OUT_S))
-        w = np.where(inside, ease((np.minimum(times, g1) - g0) / IN_S) * fade, 0.0) * scale
-    u = times - g0
-    breath = w * 0.5 * (1.0 - np.cos(2.0 * np.pi * u / BREATH_S))
-    shift = w * np.sin(2.0 * np.pi * u / SHIFT_S)
+    fade = np.where(times < g1, 1.0, 1.0 - ease((times - g1) / OUT_S))
+    w = np.where(inside, ease((np.minimum(times, g1) - g0) / IN_S) * fade, 0.0)
+    return w, times - g0
+
+
+def idle_many(still: Stillness, times: np.ndarray, scale: float, arm: float) -> np.ndarray:
+    """``idle_at`` at many times at once, (..., 4) (zeros where nothing idles)."""
+    times = np.asarray(times, dtype=float)
+    w, u = _weights(still.body, times)
+    breath = w * scale * 0.5 * (1.0 - np.cos(2.0 * np.pi * u / BREATH_S))
+    w, u = _weights(still.torso, times)
+    roll = w * scale * SHIFT_ROLL * np.sin(2.0 * np.pi * u / SHIFT_S)
     return np.stack([breath * BREATH_RISE * arm, breath * BREATH_FORWARD * arm,
-                     breath * BREATH_HEAD, shift * SHIFT_ROLL], axis=-1)
+                     breath * BREATH_HEAD, roll], axis=-1)

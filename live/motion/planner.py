@@ -27,7 +27,7 @@ from live.body.ik import BodyTargets
 from live.body.rig import Rig
 from live.motion.expression import expression, shaped, varied
 from live.motion.gestures import RhythmState, nods, settle_tail, sways
-from live.motion.idle import Gaps, idle_at, idle_many, still_gaps
+from live.motion.idle import TORSO_GAP_S, Stillness, idle_at, idle_many, still_gaps
 from live.motion.keyframes import KIND_NAMES, Keyframes, Kind, narrowed, plan_keyframes, rescaled
 from live.motion.left_part import left_part
 from live.motion.params import MotionParams
@@ -412,20 +412,22 @@ class MotionPlan:
     idle_from: float = 0.0
     idle: tuple[float, float] = (0.0, 0.0)
     _pivot_xy: tuple[float, float] = field(init=False, repr=False, compare=False)
-    _gaps: Gaps | None = field(init=False, repr=False, compare=False)
+    _gaps: Stillness | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_pivot_xy", (float(self.pivot[0]), float(self.pivot[1])))
         object.__setattr__(self, "_gaps", None)
 
-    def still(self) -> Gaps:
-        """Where the body has nothing to do (computed once per plan, on first use)."""
+    def still(self) -> Stillness:
+        """Where the body, and where head and torso, have nothing to do
+        (computed once per plan, on first use)."""
         gaps = self._gaps
         if gaps is None:
-            lines = [self.right, self.left, self.nod, self.sway]
-            if self.lift is not None:
-                lines.append(self.lift)
-            gaps = still_gaps(((line.starts, line.parts) for line in lines), self.idle_from)
+            torso = [(line.starts, line.parts) for line in (self.nod, self.sway)]
+            hands = [(line.starts, line.parts) for line in (self.right, self.left, self.lift)
+                     if line is not None]
+            gaps = Stillness(still_gaps(hands + torso, self.idle_from),
+                             still_gaps(torso, self.idle_from, TORSO_GAP_S))
             object.__setattr__(self, "_gaps", gaps)
         return gaps
 
