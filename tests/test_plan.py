@@ -279,13 +279,18 @@ def test_ready_pose_before_first_segment_and_after_the_end():
     frame = body_frame(P.rig, P.params)
     first = P.segments[0].start_s
     assert first > P.params.ease_s
-    early = P.plan.sample_many(np.array([0.0, first - P.params.ease_s - 0.01]))
-    assert np.abs(early.right_wrist - frame.neutral_right).max() < 1e-9
-    assert np.abs(early.left_wrist - frame.home_left).max() < 1e-9
-    assert np.abs(early.head).max() < 1e-12 and np.abs(early.torso).max() < 1e-12
-    late = P.plan.sample_many(np.array([P.segments[-1].end_s + P.params.ease_s + 0.5]))
-    assert np.abs(late.right_wrist - frame.neutral_right).max() < 1e-9
-    assert np.abs(late.torso).max() < 1e-12
+    times = np.array([0.0, first - P.params.ease_s - 0.01])
+    still = plan_song(P.segments, P.rig, P.params.with_overrides(idle=0.0))   # no idle
+    for plan, tol in ((still, 1e-9), (P.plan, 0.01)):   # the idle: millimetres around it
+        early = plan.sample_many(times)
+        assert np.abs(early.right_wrist - frame.neutral_right).max() < tol
+        assert np.abs(early.left_wrist - frame.home_left).max() < tol
+        assert np.abs(early.head).max() < tol * 2 and np.abs(early.torso).max() < tol * 3
+        late = plan.sample_many(np.array([P.segments[-1].end_s + P.params.ease_s + 0.5]))
+        assert np.abs(late.right_wrist - frame.neutral_right).max() < tol
+        assert np.abs(late.torso).max() < tol * 3
+    # at the show's start the idle has not begun: exactly the ready pose
+    assert np.abs(P.plan.sample(0.0).right_wrist - frame.neutral_right).max() < 1e-9
 
 
 def test_a_long_silence_between_segments_returns_to_ready():
@@ -293,12 +298,14 @@ def test_a_long_silence_between_segments_returns_to_ready():
     rig = load_rig("adult")
     params = MotionParams()
     a, b = segs[3], replace_start(segs[4], segs[3].end_s + 8.0)
-    plan = plan_song([a, b], rig, params)
     frame = body_frame(rig, params)
     mid = a.end_s + 4.0
-    got = plan.sample(mid)
+    got = plan_song([a, b], rig, params.with_overrides(idle=0.0)).sample(mid)
     assert np.abs(got.right_wrist - frame.neutral_right).max() < 1e-9
     assert abs(got.torso[2]) < 1e-12 and abs(got.head[0]) < 1e-12
+    # and idles there: millimetres around the ready pose (docs/MOTION.md "Never frozen")
+    got = plan_song([a, b], rig, params).sample(mid)
+    assert 1e-4 < np.abs(got.right_wrist - frame.neutral_right).max() < 0.01
 
 
 def test_param_changes_take_effect_from_the_next_segment():
