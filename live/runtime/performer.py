@@ -102,6 +102,15 @@ class Performer:
             self.tracker.feed(stamp, message)
 
     @property
+    def plan(self) -> MotionPlan:
+        return self._motion_plan
+
+    @plan.setter
+    def plan(self, plan: MotionPlan) -> None:
+        plan.still()    # where the body idles, worked out here on the worker, not in a frame
+        self._motion_plan = plan
+
+    @property
     def followed(self) -> tuple[Followed, ...]:
         """Where another part led while the melody rested (input times), so far."""
         return self.lead.followed(self._heard_s)
