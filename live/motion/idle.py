@@ -27,6 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from live.motion.timeline import Extremes, Pieces
+
 IN_S = 1.5            # the idle eases in over this, once everything is still
 OUT_S = 0.5           # ... and out over this as the next part sets off (under ease_s: done
                       # before the lead-in from the ready pose reaches its first keyframe)
@@ -54,18 +56,15 @@ def moving_spans(part: object, until: float) -> list[tuple[float, float]]:
     hand's pieces that go somewhere (a still piece, the hold after a beat,
     does not), an angle's eases between two different extremes (holding one
     across a silence does not)."""
-    times = getattr(part, "times", None)
-    if times is not None:
-        values = part.values  # type: ignore[attr-defined]
-        moving = np.abs(values[1:] - values[:-1]) > STILL_TOL
-        a, b = times[:-1][moving], times[1:][moving]
+    if isinstance(part, Extremes):
+        moving = np.abs(np.diff(part.values)) > STILL_TOL
+        a, b = part.times[:-1][moving], part.times[1:][moving]
+    elif isinstance(part, Pieces) and len(part):
+        moving = np.any(np.abs(part.ctrl - part.ctrl[:, :1]) > STILL_TOL, axis=(1, 2))
+        a = part.t0[moving]
+        b = a + part.dur[moving]
     else:
-        ctrl = part.ctrl  # type: ignore[attr-defined]
-        if not len(ctrl):
-            return []
-        moving = np.any(np.abs(ctrl - ctrl[:, :1]) > STILL_TOL, axis=(1, 2))
-        a = part.t0[moving]  # type: ignore[attr-defined]
-        b = a + part.dur[moving]  # type: ignore[attr-defined]
+        return []
     b = np.minimum(b, until)
     keep = b > a
     return list(zip(a[keep].tolist(), b[keep].tolist(), strict=True))
