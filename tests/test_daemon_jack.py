@@ -250,7 +250,9 @@ def test_thru_and_live_parameter_changes_through_the_running_daemon(jack_server,
 
             def control():
                 out = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+                # (and the idle, whose weight shift takes a torso with nothing to do)
                 for dgram in (_osc("/live/param/nod_deg", 0.0), _osc("/live/param/sway_deg", 0.0),
+                              _osc("/live/param/idle", 0.0),
                               _osc("/live/param/w1", 1000.0), _osc("/live/param/vmc.port", 1.0)):
                     out.sendto(dgram, ("127.0.0.1", control_port))
                 changed_at.append(time.perf_counter())
@@ -266,7 +268,7 @@ def test_thru_and_live_parameter_changes_through_the_running_daemon(jack_server,
             daemon.stop(signal.SIGTERM)
         arrivals = sink.queue.drain()
     stats = daemon.stats()
-    assert stats["changes"] == 2 and stats["refused_changes"] == 2, stats
+    assert stats["changes"] == 3 and stats["refused_changes"] == 2, stats
     assert "w1 = 1000.0: must be a number in [0.0, 100.0]" in daemon.stderr()
 
     # thru: every note_on sent comes back one look-ahead later (two JACK hops)

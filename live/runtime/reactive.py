@@ -29,7 +29,7 @@ import numpy as np
 
 from live.body.rig import Rig
 from live.midi.notes import NOTES_OFF_CONTROLS
-from live.motion.expression import NO_LEVEL, expression, shaped, varied
+from live.motion.expression import NO_LEVEL, Expression, expression, shaped, varied
 from live.motion.follow import (
     MIN_APPROACH_S,
     FollowState,
@@ -89,6 +89,7 @@ class ReactivePerformer(Performer):
         self._level = self._level_mean = NO_LEVEL
         self._sweep_params = self.motion
         self._sweep_speed = self.speed_max
+        self._sweep_sizing: tuple[Expression | None, int] = (None, 0)
         # the auto style as the committed segments read (they lag SEGMENTER_LAG_S behind)
         self._style_state = StyleState()
         self._style_values: dict[str, float] = {}
@@ -181,6 +182,27 @@ class ReactivePerformer(Performer):
                                   if k not in self.motion.pinned}
         return replace(self.motion, **values)
 
+    def _sized(self, expr: Expression | None, index: int) -> tuple[MotionParams, float]:
+        """The params and speed limit of a sweep at ``expr``'s level (None:
+        opened from rest, the unscaled ones), the ``index``-th of the piece."""
+        base = self._played()
+        if expr is None:
+            return base, self.speed_max
+        return (eased_place(self._sweep_params, varied(shaped(base, expr), index)),
+                level_speed(self.speed_max, expr.level, base))
+
+    def set_config(self, config: Mapping[str, Any], live: bool = False) -> None:
+        """As the score performer's; the sweep being played takes the new
+        values at once (at its own level), not only from the next sweep."""
+        super().set_config(config, live)
+        self.speed_max = float(config["live"]["follow_speed_max"])
+        self._sweep_params, self._sweep_speed = self._sized(*self._sweep_sizing)
+        # re-plans add parts to the plan, not segments: what a segment's params
+        # would bring to it (the wrists' follow-through, the idle) comes here
+        m = self.motion
+        self.plan = replace(self.plan, follow=(m.wrist_follow, m.wrist_lag_s),
+                            idle=(m.idle, self.plan.idle[1]))
+
     def _play(self, note: Any, render: float) -> None:
         try:
             self._place(note, render)
@@ -218,17 +240,14 @@ class ReactivePerformer(Performer):
         # A sweep opened from rest keeps the ready pose's plane: the hand has
         # only the look-ahead to reach its first note, and the level of one
         # note is not yet the music's.
-        base = self._played()
         heard = (*self._sweep_notes, note)
         expr = expression(heard, heard[0].onset_s, note.onset_s + expect, self._level,
-                          self._level_mean, base)
+                          self._level_mean, self._played())
         state = self.follow_state
         from_rest = state.sweep is None or \
-            note.onset_s - state.last_onset_s > base.neutral_gap_s
-        turn_speed = self.speed_max if from_rest else level_speed(self.speed_max, expr.level,
-                                                                  base)
-        turn_params = base if from_rest else eased_place(
-            self._sweep_params, varied(shaped(base, expr), state.sweeps))
+            note.onset_s - state.last_onset_s > self._played().neutral_gap_s
+        sizing = (None if from_rest else expr, state.sweeps)
+        turn_params, turn_speed = self._sized(*sizing)
         step, self.follow_state = play_note(
             note, now, hand, velocity, ahead, plan.nod.sample_one(now),
             plan.sway.sample_one(now), self.follow_state,
@@ -239,6 +258,7 @@ class ReactivePerformer(Performer):
             turn=(turn_params, body_frame(self.rig, turn_params), turn_speed))
         if step.turned:
             self._sweep_params, self._sweep_speed = turn_params, turn_speed
+            self._sweep_sizing = sizing
             self._level, self._level_mean = expr.level, expr.mean
             self._sweep_notes = [note]
         else:
