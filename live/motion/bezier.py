@@ -6,6 +6,8 @@ the leading dims. Nothing here knows about music or bodies.
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 ARC_SAMPLES = 32          # chords per piece in an arc-length table
@@ -33,11 +35,21 @@ def derivative(ctrl: np.ndarray, u: np.ndarray) -> np.ndarray:
     return np.einsum("...k,...kd->...d", basis, d)
 
 
+@lru_cache(maxsize=8)
+def _uniform(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``n + 1`` uniform parameters and their Bernstein weights (n + 1, 4),
+    made once per ``n`` (the planner's fits sample thousands of chains),
+    read-only so no caller can change them."""
+    u = np.linspace(0.0, 1.0, n + 1)
+    basis = bernstein(u)
+    u.flags.writeable = False
+    basis.flags.writeable = False
+    return u, basis
+
+
 def sample_uniform(ctrl: np.ndarray, n: int) -> np.ndarray:
     """Points at ``n + 1`` uniform parameters for every curve: (..., n + 1, D)."""
-    u = np.linspace(0.0, 1.0, n + 1)
-    basis = bernstein(u)                                         # (n + 1, 4)
-    return np.einsum("jk,...kd->...jd", basis, ctrl)
+    return np.einsum("jk,...kd->...jd", _uniform(n)[1], ctrl)
 
 
 def arc_table(ctrl: np.ndarray, n: int = ARC_SAMPLES) -> tuple[np.ndarray, np.ndarray]:
@@ -52,7 +64,7 @@ def arc_table(ctrl: np.ndarray, n: int = ARC_SAMPLES) -> tuple[np.ndarray, np.nd
     cum = np.concatenate([np.zeros(steps.shape[:-1] + (1,)), np.cumsum(steps, axis=-1)], axis=-1)
     flat = total <= 1e-12
     safe = np.where(flat, 1.0, total)
-    table = np.where(flat[..., None], np.linspace(0.0, 1.0, n + 1), cum / safe[..., None])
+    table = np.where(flat[..., None], _uniform(n)[0], cum / safe[..., None])
     return table, total
 
 

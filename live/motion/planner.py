@@ -191,14 +191,23 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
     arm = frame.arm
     sp = ShapeParams(params.l1 * arm, params.l2 * arm, params.bounce, params.v_max * arm)
 
+    built: dict[tuple[float, ShapeParams, float], tuple[Any, ...]] = {}
+
     def build(factor: float, shape: ShapeParams = sp, width: float = 1.0) -> tuple[Any, ...]:
-        k = rescaled(kf, frame, factor) if factor != 1.0 else kf
-        k = narrowed(k, frame, width, float(q0[0]) if turn else None) if width != 1.0 else k
-        return (k,) + _controls(q0, t0, k, table, first, direction, shape, skip_lead)
+        """Keyframes, controls, times, leaves, and whether the controls are in
+        reach; each asked for once (the reach fit's try at 1 is the part's at
+        full amplitude)."""
+        key = (factor, shape, width)
+        if key not in built:
+            k = rescaled(kf, frame, factor) if factor != 1.0 else kf
+            k = narrowed(k, frame, width, float(q0[0]) if turn else None) if width != 1.0 else k
+            ctrl, times, leaves = _controls(q0, t0, k, table, first, direction, shape, skip_lead)
+            built[key] = (k, ctrl, times, leaves,
+                          curve_in_reach(ctrl, frame.shoulder, frame.radius))
+        return built[key]
 
     # Figure 8, lines 12-14: a trajectory out of reach rescales the segment's y.
-    factor = fit_factor(lambda f: curve_in_reach(build(f)[1], frame.shoulder, frame.radius),
-                        lo=MIN_FACTOR)
+    factor = fit_factor(lambda f: bool(build(f)[4]), lo=MIN_FACTOR)
     hold_s = params.beat_hold_s
 
     def part(amp: float, width: float | None = None) -> tuple[Any, ...]:
@@ -206,12 +215,12 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
         the V's lengths) scaled by ``amp``, its sweep's width by ``width``
         (default: as much, down to MIN_WIDTH)."""
         shape = ShapeParams(sp.l1 * amp, sp.l2 * amp, sp.bounce, sp.v_max)
-        kf2, ctrl, times, leaves = build(factor * amp, shape,
-                                         max(MIN_WIDTH, amp ** WIDTH_EXP) if width is None else width)
+        kf2, ctrl, times, leaves, in_reach = build(
+            factor * amp, shape, max(MIN_WIDTH, amp ** WIDTH_EXP) if width is None else width)
         if skip_lead:
             kf2 = _with_first(kf2, q0)
         shrunk = False
-        if not curve_in_reach(ctrl, frame.shoulder, frame.radius):
+        if not in_reach:
             # Out of reach in x (a tangent overshooting the sweep): straighten the
             # offending pieces just enough, which always works (the sphere is convex).
             bad = _outside(ctrl, frame)
@@ -318,9 +327,8 @@ def _right_pieces(ctrl: np.ndarray, times: np.ndarray, kf2: Keyframes, table: Se
     # the output rate sees the stop even when the next note is very close.
     after_beat = np.zeros(n, dtype=bool)
     after_beat[0] = held
-    for k in range(len(kf2)):
-        if off + k < n and kf2.kinds[k] == Kind.BEAT:
-            after_beat[off + k] = True
+    m = max(0, min(len(kf2), n - off))            # keyframes that start a piece
+    after_beat[off:off + m] |= kf2.kinds[:m] == Kind.BEAT
     dur = times[1:] - times[:-1]
     # ... but never so long that the move left after it must outrun the speed
     # limit (its peak is about PEAK_RATIO times its mean speed).
@@ -331,9 +339,7 @@ def _right_pieces(ctrl: np.ndarray, times: np.ndarray, kf2: Keyframes, table: Se
     # A long rest holds the hand where it is and breathes, then moves on late
     # (not a slow drift across the sweep for the rest's length).
     after_rest = np.zeros(n, dtype=bool)
-    for k in range(len(kf2)):
-        if off + k < n and kf2.kinds[k] == Kind.REST:
-            after_rest[off + k] = True
+    after_rest[off:off + m] = kf2.kinds[:m] == Kind.REST
     # the lead-in from a long last note or rest of the segment before: likewise
     after_rest[0] |= not skip_lead and turn_in
     resting = after_rest & (dur > REST_HOLD_FROM_S)

@@ -18,6 +18,7 @@ at a rest: settling):
 from __future__ import annotations
 
 from enum import IntEnum
+from functools import lru_cache
 
 import numpy as np
 
@@ -61,9 +62,16 @@ def profile(start: Start, end: End, stop_fraction: float = 0.1,
 def profiles(starts: np.ndarray, ends: np.ndarray, stop_fraction: float,
              accel: float) -> np.ndarray:
     """Profiles (n, 4) for arrays of start and end kinds."""
-    table = {(s, e): profile(s, e, stop_fraction, accel) for s in Start for e in End}
-    return np.array([table[Start(int(s)), End(int(e))] for s, e in zip(starts, ends, strict=True)],
+    table = _table(stop_fraction, accel)
+    return np.array([table[int(s), int(e)] for s, e in zip(starts, ends, strict=True)],
                     dtype=float).reshape(-1, 4)
+
+
+@lru_cache(maxsize=64)
+def _table(stop_fraction: float, accel: float) -> dict[tuple[int, int], tuple[float, ...]]:
+    """Every (start, end) kind's profile, made once per set of params (the
+    planner's fits ask for it at every try)."""
+    return {(int(s), int(e)): profile(s, e, stop_fraction, accel) for s in Start for e in End}
 
 
 def arc_share(prof: np.ndarray, x: np.ndarray) -> np.ndarray:
