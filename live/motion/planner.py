@@ -146,7 +146,7 @@ def part_start(start_s: float, state: MotionState, params: MotionParams) -> floa
 
 def _controls(q0: np.ndarray, t0: float, kf: Keyframes, motion: Sequence[tuple[Any, ...]],
               first: Leave, direction: int, sp: ShapeParams,
-              skip_lead: bool) -> tuple[np.ndarray, np.ndarray, list[Leave]]:
+              skip_lead: bool) -> tuple[np.ndarray, np.ndarray, Sequence[Leave]]:
     points = np.vstack([q0[None], kf.points, kf.end_point[None]])
     times = np.concatenate([[t0], kf.times, [kf.end_time]])
     if skip_lead:

@@ -21,8 +21,10 @@ what the previous segment started (a tangent, or a rebound offset).
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import IntEnum
+from typing import overload
 
 import numpy as np
 
@@ -67,9 +69,38 @@ def l1_capped(l1: float, v_max: float, dur: np.ndarray) -> np.ndarray:
     return np.minimum(l1, v_max * np.asarray(dur, dtype=float) / 3.0)
 
 
+class InnerLeaves(Sequence[Leave]):
+    """How each inner point of a chain is left, made only for the points asked
+    about (the planner's fits build many chains and keep one point's)."""
+
+    __slots__ = ("_is_break", "_tangent", "_rebound")
+
+    def __init__(self, is_break: np.ndarray, tangent: np.ndarray, rebound: np.ndarray) -> None:
+        self._is_break, self._tangent, self._rebound = is_break, tangent, rebound
+
+    def __len__(self) -> int:
+        return len(self._is_break)
+
+    @overload
+    def __getitem__(self, k: int) -> Leave: ...
+
+    @overload
+    def __getitem__(self, k: slice) -> Sequence[Leave]: ...
+
+    def __getitem__(self, k: int | slice) -> Leave | Sequence[Leave]:
+        if isinstance(k, slice):
+            return [self[i] for i in range(len(self))[k]]
+        if not -len(self) <= k < len(self):
+            raise IndexError(k)
+        zero = np.zeros(3)
+        if self._is_break[k]:
+            return Leave(zero, self._rebound[k])
+        return Leave(self._tangent[k], zero)
+
+
 def chain_controls(points: np.ndarray, times: np.ndarray, shapes: np.ndarray,
                    intensity: np.ndarray, out_dir: np.ndarray, first: Leave,
-                   sp: ShapeParams) -> tuple[np.ndarray, list[Leave]]:
+                   sp: ShapeParams) -> tuple[np.ndarray, Sequence[Leave]]:
     """Controls (n, 4, 3) for the chain ``points`` (n + 1, 3) at ``times``;
     ``shapes``, ``intensity`` and ``out_dir`` (the sweep direction leaving
     each point, +-1) are per point (only inner points' values are used).
@@ -86,9 +117,8 @@ def chain_controls(points: np.ndarray, times: np.ndarray, shapes: np.ndarray,
     ctrl[:, 2] = q[1:] - chord / 3.0
     if not first.is_straight():
         ctrl[0, 1] = q[0] + first.tangent * chord_len[0] / 3.0 + first.offset
-    leaves: list[Leave] = []
     if n < 2:
-        return ctrl, leaves
+        return ctrl, ()
     prev, cur, nxt = q[:-2], q[1:-1], q[2:]
     len_in, len_out = chord_len[:-1], chord_len[1:]
     # SMOOTH: collinear controls along the neighbours' tangent
@@ -110,10 +140,7 @@ def chain_controls(points: np.ndarray, times: np.ndarray, shapes: np.ndarray,
     is_break = (np.asarray(shapes)[1:-1] == Shape.BREAK)[:, None]
     ctrl[:-1, 2] = np.where(is_break, p2_break, p2_smooth)
     ctrl[1:, 1] = np.where(is_break, p1_break, p1_smooth)
-    zero = np.zeros(3)
-    for k in range(n - 1):
-        leaves.append(Leave(zero, rebound[k]) if is_break[k, 0] else Leave(tan[k], zero))
-    return ctrl, leaves
+    return ctrl, InnerLeaves(is_break[:, 0], tan, rebound)
 
 
 def shrink_toward_chords(ctrl: np.ndarray, mask: np.ndarray, g: float) -> np.ndarray:
