@@ -69,7 +69,7 @@ def arc_table(ctrl: np.ndarray, n: int = ARC_SAMPLES) -> tuple[np.ndarray, np.nd
     A curve of zero length gets the identity table (arc share = parameter), so
     the table stays increasing and inverting it never divides by zero."""
     pts = sample_uniform(ctrl, n)
-    steps = np.linalg.norm(np.diff(pts, axis=-2), axis=-1)
+    steps = lengths(np.diff(pts, axis=-2))
     total = steps.sum(axis=-1)
     cum = np.concatenate([np.zeros(steps.shape[:-1] + (1,)), np.cumsum(steps, axis=-1)], axis=-1)
     flat = total <= 1e-12
@@ -100,9 +100,16 @@ def invert_cubic_1d(c1: np.ndarray, c2: np.ndarray, x: np.ndarray) -> np.ndarray
     return v
 
 
+def lengths(v: np.ndarray, keepdims: bool = False) -> np.ndarray:
+    """|v| along the last axis: ``np.linalg.norm(v, axis=-1)``'s arithmetic to
+    the bit (the square root of the summed squares) without its checks, which
+    cost more than the sum on the planner's few points."""
+    return np.sqrt(np.add.reduce(v * v, axis=-1, keepdims=keepdims))
+
+
 def unit(v: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:
     """``v`` / |v| along the last axis; ``fallback`` (or zeros) where |v| ~ 0."""
-    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    n = lengths(v, keepdims=True)
     out = v / np.where(n > 1e-12, n, 1.0)
     if fallback is None:
         return np.where(n > 1e-12, out, 0.0)

@@ -144,24 +144,42 @@ def part_start(start_s: float, state: MotionState, params: MotionParams) -> floa
     return max(start_s - params.ease_s, free, state.time_s)
 
 
-def _controls(q0: np.ndarray, t0: float, kf: Keyframes, motion: Sequence[tuple[Any, ...]],
-              first: Leave, direction: int, sp: ShapeParams,
-              skip_lead: bool) -> tuple[np.ndarray, np.ndarray, Sequence[Leave]]:
-    points = np.vstack([q0[None], kf.points, kf.end_point[None]])
+@dataclass(frozen=True, slots=True)
+class _ChainTiming:
+    """What a segment's chain keeps whatever its heights and width: the
+    points' times, shapes, intensities and sweep directions (made once, not
+    at every step of the fits)."""
+
+    times: np.ndarray
+    shapes: np.ndarray
+    intensity: np.ndarray
+    directions: np.ndarray
+
+
+def _chain_timing(t0: float, kf: Keyframes, motion: Sequence[tuple[Any, ...]], direction: int,
+                  skip_lead: bool) -> _ChainTiming:
     times = np.concatenate([[t0], kf.times, [kf.end_time]])
     if skip_lead:
-        points[1] = q0               # no time to travel: the first keyframe is the hand
-        points, times = points[1:], times[1:]
+        times = times[1:]
     m = len(kf)
-    shapes = [0] * len(points)
-    intensity = np.zeros(len(points))
+    shapes = [0] * len(times)
+    intensity = np.zeros(len(times))
     off = 0 if skip_lead else 1
     for k in range(m):
         shapes[off + k] = motion[k][0]
         intensity[off + k] = kf.intensity[k]
-    ctrl, leaves = chain_controls(points, times, np.array(shapes), intensity,
-                                  np.full(len(points), direction), first, sp)
-    return ctrl, times, leaves
+    return _ChainTiming(times, np.array(shapes), intensity, np.full(len(times), direction))
+
+
+def _controls(q0: np.ndarray, kf: Keyframes, timing: _ChainTiming, first: Leave,
+              sp: ShapeParams, skip_lead: bool) -> tuple[np.ndarray, np.ndarray, Sequence[Leave]]:
+    points = np.vstack([q0[None], kf.points, kf.end_point[None]])
+    if skip_lead:
+        points[1] = q0               # no time to travel: the first keyframe is the hand
+        points = points[1:]
+    ctrl, leaves = chain_controls(points, timing.times, timing.shapes, timing.intensity,
+                                  timing.directions, first, sp)
+    return ctrl, timing.times, leaves
 
 
 def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
@@ -191,6 +209,7 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
     arm = frame.arm
     sp = ShapeParams(params.l1 * arm, params.l2 * arm, params.bounce, params.v_max * arm)
 
+    timing = _chain_timing(t0, kf, table, direction, skip_lead)
     built: dict[tuple[float, ShapeParams, float], tuple[Any, ...]] = {}
 
     def build(factor: float, shape: ShapeParams = sp, width: float = 1.0) -> tuple[Any, ...]:
@@ -201,7 +220,7 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
         if key not in built:
             k = rescaled(kf, frame, factor) if factor != 1.0 else kf
             k = narrowed(k, frame, width, float(q0[0]) if turn else None) if width != 1.0 else k
-            ctrl, times, leaves = _controls(q0, t0, k, table, first, direction, shape, skip_lead)
+            ctrl, times, leaves = _controls(q0, k, timing, first, shape, skip_lead)
             built[key] = (k, ctrl, times, leaves,
                           curve_in_reach(ctrl, frame.shoulder, frame.radius))
         return built[key]
@@ -332,7 +351,7 @@ def _right_pieces(ctrl: np.ndarray, times: np.ndarray, kf2: Keyframes, table: Se
     dur = times[1:] - times[:-1]
     # ... but never so long that the move left after it must outrun the speed
     # limit (its peak is about PEAK_RATIO times its mean speed).
-    move = PEAK_RATIO * np.linalg.norm(ctrl[:, 3] - ctrl[:, 0], axis=-1) / params.wrist_speed_max
+    move = PEAK_RATIO * bezier.lengths(ctrl[:, 3] - ctrl[:, 0]) / params.wrist_speed_max
     hold = np.minimum(np.minimum(hold_s, HOLD_SHARE * dur), np.maximum(0.0, dur - move))
     # at least a moment, so the stop reads even at 240 fps
     hold = np.where(after_beat, np.maximum(hold, np.minimum(MIN_HOLD_S, MIN_HOLD_SHARE * dur)), 0.0)
@@ -381,8 +400,8 @@ def _speed_check(kf: Keyframes, t0: float, params: MotionParams,
     def check(right: Pieces) -> float:
         p = right.sample(times)
         v = np.diff(p, axis=0) / dt
-        speed = np.linalg.norm(v, axis=-1)
-        acc = np.linalg.norm(v[w:] - v[:-w], axis=-1)[~brake] / (w * dt)
+        speed = bezier.lengths(v)
+        acc = bezier.lengths(v[w:] - v[:-w])[~brake] / (w * dt)
         peak_a = float(acc.max()) if len(acc) else 0.0
         peak_v = float(speed.max()) if len(speed) else 0.0   # a segment shorter than one sample
         return LIMIT_SHARE * min(params.wrist_speed_max / max(peak_v, 1e-9),

@@ -162,7 +162,7 @@ def left_dropped(frame: BodyFrame, params: MotionParams) -> np.ndarray:
 
 def reach_ratio(points: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
     """Distance from ``centre`` over ``radius`` for points (..., 3)."""
-    return np.linalg.norm(points - centre, axis=-1) / radius
+    return bezier.lengths(points - centre) / radius
 
 
 def scale_y(points: np.ndarray, y_mid: float, factor: float,

@@ -111,7 +111,7 @@ def chain_controls(points: np.ndarray, times: np.ndarray, shapes: np.ndarray,
     ctrl[:, 0] = q[:-1]
     ctrl[:, 3] = q[1:]
     chord = q[1:] - q[:-1]
-    chord_len = np.linalg.norm(chord, axis=-1)
+    chord_len = bezier.lengths(chord)
     # defaults: straight thirds (used at the last point and a straight start)
     ctrl[:, 1] = q[:-1] + chord / 3.0
     ctrl[:, 2] = q[1:] - chord / 3.0
