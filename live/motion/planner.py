@@ -31,11 +31,13 @@ from live.motion.gestures import RhythmState, nods, settle_tail, sways
 from live.motion.keyframes import KIND_NAMES, Keyframes, Kind, narrowed, plan_keyframes, rescaled
 from live.motion.left_part import left_part
 from live.motion.params import MotionParams
-from live.motion.reach import BodyFrame, body_frame, curve_in_reach, fit_factor
+from live.motion.reach import (BodyFrame, bisected, body_frame, curve_in_reach, curves_in_reach,
+                               fit_factor)
 from live.motion.speed_profiles import End, Start, profiles
 from live.motion.style import Style, StyleState, styled
 from live.motion.timeline import Extremes, Pieces, Timeline, make_pieces, sample_pieces
-from live.motion.trajectory import Leave, Shape, ShapeParams, chain_controls, shrink_toward_chords
+from live.motion.trajectory import (Leave, Shape, ShapeParams, chain_controls, chains_controls,
+                                   shrink_toward_chords)
 from live.segmentation.dp import Segment
 
 MIN_LEAD_S = 0.002    # a lead-in shorter than this is dropped: the first keyframe is the hand
@@ -225,8 +227,26 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
                           curve_in_reach(ctrl, frame.shoulder, frame.radius))
         return built[key]
 
+    def reach_of(factors: Sequence[float]) -> list[bool]:
+        """Whether the chain at full amplitude with each y factor is in reach:
+        ``build(f)``'s answer for many ``f`` in one call (the same arithmetic)."""
+        f = np.asarray(factors, dtype=float)[:, None]
+        y, y_end, y_mid = kf.points[:, 1], kf.end_point[1], frame.y_mid
+        points = np.empty((len(f), len(kf) + 2, 3))
+        points[:, 0] = q0
+        points[:, 1:-1] = kf.points
+        points[:, 1:-1, 1] = np.where(f == 1.0, y, y_mid + f * (y - y_mid))
+        points[:, -1] = kf.end_point
+        points[:, -1, 1] = np.where(f[:, 0] == 1.0, y_end, y_mid + f[:, 0] * (y_end - y_mid))
+        if skip_lead:
+            points[:, 1] = q0        # as _controls: the first keyframe is the hand
+            points = points[:, 1:]
+        ctrl = chains_controls(points, timing.times, timing.shapes, timing.intensity,
+                               timing.directions, first, sp)
+        return curves_in_reach(ctrl, frame.shoulder, frame.radius).tolist()
+
     # Figure 8, lines 12-14: a trajectory out of reach rescales the segment's y.
-    factor = fit_factor(lambda f: bool(build(f)[4]), lo=MIN_FACTOR)
+    factor = 1.0 if build(1.0)[4] else bisected(reach_of, lo=MIN_FACTOR)
     hold_s = params.beat_hold_s
 
     def part(amp: float, width: float | None = None) -> tuple[Any, ...]:

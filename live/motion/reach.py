@@ -8,7 +8,7 @@ character's left), in metres; params give lengths in arm lengths.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -27,6 +27,7 @@ CHECK_SAMPLES = 24              # curve points per piece for the trajectory's re
 WRIST_MARGIN = 0.05             # arm lengths the wrist keeps clear of the torso, beyond the radii
 MARGIN = 0.995                  # the check's radius share: chords between samples bulge out a little
 FIT_STEPS = 14                  # bisection steps of a fit (to 1/16384 of its range: well under a millimetre)
+FIT_LEVELS = 4                  # ... asked about this many steps at a time (15 tries in one call)
 
 
 @dataclass(frozen=True, slots=True)
@@ -189,6 +190,42 @@ def fit_factor(inside: Callable[[float], bool], lo: float = 0.0, steps: int = FI
         else:
             hi = mid
     return lo
+
+
+def bisected(inside: Callable[[Sequence[float]], Sequence[bool]], lo: float, hi: float = 1.0,
+             steps: int = FIT_STEPS, levels: int = FIT_LEVELS) -> float:
+    """``fit_factor``'s bisection after its try at ``hi`` failed, with
+    ``inside`` answering for many factors in one call: every factor the next
+    ``levels`` steps might try (the same midpoints, 2 ** levels - 1 of them),
+    then the steps walked through the answers, so the result is the step by
+    step bisection's exactly."""
+    done = 0
+    while done < steps:
+        depth = min(levels, steps - done)
+        tries: list[float] = []
+
+        def tree(a: float, b: float, d: int) -> None:
+            if d:
+                mid = 0.5 * (a + b)
+                tree(a, mid, d - 1)
+                tries.append(mid)
+                tree(mid, b, d - 1)
+        tree(lo, hi, depth)
+        answers = dict(zip(tries, inside(tries), strict=True))
+        for _ in range(depth):
+            mid = 0.5 * (lo + hi)
+            if answers[mid]:
+                lo = mid
+            else:
+                hi = mid
+        done += depth
+    return lo
+
+
+def curves_in_reach(ctrl: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
+    """``curve_in_reach`` for many chains (..., n, 4, 3) at once: bools (...)."""
+    pts = bezier.sample_uniform(ctrl, CHECK_SAMPLES)
+    return np.all(reach_ratio(pts, centre, radius) <= MARGIN, axis=(-2, -1))
 
 
 def curve_in_reach(ctrl: np.ndarray, centre: np.ndarray, radius: float) -> bool:
