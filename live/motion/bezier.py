@@ -95,8 +95,15 @@ def invert_cubic_1d(c1: np.ndarray, c2: np.ndarray, x: np.ndarray) -> np.ndarray
     the same arithmetic as the scalar path of live.motion.timeline, so both agree."""
     v = np.clip(np.asarray(x, dtype=float), 0.0, 1.0)
     target = v
+    # cubic_1d and cubic_1d_slope term by term, their shared factors made
+    # once per step and the controls' differences once (the same values)
+    c21, c2_end = c2 - c1, 1.0 - c2
     for _ in range(NEWTON_STEPS):
-        v = np.clip(v - (cubic_1d(c1, c2, v) - target) / cubic_1d_slope(c1, c2, v), 0.0, 1.0)
+        w = 1.0 - v
+        w3, vv = 3.0 * w, v * v
+        value = w3 * w * v * c1 + w3 * v * v * c2 + vv * v
+        slope = 3.0 * (w * w * c1 + 2.0 * w * v * c21 + vv * c2_end)
+        v = np.clip(v - (value - target) / slope, 0.0, 1.0)
     return v
 
 
