@@ -111,7 +111,8 @@ def lengths(v: np.ndarray, keepdims: bool = False) -> np.ndarray:
     """|v| along the last axis: ``np.linalg.norm(v, axis=-1)``'s arithmetic to
     the bit (the square root of the summed squares) without its checks, which
     cost more than the sum on the planner's few points."""
-    return np.sqrt(np.add.reduce(v * v, axis=-1, keepdims=keepdims))
+    squares = np.add.reduce(v * v, axis=-1)
+    return np.sqrt(squares[..., None] if keepdims else squares)
 
 
 def unit(v: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:

@@ -31,13 +31,25 @@ from live.motion.gestures import RhythmState, nods, settle_tail, sways
 from live.motion.keyframes import KIND_NAMES, Keyframes, Kind, narrowed, plan_keyframes, rescaled
 from live.motion.left_part import left_part
 from live.motion.params import MotionParams
-from live.motion.reach import (BodyFrame, bisected, body_frame, curve_in_reach, curves_in_reach,
-                               fit_factor)
+from live.motion.reach import (
+    BodyFrame,
+    bisected,
+    body_frame,
+    curve_in_reach,
+    curves_in_reach,
+    fit_factor,
+)
 from live.motion.speed_profiles import End, Start, profiles
 from live.motion.style import Style, StyleState, styled
 from live.motion.timeline import Extremes, Pieces, Timeline, make_pieces, sample_pieces
-from live.motion.trajectory import (Leave, Shape, ShapeParams, chain_controls, chains_controls,
-                                   shrink_toward_chords)
+from live.motion.trajectory import (
+    Leave,
+    Shape,
+    ShapeParams,
+    chain_controls,
+    chains_controls,
+    shrink_toward_chords,
+)
 from live.segmentation.dp import Segment
 
 MIN_LEAD_S = 0.002    # a lead-in shorter than this is dropped: the first keyframe is the hand

@@ -202,15 +202,7 @@ def bisected(inside: Callable[[Sequence[float]], Sequence[bool]], lo: float, hi:
     done = 0
     while done < steps:
         depth = min(levels, steps - done)
-        tries: list[float] = []
-
-        def tree(a: float, b: float, d: int) -> None:
-            if d:
-                mid = 0.5 * (a + b)
-                tree(a, mid, d - 1)
-                tries.append(mid)
-                tree(mid, b, d - 1)
-        tree(lo, hi, depth)
+        tries = _midpoints(lo, hi, depth)
         answers = dict(zip(tries, inside(tries), strict=True))
         for _ in range(depth):
             mid = 0.5 * (lo + hi)
@@ -220,6 +212,14 @@ def bisected(inside: Callable[[Sequence[float]], Sequence[bool]], lo: float, hi:
                 hi = mid
         done += depth
     return lo
+
+
+def _midpoints(lo: float, hi: float, depth: int) -> list[float]:
+    """Every midpoint ``depth`` bisection steps from [lo, hi] might try, in order."""
+    if not depth:
+        return []
+    mid = 0.5 * (lo + hi)
+    return _midpoints(lo, mid, depth - 1) + [mid] + _midpoints(mid, hi, depth - 1)
 
 
 def curves_in_reach(ctrl: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
