@@ -32,11 +32,25 @@ from live.motion.idle import TORSO_GAP_S, Stillness, idle_at, idle_many, still_g
 from live.motion.keyframes import KIND_NAMES, Keyframes, Kind, narrowed, plan_keyframes, rescaled
 from live.motion.left_part import left_part
 from live.motion.params import MotionParams
-from live.motion.reach import BodyFrame, body_frame, curve_in_reach, fit_factor
+from live.motion.reach import (
+    BodyFrame,
+    bisected,
+    body_frame,
+    curve_in_reach,
+    curves_in_reach,
+    fit_factor,
+)
 from live.motion.speed_profiles import End, Start, profiles
 from live.motion.style import Style, StyleState, styled
 from live.motion.timeline import Extremes, Pieces, Timeline, make_pieces, sample_pieces
-from live.motion.trajectory import Leave, Shape, ShapeParams, chain_controls, shrink_toward_chords
+from live.motion.trajectory import (
+    Leave,
+    Shape,
+    ShapeParams,
+    chain_controls,
+    chains_controls,
+    shrink_toward_chords,
+)
 from live.segmentation.dp import Segment
 
 MIN_LEAD_S = 0.002    # a lead-in shorter than this is dropped: the first keyframe is the hand
@@ -145,24 +159,42 @@ def part_start(start_s: float, state: MotionState, params: MotionParams) -> floa
     return max(start_s - params.ease_s, free, state.time_s)
 
 
-def _controls(q0: np.ndarray, t0: float, kf: Keyframes, motion: Sequence[tuple[Any, ...]],
-              first: Leave, direction: int, sp: ShapeParams,
-              skip_lead: bool) -> tuple[np.ndarray, np.ndarray, list[Leave]]:
-    points = np.vstack([q0[None], kf.points, kf.end_point[None]])
+@dataclass(frozen=True, slots=True)
+class _ChainTiming:
+    """What a segment's chain keeps whatever its heights and width: the
+    points' times, shapes, intensities and sweep directions (made once, not
+    at every step of the fits)."""
+
+    times: np.ndarray
+    shapes: np.ndarray
+    intensity: np.ndarray
+    directions: np.ndarray
+
+
+def _chain_timing(t0: float, kf: Keyframes, motion: Sequence[tuple[Any, ...]], direction: int,
+                  skip_lead: bool) -> _ChainTiming:
     times = np.concatenate([[t0], kf.times, [kf.end_time]])
     if skip_lead:
-        points[1] = q0               # no time to travel: the first keyframe is the hand
-        points, times = points[1:], times[1:]
+        times = times[1:]
     m = len(kf)
-    shapes = [0] * len(points)
-    intensity = np.zeros(len(points))
+    shapes = [0] * len(times)
+    intensity = np.zeros(len(times))
     off = 0 if skip_lead else 1
     for k in range(m):
         shapes[off + k] = motion[k][0]
         intensity[off + k] = kf.intensity[k]
-    ctrl, leaves = chain_controls(points, times, np.array(shapes), intensity,
-                                  np.full(len(points), direction), first, sp)
-    return ctrl, times, leaves
+    return _ChainTiming(times, np.array(shapes), intensity, np.full(len(times), direction))
+
+
+def _controls(q0: np.ndarray, kf: Keyframes, timing: _ChainTiming, first: Leave,
+              sp: ShapeParams, skip_lead: bool) -> tuple[np.ndarray, np.ndarray, Sequence[Leave]]:
+    points = np.vstack([q0[None], kf.points, kf.end_point[None]])
+    if skip_lead:
+        points[1] = q0               # no time to travel: the first keyframe is the hand
+        points = points[1:]
+    ctrl, leaves = chain_controls(points, timing.times, timing.shapes, timing.intensity,
+                                  timing.directions, first, sp)
+    return ctrl, timing.times, leaves
 
 
 def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
@@ -192,14 +224,42 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
     arm = frame.arm
     sp = ShapeParams(params.l1 * arm, params.l2 * arm, params.bounce, params.v_max * arm)
 
+    timing = _chain_timing(t0, kf, table, direction, skip_lead)
+    built: dict[tuple[float, ShapeParams, float], tuple[Any, ...]] = {}
+
     def build(factor: float, shape: ShapeParams = sp, width: float = 1.0) -> tuple[Any, ...]:
-        k = rescaled(kf, frame, factor) if factor != 1.0 else kf
-        k = narrowed(k, frame, width, float(q0[0]) if turn else None) if width != 1.0 else k
-        return (k,) + _controls(q0, t0, k, table, first, direction, shape, skip_lead)
+        """Keyframes, controls, times, leaves, and whether the controls are in
+        reach; each asked for once (the reach fit's try at 1 is the part's at
+        full amplitude)."""
+        key = (factor, shape, width)
+        if key not in built:
+            k = rescaled(kf, frame, factor) if factor != 1.0 else kf
+            k = narrowed(k, frame, width, float(q0[0]) if turn else None) if width != 1.0 else k
+            ctrl, times, leaves = _controls(q0, k, timing, first, shape, skip_lead)
+            built[key] = (k, ctrl, times, leaves,
+                          curve_in_reach(ctrl, frame.shoulder, frame.radius))
+        return built[key]
+
+    def reach_of(factors: Sequence[float]) -> list[bool]:
+        """Whether the chain at full amplitude with each y factor is in reach:
+        ``build(f)``'s answer for many ``f`` in one call (the same arithmetic)."""
+        f = np.asarray(factors, dtype=float)[:, None]
+        y, y_end, y_mid = kf.points[:, 1], kf.end_point[1], frame.y_mid
+        points = np.empty((len(f), len(kf) + 2, 3))
+        points[:, 0] = q0
+        points[:, 1:-1] = kf.points
+        points[:, 1:-1, 1] = np.where(f == 1.0, y, y_mid + f * (y - y_mid))
+        points[:, -1] = kf.end_point
+        points[:, -1, 1] = np.where(f[:, 0] == 1.0, y_end, y_mid + f[:, 0] * (y_end - y_mid))
+        if skip_lead:
+            points[:, 1] = q0        # as _controls: the first keyframe is the hand
+            points = points[:, 1:]
+        ctrl = chains_controls(points, timing.times, timing.shapes, timing.intensity,
+                               timing.directions, first, sp)
+        return curves_in_reach(ctrl, frame.shoulder, frame.radius).tolist()
 
     # Figure 8, lines 12-14: a trajectory out of reach rescales the segment's y.
-    factor = fit_factor(lambda f: curve_in_reach(build(f)[1], frame.shoulder, frame.radius),
-                        lo=MIN_FACTOR)
+    factor = 1.0 if build(1.0)[4] else bisected(reach_of, lo=MIN_FACTOR)
     hold_s = params.beat_hold_s
 
     def part(amp: float, width: float | None = None) -> tuple[Any, ...]:
@@ -207,12 +267,12 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
         the V's lengths) scaled by ``amp``, its sweep's width by ``width``
         (default: as much, down to MIN_WIDTH)."""
         shape = ShapeParams(sp.l1 * amp, sp.l2 * amp, sp.bounce, sp.v_max)
-        kf2, ctrl, times, leaves = build(factor * amp, shape,
-                                         max(MIN_WIDTH, amp ** WIDTH_EXP) if width is None else width)
+        kf2, ctrl, times, leaves, in_reach = build(
+            factor * amp, shape, max(MIN_WIDTH, amp ** WIDTH_EXP) if width is None else width)
         if skip_lead:
             kf2 = _with_first(kf2, q0)
         shrunk = False
-        if not curve_in_reach(ctrl, frame.shoulder, frame.radius):
+        if not in_reach:
             # Out of reach in x (a tangent overshooting the sweep): straighten the
             # offending pieces just enough, which always works (the sphere is convex).
             bad = _outside(ctrl, frame)
@@ -319,22 +379,19 @@ def _right_pieces(ctrl: np.ndarray, times: np.ndarray, kf2: Keyframes, table: Se
     # the output rate sees the stop even when the next note is very close.
     after_beat = np.zeros(n, dtype=bool)
     after_beat[0] = held
-    for k in range(len(kf2)):
-        if off + k < n and kf2.kinds[k] == Kind.BEAT:
-            after_beat[off + k] = True
+    m = max(0, min(len(kf2), n - off))            # keyframes that start a piece
+    after_beat[off:off + m] |= kf2.kinds[:m] == Kind.BEAT
     dur = times[1:] - times[:-1]
     # ... but never so long that the move left after it must outrun the speed
     # limit (its peak is about PEAK_RATIO times its mean speed).
-    move = PEAK_RATIO * np.linalg.norm(ctrl[:, 3] - ctrl[:, 0], axis=-1) / params.wrist_speed_max
+    move = PEAK_RATIO * bezier.lengths(ctrl[:, 3] - ctrl[:, 0]) / params.wrist_speed_max
     hold = np.minimum(np.minimum(hold_s, HOLD_SHARE * dur), np.maximum(0.0, dur - move))
     # at least a moment, so the stop reads even at 240 fps
     hold = np.where(after_beat, np.maximum(hold, np.minimum(MIN_HOLD_S, MIN_HOLD_SHARE * dur)), 0.0)
     # A long rest holds the hand where it is and breathes, then moves on late
     # (not a slow drift across the sweep for the rest's length).
     after_rest = np.zeros(n, dtype=bool)
-    for k in range(len(kf2)):
-        if off + k < n and kf2.kinds[k] == Kind.REST:
-            after_rest[off + k] = True
+    after_rest[off:off + m] = kf2.kinds[:m] == Kind.REST
     # the lead-in from a long last note or rest of the segment before: likewise
     after_rest[0] |= not skip_lead and turn_in
     resting = after_rest & (dur > REST_HOLD_FROM_S)
@@ -376,8 +433,8 @@ def _speed_check(kf: Keyframes, t0: float, params: MotionParams,
     def check(right: Pieces) -> float:
         p = right.sample(times)
         v = np.diff(p, axis=0) / dt
-        speed = np.linalg.norm(v, axis=-1)
-        acc = np.linalg.norm(v[w:] - v[:-w], axis=-1)[~brake] / (w * dt)
+        speed = bezier.lengths(v)
+        acc = bezier.lengths(v[w:] - v[:-w])[~brake] / (w * dt)
         peak_a = float(acc.max()) if len(acc) else 0.0
         peak_v = float(speed.max()) if len(speed) else 0.0   # a segment shorter than one sample
         return LIMIT_SHARE * min(params.wrist_speed_max / max(peak_v, 1e-9),
