@@ -260,8 +260,6 @@ class LiveLead:
         paused = not onsets or t - onsets[-1][0] > self.gap_s
         self._run[ch] = 1 if paused else self._run.get(ch, 0) + 1
         onsets.append((t, pitch))
-        self._rank[ch] = -1.0 if ch == DRUM_CHANNEL else float(statistics.median(
-            p for _, p in onsets))
 
     def _pick(self, t: float, ch: int) -> None:
         """The highest-pitched part playing now (``MIN_NOTES`` onsets without a
@@ -273,18 +271,29 @@ class LiveLead:
         for part, count in self._run.items():
             if count < MIN_NOTES or self._onsets[part][-1][0] < t - self.gap_s:
                 continue
-            rank = (self._rank[part], -part)
+            rank = (self._ranked(part), -part)
             if best is None or rank > best:
                 best = rank
         if best is None or -best[1] != ch or ch == self.leader:
             return
         if self.leader is not None:
-            if best[0] < self._rank[self.leader] + TAKE_OVER_SEMITONES:
+            led = self.leader
+            height = self._ranked(led) if led in self._onsets else self._rank.get(led, -1.0)
+            if best[0] < height + TAKE_OVER_SEMITONES:
                 return                      # no flip-flop between parts of about one height
             self._end(t)                    # a higher part came in: it leads
         self.leader, self._lead_from, self._leader_last = -best[1], t, t
         self._leader_sounding.clear()
         self._held = []
+
+    def _ranked(self, part: int) -> float:
+        """A part's height: the median pitch of its recent onsets (drums -1),
+        worked out when a lead is chosen, not at every note (a flood of notes
+        on other channels costs the worker little)."""
+        rank = -1.0 if part == DRUM_CHANNEL else float(statistics.median(
+            p for _, p in self._onsets[part]))
+        self._rank[part] = rank
+        return rank
 
     def _end(self, end_s: float) -> None:
         assert self.leader is not None
