@@ -153,16 +153,19 @@ def port_ending(suffix):
 # --- JACK and the MIDI source ----------------------------------------------------------
 
 @pytest.mark.jack
-def test_jack_server_killed_and_restarted(own_jack, spawn):
+def test_jack_server_killed_and_restarted(own_jack, spawn, tmp_path):
     """kill -9 jackd under a daemon following its virtual port, 1.5 s without a
     server, start it again under the same name: frames never stop, the avatar
     eases to rest, the input is back within 2 s and later notes arrive."""
     server = own_jack
     synth_name = f"synth-{os.getpid()}"
     synth = MidiSinkProcess(synth_name)       # MIDI thru goes here (a child: it dies with the server)
+    still = tmp_path / "still.yaml"           # at rest means the ready pose itself: no idle breath
+    still.write_text("motion:\n  idle: 0\n")
     with KernelStampedRecorder() as vmc, KernelStampedRecorder() as osc:
         daemon = spawn("--virtual", "fault", *LIVE, "--vmc", f"127.0.0.1:{vmc.port}",
-                       "--osc", f"127.0.0.1:{osc.port}", "--no-control", "--midi-out", synth_name)
+                       "--osc", f"127.0.0.1:{osc.port}", "--no-control", "--midi-out", synth_name,
+                       "--config", str(still))
         port = daemon.wait_for_port(":fault")
         time.sleep(1.0)
         with open_output(port, api="jack", virtual=False) as out:
