@@ -42,7 +42,7 @@ from live.output.sinks import MidiThru, OscSink, VmcSink
 from live.runtime.band import PerformerSetup, build_performers
 from live.runtime.control import apply_param, apply_preset, cc_changes, cc_rules
 from live.runtime.control_server import ControlServer
-from live.runtime.frame_clock import FrameClock
+from live.runtime.frame_clock import FrameClock, favour_the_frame_thread
 from live.runtime.performer import Event, Performer
 from live.runtime.run_stats import RunStats, report, status_line
 from live.runtime.snapshot import (
@@ -163,7 +163,7 @@ class Daemon:
         except BaseException:
             self.close()
             raise
-        sys.setswitchinterval(0.0005)   # the frame thread must not wait out a planning burst
+        favour_the_frame_thread()
         self._threads = [threading.Thread(target=self._guard(self._work), name="worker", daemon=True),
                          threading.Thread(target=self._guard(self._frames), name="frames", daemon=True)]
         for thread in self._threads:
@@ -482,4 +482,6 @@ def _performer_snapshot(station: Station) -> PerformerSnapshot:
         plan=p.plan,
         sinks=tuple(sink.stats() for sink in station.sinks),
         followed=p.followed,
+        handovers=p.handover.handovers if p.handover is not None else 0,
+        handover_gap_m=p.handover.widest_m if p.handover is not None else 0.0,
     )

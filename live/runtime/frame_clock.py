@@ -8,12 +8,21 @@ on simulated time.
 """
 from __future__ import annotations
 
+import sys
 import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+
+THREAD_SWITCH_S = 0.0005   # CPython's default 5 ms would let a planning burst hold a frame up
+
+
+def favour_the_frame_thread() -> None:
+    """Let a waking frame thread take the interpreter within half a millisecond
+    from a thread computing in Python (the worker planning, the window drawing)."""
+    sys.setswitchinterval(THREAD_SWITCH_S)
 
 
 @dataclass(slots=True)

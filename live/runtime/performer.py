@@ -27,6 +27,7 @@ from live.midi.follow import Followed, LiveLead
 from live.midi.notes import retune_tracker, tracker_from_config
 from live.motion.params import AUTO_PRESET, AutoParams, MotionParams, following
 from live.motion.planner import MotionPlan, MotionState, part_start, plan_segment
+from live.runtime.handover import Handover
 from live.segmentation.dp import Segment
 from live.segmentation.objective import SegmentParams
 from live.segmentation.online import OnlineSegmenter
@@ -62,6 +63,8 @@ class PerformerSpec:
 
 
 class Performer:
+    handover: Handover | None = None   # live follow's late plans eased in (runtime/handover.py)
+
     def __init__(self, spec: PerformerSpec, rig: Rig, config: Mapping[str, Any],
                  lookahead_s: float, fixed_bpm: float | None = None) -> None:
         self.spec = spec

@@ -57,6 +57,8 @@ class PerformerSnapshot:
     plan: MotionPlan
     sinks: tuple[SinkStats, ...]
     followed: tuple[Followed, ...] = ()   # where another part led (input times)
+    handovers: int = 0                    # new plans taken over by the frame thread (live follow)
+    handover_gap_m: float = 0.0           # the widest wrist gap one was eased in with
 
     def sink(self, name: str) -> SinkStats | None:
         """The counters of this performer's sink called ``name``, if it has one."""
