@@ -21,7 +21,7 @@ from itertools import pairwise
 
 from live.midi.notes import Note
 from live.segmentation.dp import Segment, make_segment
-from live.segmentation.objective import SegmentParams, feasible, terms_of, time_weight, weighted
+from live.segmentation.objective import SegmentParams
 
 
 @dataclass(slots=True)
@@ -74,14 +74,25 @@ class OnlineSegmenter:
         return self._commit_exact()
 
     def _extend(self, j: int) -> None:
-        """best[j] for window node j (the first j window notes)."""
+        """best[j] for window node j (the first j window notes).
+
+        The hot loop of live input (every note, and every node again after a
+        forced commit): ``feasible``, ``terms_of``, ``weighted`` and
+        ``time_weight`` of objective.py written out, the same operations in the
+        same order, so the values are those functions' to the last bit
+        (tests/test_online.py holds it to the offline DP)."""
         params = self.params
         window = self._window
         best = self._best
         kmax = params.max_notes if params.max_notes > 0 else 1
         last = window[j - 1]
-        ends_ok = last.is_beat or last.is_rest
-        fixed = replace(params, rho_ref=self._rho())
+        f1 = 0.0 if last.is_beat or last.is_rest else 1.0
+        rho = self._rho()
+        w1, w2, w3, w4 = params.weights
+        ideal_range = params.ideal_pitch_range
+        ideal = params.ideal_duration
+        half_ideal = ideal / 2
+        min_notes, max_notes, max_duration = params.min_notes, params.max_notes, params.max_duration
         duration = 0.0
         beats = 0
         pitched = 0
@@ -100,12 +111,20 @@ class OnlineSegmenter:
                     lo = p
                 if p > hi:
                     hi = p
-            if not feasible(m, duration, params):
-                if duration > params.max_duration and m >= params.min_notes:
+            if m != 1 and not (min_notes <= m <= max_notes and duration <= max_duration):
+                if duration > max_duration and m >= min_notes:
                     break  # longer segments only get longer
                 continue
-            terms = terms_of(m, duration, beats, lo, hi, pitched, ends_ok, fixed)
-            value = best[j - m] + weighted(terms, params) * time_weight(duration, params)
+            f2 = min(1.0, abs((hi - lo if pitched >= 2 else 0.0) - ideal_range) / ideal_range)
+            if rho <= 0:
+                f3 = 0.0
+            elif duration <= 0:
+                f3 = 1.0
+            else:
+                f3 = min(1.0, abs(beats / duration - rho) / rho)
+            f4 = min(1.0, abs(duration - ideal) / ideal)
+            value = best[j - m] + (w1 * f1 + w2 * f2 + w3 * f3 + w4 * f4) * (
+                max(duration, half_ideal) / ideal)
             if value < best_value:
                 best_value, best_i = value, j - m
         if j < len(best):
