@@ -243,12 +243,13 @@ class ReactivePerformer(Performer):
         # A sweep opened from rest keeps the ready pose's plane: the hand has
         # only the look-ahead to reach its first note, and the level of one
         # note is not yet the music's.
+        base = self._played()
         heard = (*self._sweep_notes, note)
         expr = expression(heard, heard[0].onset_s, note.onset_s + expect, self._level,
-                          self._level_mean, self._played())
+                          self._level_mean, base)
         state = self.follow_state
         from_rest = state.sweep is None or \
-            note.onset_s - state.last_onset_s > self._played().neutral_gap_s
+            note.onset_s - state.last_onset_s > base.neutral_gap_s
         sizing = (None if from_rest else expr, state.sweeps)
         turn_params, turn_speed = self._sized(*sizing)
         step, self.follow_state = play_note(
@@ -264,12 +265,11 @@ class ReactivePerformer(Performer):
             self._sweep_sizing = sizing
             self._level, self._level_mean = expr.level, expr.mean
             self._sweep_notes = [note]
-        else:
-            self._sweep_notes.append(note)
-        if step.turned:
             self.events.append(Event(note.onset_s, "segment",
                                      (self.segments_planned, 0, expect)))
             self.segments_planned += 1
+        else:
+            self._sweep_notes.append(note)
         self._coast_s = step.coast_s
         self._part_s = now
         self.keyframes.append((note.onset_s, step.keyframe_s, tuple(step.keyframe.tolist()),
