@@ -105,7 +105,8 @@ def _child() -> None:
                      screenshot_dir=os.environ["SHOT_DIR"])
     worker = threading.Thread(target=publish, name="publisher")
     worker.start()
-    out: dict = {"renderer": pyglet.gl.gl_info.get_renderer(), "platform": type(view.window).__name__}
+    out: dict = {"renderer": pyglet.gl.gl_info.get_renderer(), "platform": type(view.window).__name__,
+                 "raster_threads": os.environ.get("LP_NUM_THREADS")}
 
     def script(dt: float) -> None:
         from pyglet.window import key, mouse
@@ -160,6 +161,8 @@ def test_window_keeps_the_pipeline_rate_and_answers_events(xvfb, tmp_path):
     assert done.returncode == 0, done.stderr[-2000:]
     r = json.loads(done.stdout.strip().splitlines()[-1])
     assert r["platform"] == "XlibWindow"
+    # software GL leaves a core to the frame thread (live/view/display.py)
+    assert r["raster_threads"] == os.environ.get("LP_NUM_THREADS", str(max(1, os.cpu_count() - 1)))
     timing = {k: r[k] for k in ("published", "publish_rate", "late", "skipped", "gap_p99_ms",
                                 "wake_p99_ms", "view_frames", "fresh", "renderer")}
     print(f"\n{timing}")

@@ -36,6 +36,11 @@ def prepare(headless: bool) -> bool:
     locked = _platform_locked()
     if locked is not None:
         return locked
+    if not headless:
+        # Mesa's software rasteriser (no GPU: a VM, a laptop's fallback) runs a
+        # thread per core by default; the window leaves one core to the frame
+        # and worker threads, or a draw would hold frames up.
+        os.environ.setdefault("LP_NUM_THREADS", str(max(1, (os.cpu_count() or 1) - 1)))
     import pyglet
     pyglet.options["headless"] = headless
     # The shadow window is pyglet's spare context for loading resources
