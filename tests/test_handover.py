@@ -1,9 +1,12 @@
-"""A live-follow plan that reaches the frame thread late is eased in, not stepped to.
+"""A plan that reaches the frame thread late is eased in, not stepped to.
 
-The replay runs the reactive performer as the daemon does, but each new plan
-becomes visible to the frames only ``lag`` after the worker made it (a loaded
-machine's worker): drawn through ``Handover`` the wrist moves no more per frame
-than it does with plans on time; drawn from the plan alone it steps.
+The replay runs the live-follow performer as the daemon does, but each new
+plan becomes visible to the frames only ``lag`` after the worker made it (a
+loaded machine's worker): drawn through ``Handover`` the wrist moves no more
+per frame than it does with plans on time; drawn from the plan alone it steps.
+And the score planner's next plan, made in time, agrees with the one before
+where the frames are (the head and torso resumed from there too), so there is
+nothing to ease.
 """
 from __future__ import annotations
 
@@ -81,3 +84,32 @@ def test_a_late_plan_is_eased_in(path, rig):
     assert stepped.max() > on_time.max() + 0.005        # late plans, drawn as they come, step
     assert eased.max() <= on_time.max() + 0.002         # eased in, they move as plans on time do
     assert handover.widest_m > 0.005
+
+
+@pytest.mark.parametrize("path", [DEMO, FOLK], ids=["demo", "reel"])
+def test_the_score_planners_next_plan_starts_where_the_body_is(path):
+    config = copy.deepcopy(dict(load_config()))
+    config["live"] = {**config["live"], "follow": "score"}
+    data = read_midi(str(path))
+    perf = build_performers(config, PerformerSetup(rig="adult", vmc=None), data, 4.0, None)[0]
+    messages = [m for m in schedule(data) if m[0] <= 40.0]
+    fields = ("right_wrist", "left_wrist", "torso", "head")
+    gaps = {f: 0.0 for f in fields}
+    changes, i, t, last = 0, 0, 0.0, perf.plan
+    while t <= 40.0:
+        while i < len(messages) and messages[i][0] <= t:
+            perf.feed(START_S + messages[i][0], messages[i][1])
+            i += 1
+        perf.advance(START_S + t)
+        if perf.plan is not last:
+            render = START_S + t - 4.0
+            old, new = last.sample(render), perf.plan.sample(render)
+            for f in fields:
+                gaps[f] = max(gaps[f], float(np.abs(getattr(old, f) - getattr(new, f)).max()))
+            changes += 1
+            last = perf.plan
+        t += TICK_S
+    print(f"\n{path.stem}: {changes} plans; the largest change where drawn {gaps}")
+    assert changes > 10
+    # (the torso swayed 2.6 degrees in one frame where a segment came while it settled upright)
+    assert max(gaps.values()) < 1e-6, gaps

@@ -556,19 +556,27 @@ class MotionPlan:
         """``state`` moved to ``now`` when the next segment comes late (the
         clock already runs on this plan's provisional tail): the next part then
         starts where the body is now, so there is no jump."""
+        rhythm = state.rhythm
         if now <= state.time_s:
-            return state
+            if rhythm.sway_s >= now and rhythm.nod_up_s >= now:
+                return state
+            # In time for the hand, not for the head and torso: their last
+            # extreme has passed and this plan's tail has moved on from it (the
+            # torso settling upright), so they set off from where they are now.
+            return replace(state, rhythm=self._rhythm_from(rhythm, now))
         if state.hand is None and not self.plans:
             # Nothing planned yet: the part sets off from the ready pose as it
             # would offline, only not before ``now``.
-            return replace(state, time_s=now)
+            return replace(state, time_s=now, rhythm=self._rhythm_from(rhythm, now))
         hand = np.array(self.right.sample_one(now))
-        rhythm = state.rhythm
-        sway = self.sway.sample_one(now)
-        rhythm = replace(rhythm, nod_up_s=max(rhythm.nod_up_s, now),
-                         sway_s=max(rhythm.sway_s, now), sway_value=sway)
         return replace(state, time_s=now, hand=hand, leave=Leave.straight(),
-                       start=Start.FROM_REST, at_beat=False, rhythm=rhythm)
+                       start=Start.FROM_REST, at_beat=False, rhythm=self._rhythm_from(rhythm, now))
+
+    def _rhythm_from(self, rhythm: RhythmState, now: float) -> RhythmState:
+        """The nods and sway resumed at ``now``, from the angle this plan shows then."""
+        if rhythm.sway_s < now:
+            rhythm = replace(rhythm, sway_s=now, sway_value=self.sway.sample_one(now))
+        return replace(rhythm, nod_up_s=max(rhythm.nod_up_s, now))
 
     def sample(self, t: float) -> BodyTargets:
         """Body targets at one time (the live path: plain floats inside)."""

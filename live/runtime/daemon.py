@@ -482,6 +482,6 @@ def _performer_snapshot(station: Station) -> PerformerSnapshot:
         plan=p.plan,
         sinks=tuple(sink.stats() for sink in station.sinks),
         followed=p.followed,
-        handovers=p.handover.handovers if p.handover is not None else 0,
-        handover_gap_m=p.handover.widest_m if p.handover is not None else 0.0,
+        handovers=p.handover.handovers,
+        handover_gap_m=p.handover.widest_m,
     )

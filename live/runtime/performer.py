@@ -63,8 +63,6 @@ class PerformerSpec:
 
 
 class Performer:
-    handover: Handover | None = None   # live follow's late plans eased in (runtime/handover.py)
-
     def __init__(self, spec: PerformerSpec, rig: Rig, config: Mapping[str, Any],
                  lookahead_s: float, fixed_bpm: float | None = None) -> None:
         self.spec = spec
@@ -82,6 +80,7 @@ class Performer:
         # still until the show starts (the first advance), then idle whenever nothing plays
         self.plan = MotionPlan.empty(rig, self.motion, idle_from=math.inf)
         self.events: collections.deque[Event] = collections.deque(maxlen=MAX_EVENTS)
+        self.handover = Handover()   # the frame thread's: a plan that came late, eased in
         self.notes_seen = 0
         self.segments_planned = 0
         self.last_segment: Segment | None = None
@@ -218,7 +217,7 @@ class Performer:
     # --- the frame thread ----------------------------------------------------
 
     def pose_at(self, render_s: float) -> Pose:
-        return solve_pose(self.rig, self.plan.sample(render_s))
+        return solve_pose(self.rig, self.handover.targets(self.plan, render_s))
 
     def rest_pose(self) -> Pose:
         """The ready pose (arms down), what a stopped show leaves on screen:

@@ -27,8 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from live.body.ik import solve_pose
-from live.body.rig import Pose, Rig
+from live.body.rig import Rig
 from live.midi.notes import NOTES_OFF_CONTROLS
 from live.motion.expression import NO_LEVEL, Expression, expression, shaped, varied
 from live.motion.follow import (
@@ -48,7 +47,6 @@ from live.motion.reach import body_frame, left_extended
 from live.motion.speed_profiles import End, Start, profile
 from live.motion.style import StyleState, styled
 from live.motion.timeline import Pieces, make_pieces
-from live.runtime.handover import Handover
 from live.runtime.performer import Event, Performer, PerformerSpec
 from live.segmentation.dp import Segment
 
@@ -97,7 +95,6 @@ class ReactivePerformer(Performer):
         self._style_values: dict[str, float] = {}
         # what was played: (onset, keyframe time, point, pitch, is_beat, sweep)
         self.keyframes: collections.deque[tuple[Any, ...]] = collections.deque(maxlen=KEYFRAME_MEMORY)
-        self.handover: Handover = Handover()   # the frame thread's: a plan that came late, eased in
 
     # --- the worker thread ---------------------------------------------------
 
@@ -278,11 +275,6 @@ class ReactivePerformer(Performer):
                                     keep_from=render - KEEP_PAST_S, lift=step.lift)
         if self.on_events is not None:
             self.on_events()
-
-    # --- the frame thread ----------------------------------------------------
-
-    def pose_at(self, render_s: float) -> Pose:
-        return solve_pose(self.rig, self.handover.targets(self.plan, render_s))
 
     # --- the left hand: long notes, as soon as they are long ---------------------
 

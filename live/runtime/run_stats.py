@@ -60,7 +60,7 @@ def report(snap: DaemonSnapshot) -> dict[str, Any]:
             "followed": [dataclasses.replace(f, start_s=f.start_s - snap.started_s,
                                              end_s=f.end_s - snap.started_s).as_json()
                          for f in p.followed],
-            # live follow: plans the worker finished after their start was drawn, eased in
+            # plans the worker finished after their start was drawn, eased in (runtime/handover.py)
             "late_plans": {"handovers": p.handovers, "widest_gap_cm": round(p.handover_gap_m * 100, 2)},
         }
         for key in SINK_KEYS:
