@@ -74,10 +74,13 @@ _fd_lock = threading.Lock()
 INPUT_QUEUE_LIMIT = 65536
 # The input thread's poll: soon again after a message (a chord or a flood
 # comes in bursts), backing off to POLL_MAX_S when idle. The idle poll bounds
-# the added latency of a lone note (half of it at the median); its 2000
-# wake-ups a second cost the idle daemon about 1% of a core more than 1000.
+# how late the worker sees a lone note (an eighth of a 60 fps frame; its stamp
+# is rebuilt from rtmidi's delta times, live/midi/arrival.py, not from when it
+# was seen). At 0.5 ms, its 2000 wake-ups a second, each taking the GIL from
+# the frame and sink threads, cost the live daemon 6.5% of a core and made the
+# other threads dearer too (23% in all at 60 fps; 17% at 2 ms).
 POLL_MIN_S = 0.0002
-POLL_MAX_S = 0.0005
+POLL_MAX_S = 0.002
 POLL_STOP_S = 5.0         # how long a closing input waits for its thread to deliver what is queued
 ACTIVE_SENSING = 0xFE     # dropped, as mido did (rtmidi is told to keep it: see _open_polled)
 PR_SET_TIMERSLACK = 29

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from live.motion.timeline import Extremes, Pieces
+from live.motion.timeline import MOVE_TOL, Extremes, Pieces
 
 IN_S = 1.5            # the idle eases in over this, once everything is still
 OUT_S = 0.5           # ... and out over this as the next part sets off (under ease_s: done
@@ -41,7 +41,7 @@ SHIFT_ROLL = math.radians(1.2)    # the torso's roll at either side
 MIN_GAP_S = 0.5       # a stillness shorter than this is part of the music (the idle would not show)
 
 TORSO_GAP_S = 2.0     # head and torso with nothing to do this long (sparse beats): the weight shifts
-STILL_TOL = 1e-9     # m or rad: a part moving less than this holds (live and offline round differently)
+STILL_TOL = MOVE_TOL  # m or rad: a part moving less than this holds (live/motion/timeline.py)
 Gaps = tuple[tuple[float, ...], tuple[float, ...]]   # (starts, ends) of the still stretches
 
 
@@ -56,18 +56,14 @@ def moving_spans(part: object, until: float) -> list[tuple[float, float]]:
     hand's pieces that go somewhere (a still piece, the hold after a beat,
     does not), an angle's eases between two different extremes (holding one
     across a silence does not)."""
-    if isinstance(part, Extremes):
-        moving = np.abs(np.diff(part.values)) > STILL_TOL
-        a, b = part.times[:-1][moving], part.times[1:][moving]
-    elif isinstance(part, Pieces) and len(part):
-        moving = np.any(np.abs(part.ctrl - part.ctrl[:, :1]) > STILL_TOL, axis=(1, 2))
-        a = part.t0[moving]
-        b = a + part.dur[moving]
-    else:
+    if not isinstance(part, (Extremes, Pieces)):
         return []
-    b = np.minimum(b, until)
-    keep = b > a
-    return list(zip(a[keep].tolist(), b[keep].tolist(), strict=True))
+    out = []
+    for a, b in part.moving():
+        b = min(b, until)
+        if b > a:
+            out.append((a, b))
+    return out
 
 
 def still_gaps(lines: Iterable[tuple[tuple[float, ...], tuple[object, ...]]],

@@ -22,6 +22,7 @@ from live.motion import bezier
 from live.motion.speed_profiles import arc_share
 
 _MIN_DUR = 1e-6
+MOVE_TOL = 1e-9      # m or rad: a part moving less than this holds (live and offline round differently)
 
 
 @dataclass(frozen=True, slots=True)
@@ -37,6 +38,7 @@ class Pieces:
     arc: np.ndarray = field(init=False, repr=False)
     length: np.ndarray = field(init=False, repr=False)
     _py: tuple[Any, ...] = field(init=False, repr=False, compare=False)
+    _moving: list[tuple[float, float]] | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         n = len(self.t0)
@@ -55,9 +57,25 @@ class Pieces:
         py = (t0.tolist(), dur.tolist(), ctrl.reshape(n, 12).tolist(), prof.tolist(),
               arc.tolist(), (ctrl[0, 0] if n else self.hold).tolist())
         object.__setattr__(self, "_py", py)
+        object.__setattr__(self, "_moving", None)
 
     def __len__(self) -> int:
         return len(self.t0)
+
+    def moving(self) -> list[tuple[float, float]]:
+        """(start, end) of each piece that goes somewhere (a still piece, the
+        hold after a beat, does not), worked out once: the idle asks of every
+        part at each re-plan (live/motion/idle.py)."""
+        spans = self._moving
+        if spans is None:
+            if len(self):
+                moves = np.any(np.abs(self.ctrl - self.ctrl[:, :1]) > MOVE_TOL, axis=(1, 2))
+                a = self.t0[moves]
+                spans = list(zip(a.tolist(), (a + self.dur[moves]).tolist(), strict=True))
+            else:
+                spans = []
+            object.__setattr__(self, "_moving", spans)
+        return spans
 
     @property
     def start(self) -> float:
@@ -159,6 +177,7 @@ class Extremes:
     times: np.ndarray
     values: np.ndarray
     _py: tuple[list[float], list[float]] = field(init=False, repr=False, compare=False)
+    _moving: list[tuple[float, float]] | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         times = np.asarray(self.times, dtype=float).reshape(-1)
@@ -170,10 +189,22 @@ class Extremes:
         object.__setattr__(self, "times", times)
         object.__setattr__(self, "values", values)
         object.__setattr__(self, "_py", (times.tolist(), values.tolist()))
+        object.__setattr__(self, "_moving", None)
 
     @property
     def start(self) -> float:
         return float(self.times[0])
+
+    def moving(self) -> list[tuple[float, float]]:
+        """(start, end) of each ease between two different extremes (holding
+        one across a silence does not move), worked out once."""
+        spans = self._moving
+        if spans is None:
+            moves = np.abs(np.diff(self.values)) > MOVE_TOL
+            spans = list(zip(self.times[:-1][moves].tolist(), self.times[1:][moves].tolist(),
+                             strict=True))
+            object.__setattr__(self, "_moving", spans)
+        return spans
 
     def sample(self, times: np.ndarray) -> np.ndarray:
         times = np.asarray(times, dtype=float)

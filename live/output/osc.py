@@ -37,26 +37,90 @@ def osc_message(address: str, *args: int | float | str) -> bytes:
     return osc_string(address) + osc_string("".join(tags)) + b"".join(payload)
 
 
+def bundle_groups(sizes: Sequence[int], limit: int = DEFAULT_BUNDLE_LIMIT) -> list[tuple[bool, tuple[int, ...]]]:
+    """How :func:`pack_bundles` packs messages of these sizes: each datagram
+    as (a bundle?, the indices of its messages)."""
+    groups: list[tuple[bool, tuple[int, ...]]] = []
+    current: list[int] = []
+    size = BUNDLE_OVERHEAD
+    for i, n in enumerate(sizes):
+        need = 4 + n
+        if BUNDLE_OVERHEAD + need > limit:
+            if current:
+                groups.append((True, tuple(current)))
+                current, size = [], BUNDLE_OVERHEAD
+            groups.append((False, (i,)))
+            continue
+        if size + need > limit:
+            groups.append((True, tuple(current)))
+            current, size = [], BUNDLE_OVERHEAD
+        current.append(i)
+        size += need
+    if current:
+        groups.append((True, tuple(current)))
+    return groups
+
+
 def pack_bundles(messages: Sequence[bytes], limit: int = DEFAULT_BUNDLE_LIMIT) -> list[bytes]:
     """Pack messages in order into as few bundles of at most ``limit`` bytes as
     fit; a message too big for any bundle goes alone, unbundled."""
     out: list[bytes] = []
-    parts: list[bytes] = [BUNDLE_HEADER]
-    size = BUNDLE_OVERHEAD
-    for msg in messages:
-        need = 4 + len(msg)
-        if BUNDLE_OVERHEAD + need > limit:
-            if len(parts) > 1:
-                out.append(b"".join(parts))
-                parts, size = [BUNDLE_HEADER], BUNDLE_OVERHEAD
-            out.append(msg)
+    for bundled, indices in bundle_groups([len(m) for m in messages], limit):
+        if not bundled:
+            out.append(messages[indices[0]])
             continue
-        if size + need > limit:
-            out.append(b"".join(parts))
-            parts, size = [BUNDLE_HEADER], BUNDLE_OVERHEAD
-        parts.append(struct.pack(">i", len(msg)))
-        parts.append(msg)
-        size += need
-    if len(parts) > 1:
+        parts = [BUNDLE_HEADER]
+        for i in indices:
+            parts.append(struct.pack(">i", len(messages[i])))
+            parts.append(messages[i])
         out.append(b"".join(parts))
     return out
+
+
+class FixedPacking:
+    """The datagrams of a frame whose messages keep their heads (address,
+    type tags, a name) and the sizes of their tails (the numbers) from frame
+    to frame, worked out once: what :func:`pack_bundles` (``bundled``) or one
+    datagram per message would make of them. A frame is then its tails laid
+    end to end in one buffer, cut and joined between constant runs, byte for
+    byte what packing its messages would give (tests/test_vmc.py)."""
+
+    __slots__ = ("size", "_datagrams")
+
+    def __init__(self, heads: Sequence[bytes], tail_sizes: Sequence[int], bundled: bool,
+                 limit: int = DEFAULT_BUNDLE_LIMIT) -> None:
+        sizes = [len(h) + n for h, n in zip(heads, tail_sizes, strict=True)]
+        offsets = [0]
+        for n in tail_sizes:
+            offsets.append(offsets[-1] + n)
+        self.size = offsets[-1]        # the buffer's length
+        groups = bundle_groups(sizes, limit) if bundled else [(False, (i,)) for i in range(len(sizes))]
+        datagrams = []
+        for in_bundle, indices in groups:
+            runs: list[bytes] = []
+            cuts: list[tuple[int, int]] = []
+            run = BUNDLE_HEADER if in_bundle else b""
+            for i in indices:
+                if in_bundle:
+                    run += struct.pack(">i", sizes[i])
+                run += heads[i]
+                if tail_sizes[i]:
+                    runs.append(run)
+                    cuts.append((offsets[i], offsets[i + 1]))
+                    run = b""
+            datagrams.append((tuple(runs), tuple(cuts), run))
+        self._datagrams = tuple(datagrams)
+
+    def pack(self, buffer: bytes) -> list[bytes]:
+        """The datagrams of one frame; ``buffer``: every message's tail, in order."""
+        if len(buffer) != self.size:
+            raise ValueError(f"a frame's tails are {self.size} bytes, got {len(buffer)}")
+        out = []
+        for runs, cuts, last in self._datagrams:
+            pieces = []
+            for run, (a, b) in zip(runs, cuts):
+                pieces.append(run)
+                pieces.append(buffer[a:b])
+            pieces.append(last)
+            out.append(b"".join(pieces))
+        return out

@@ -33,14 +33,14 @@ from __future__ import annotations
 import math
 import struct
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from live.body.rotations import quat_multiply_one, quat_rotate_one
 from live.body.spine import share_one
-from live.output.osc import DEFAULT_BUNDLE_LIMIT, osc_message, osc_string, pack_bundles
+from live.output.osc import DEFAULT_BUNDLE_LIMIT, FixedPacking, osc_message, osc_string, pack_bundles
 
 # --- handedness ---------------------------------------------------------------
 
@@ -100,6 +100,15 @@ class VmcLayout:
     extra: int = 0                 # trailing rows sent at rest with no rotation (below)
     spine: int = -1                # the rig joint whose rotation is shared (vl5), or -1
     shared_rows: tuple[int, ...] = ()   # rows (Spine's, Chest's ...) each sent its share
+    blank: np.ndarray = field(init=False, repr=False, compare=False)  # a frame's rows before its pose
+
+    def __post_init__(self) -> None:
+        blank = np.empty((len(self.rest) + 1, 7))
+        blank[:, 3:] = _IDENTITY
+        blank[0, :3] = 0.0
+        blank[1:, :3] = self.rest
+        blank.flags.writeable = False
+        object.__setattr__(self, "blank", blank)
 
     @classmethod
     def for_rig(cls, rig: Any) -> VmcLayout:
@@ -165,6 +174,7 @@ class VmcLayout:
 
 
 _IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
+_IDENTITY_PY = (0.0, 0.0, 0.0, 1.0)
 
 
 def _point(v: np.ndarray) -> tuple[float, float, float]:
@@ -178,18 +188,15 @@ def frame_values(layout: VmcLayout, root_position: Any, rotations: Any) -> np.nd
     if rot.ndim != 2 or rot.shape[1] != 4:
         raise ValueError(f"one frame's rotations must be (n, 4), got {rot.shape}")
     root = np.asarray(root_position, dtype=float)
-    if not np.isfinite(root).all():
+    if not _finite(root):
         root = layout.root_rest
     m = len(layout.joint_index)
-    rows = np.empty((m + 1 + layout.extra, 7))
-    rows[0, 3:] = _IDENTITY
-    rows[1:, :3] = layout.rest
+    rows = layout.blank.copy()       # identity rotations, rest positions
     rows[1:m + 1, 3:] = rot[layout.joint_index]
-    rows[m + 1:, 3:] = _IDENTITY
     if layout.shared_rows:
         rows[[r + 1 for r in layout.shared_rows], 3:] = share_one(
             rot[layout.spine], len(layout.shared_rows))
-    if not np.isfinite(rows[1:, 3:]).all():
+    if not _finite(rows[1:, 3:]):
         bad = ~np.isfinite(rows[1:, 3:]).all(axis=1)
         rows[1:][bad, 3:] = _IDENTITY
     if layout.root_mapped:
@@ -197,13 +204,26 @@ def frame_values(layout: VmcLayout, root_position: Any, rotations: Any) -> np.nd
         rows[1, :3] = root  # the root joint is row 1: its position is the root's
     else:
         rows[0, :3] = root - layout.root_rest
-        r0 = rot[0] if np.isfinite(rot[0]).all() else _IDENTITY
+        r0 = rot[0].tolist() if _finite(rot[0]) else _IDENTITY_PY
+        rx, ry, rz = layout.root_rest.tolist()
         for row, offset in zip(layout.folded, layout.folded_offsets, strict=True):
-            rows[row + 1, :3] = layout.root_rest + np.asarray(quat_rotate_one(r0, offset))
-            rows[row + 1, 3:] = quat_multiply_one(r0, rows[row + 1, 3:])
+            x, y, z = quat_rotate_one(r0, offset)
+            rows[row + 1] = (rx + x, ry + y, rz + z, *quat_multiply_one(r0, rows[row + 1, 3:].tolist()))
     rows *= _SIGNS7
     rows += 0.0  # -0.0 -> 0.0: the same value, but receivers' logs read better
     return rows.astype(">f4")
+
+
+def _finite(a: np.ndarray) -> bool:
+    """Whether every number of ``a`` is finite: the sum of their sizes is
+    (two calls, where ``isfinite(a).all()`` costs about twice as much; a sum
+    that overflows is asked again, number by number)."""
+    return math.isfinite(np.add.reduce(np.abs(a), axis=None)) or bool(np.isfinite(a).all())
+
+
+def _stream_time(t: float) -> float:
+    """/VMC/Ext/T counts from the start of the stream: never negative, whatever the caller's clock."""
+    return max(t, 0.0) if math.isfinite(t) else 0.0
 
 
 def encode_frame(
@@ -220,8 +240,7 @@ def encode_frame(
     messages: list[bytes] = []
     if status:
         messages.append(_MSG_OK)
-        # T counts from the start of the stream: never negative, whatever the caller's clock
-        messages.append(_TIME_PREFIX + struct.pack(">f", max(t, 0.0) if math.isfinite(t) else 0.0))
+        messages.append(_TIME_PREFIX + struct.pack(">f", _stream_time(t)))
     messages.append(layout.root_prefix + raw[:28])
     for i, prefix in enumerate(layout.bone_prefixes, start=1):
         messages.append(prefix + raw[28 * i:28 * i + 28])
@@ -233,7 +252,9 @@ def encode_frame(
 
 class VmcEncoder:
     """Encodes Poses of one rig, sending OK/T in the first frame and then at
-    least every ``status_interval_s`` of the ``t`` it is given (no clock reads)."""
+    least every ``status_interval_s`` of the ``t`` it is given (no clock reads).
+    The datagrams are :func:`encode_frame`'s, byte for byte; the packing of a
+    frame with and without OK/T is worked out once (live.output.osc.FixedPacking)."""
 
     def __init__(
         self,
@@ -249,11 +270,19 @@ class VmcEncoder:
         self.bundle_limit = bundle_limit
         self.status_interval_s = status_interval_s
         self._next_status: float | None = None
+        layout = self.layout
+        heads = [layout.root_prefix, *layout.bone_prefixes, _MSG_APPLY]
+        tails = [28] * (len(heads) - 1) + [0]
+        self._plain = FixedPacking(heads, tails, bundled, bundle_limit)
+        self._status = FixedPacking([_MSG_OK, _TIME_PREFIX, *heads], [0, 4, *tails], bundled,
+                                    bundle_limit)
 
     def encode(self, pose: Any, t: float) -> list[bytes]:
         """Datagrams for one frame of ``pose`` (``root_position`` (3,), ``rotations`` (n, 4))."""
         status = self._next_status is None or t >= self._next_status or t < self._next_status - 2 * self.status_interval_s
         if status:
             self._next_status = t + self.status_interval_s
-        return encode_frame(self.layout, pose.root_position, pose.rotations, t,
-                            status, self.bundled, self.bundle_limit)
+        raw = frame_values(self.layout, pose.root_position, pose.rotations).tobytes()
+        if not status:
+            return self._plain.pack(raw)
+        return self._status.pack(struct.pack(">f", _stream_time(t)) + raw)
