@@ -19,7 +19,7 @@ from live.output.osc import osc_message, pack_bundles
 from live.output.osc_plain import PlainOscEncoder
 from live.output.sink import Frame
 from live.output.sinks import VmcSink
-from live.output.vmc import VmcEncoder
+from live.output.vmc import VmcEncoder, encode_frame
 from tests.support.oscwire import decode  # the independent OSC 1.0 decoder the tests share
 
 
@@ -140,6 +140,51 @@ def test_bundle_packing_respects_the_limit():
         flat = [m for d in out for m in decode(d)]
         assert [m[0] for m in flat] == ["/a/b"] * len(messages)  # order kept, nothing lost
         assert all(len(d) <= limit or not d.startswith(b"#bundle") for d in out)
+
+
+@pytest.mark.filterwarnings("ignore:overflow:RuntimeWarning", "ignore:invalid value:RuntimeWarning")
+@pytest.mark.parametrize("name", ["adult", "child", "tall"])
+def test_frames_packed_once_are_the_messages_packed_each_time(name):
+    """The encoders lay out a frame's packing once (FixedPacking); their bytes
+    must be those of building every message and packing them (encode_frame,
+    pack_bundles), whatever the limit, the mode, and non-finite numbers."""
+    rig = load_rig(name)
+    layout = VmcEncoder(rig).layout
+    poses = [random_pose(rig, seed) for seed in range(6)]
+    rot = poses[1].rotations.copy()
+    rot[0] = np.nan                                    # the root folded into Hips: rest then
+    rot[rig.index("r_wrist"), 2] = np.inf
+    poses.append(Pose(np.array([np.nan, 1.0, 0.0]), rot))
+    poses.append(Pose(poses[2].root_position, np.full_like(rot, 1e300)))   # overflows float32
+    for bundled in (True, False):
+        for limit in (128, 300, 1200):
+            enc = VmcEncoder(rig, bundled=bundled, bundle_limit=limit, status_interval_s=1.0)
+            for k, pose in enumerate(poses):
+                t = 0.4 * k - 1.0                      # a status frame now and then, T never negative
+                status = k in (0, 3, 6)
+                assert enc.encode(pose, t) == encode_frame(layout, pose.root_position,
+                                                           pose.rotations, t, status, bundled, limit)
+            for mode in ("quat", "euler", "both"):
+                plain = PlainOscEncoder(rig.joints, rotation=mode, bundle=bundled, bundle_limit=limit)
+                for pose in poses:
+                    messages = _plain_messages(plain, pose)
+                    expected = pack_bundles(messages, limit) if bundled else messages
+                    assert plain.encode_pose(pose) == expected
+
+
+def _plain_messages(enc, pose):
+    """The plain scheme's frame built message by message, as docs/DESIGN.md describes it."""
+    rot = np.asarray(pose.rotations, dtype=float)
+    rot = np.where(np.isfinite(rot).all(axis=1, keepdims=True), rot, (0.0, 0.0, 0.0, 1.0))
+    root = np.nan_to_num(np.asarray(pose.root_position, dtype=float))
+    out = [osc_message(f"{enc.prefix}/root", *map(float, root.astype(np.float32)))]
+    if enc.rotation in ("quat", "both"):
+        out += [osc_message(f"{enc.prefix}/joint/{j}", *map(float, q.astype(np.float32)))
+                for j, q in zip(enc.joints, rot, strict=True)]
+    if enc.rotation in ("euler", "both"):
+        out += [osc_message(f"{enc.prefix}/euler/{j}", *map(float, e.astype(np.float32)))
+                for j, e in zip(enc.joints, quat_to_euler_zxy(rot), strict=True)]
+    return out
 
 
 def test_encode_time(rig):

@@ -306,10 +306,14 @@ class NoteTracker:
         sounding is provisional: its ``duration`` is how long it has sounded.
         The reactive performer (live/runtime/reactive.py) plays from these;
         ``advance`` still hands over every note once final."""
+        cur = self._sounding
+        announced = self._announced_s
+        if (cur is None or cur.onset_s <= announced) and \
+                all(note.onset_s <= announced for note in self._closed):
+            return []            # every note begun is handed over (most calls: the worker's tick)
         wait = max(self.beat_window_s, self.chord_window_s)
         out: list[Note] = []
         candidates = list(self._closed)
-        cur = self._sounding
         if cur is not None:
             duration = min(MAX_DURATION, max(0.0, (now - cur.onset_s) / cur.sixteenth_s))
             candidates.append(Note(cur.onset_s, cur.pitch, duration,

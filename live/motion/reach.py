@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from functools import lru_cache
 
 import numpy as np
 
@@ -77,6 +78,17 @@ class BodyFrame:
         x = np.asarray(x, dtype=float)
         inward = np.maximum(0.0, (x - self.shoulder[0]) * self.inward_sign)
         return self.front_z(x) > self.plane_z + self.curve * inward * inward
+
+
+@lru_cache(maxsize=64)
+def shared_body_frame(rig: Rig, params: MotionParams) -> BodyFrame:
+    """``body_frame``, made once per rig and params (equal params: the same
+    frame) and shared, so its arrays are read-only: the live follow asks for
+    it two to four times a note, mostly with the params of the sweep it plays."""
+    frame = body_frame(rig, params)
+    for name in ("shoulder", "shoulder_left", "pivot", "neutral_right", "home_left"):
+        getattr(frame, name).flags.writeable = False
+    return frame
 
 
 def sway_margin(rig: Rig, params: MotionParams) -> float:

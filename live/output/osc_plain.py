@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from live.body.rotations import quat_to_euler_zxy
-from live.output.osc import DEFAULT_BUNDLE_LIMIT, osc_message, osc_string, pack_bundles
+from live.output.osc import DEFAULT_BUNDLE_LIMIT, FixedPacking, osc_message, osc_string, pack_bundles
 from live.output.sink import BeatCue, Cue, NoteCue, SegmentCue, TempoCue
 
 ROTATION_MODES = ("quat", "euler", "both")
@@ -66,22 +66,39 @@ class PlainOscEncoder:
         self._root_prefix = osc_string(f"{prefix}/root") + osc_string(",fff")
         self._pos_prefixes: dict[str, bytes] = {}
         self._addr = {kind: f"{prefix}/{kind}" for kind in ("note", "beat", "segment", "tempo")}
+        # a frame with no positions: its packing worked out once (the same bytes)
+        heads = [self._root_prefix]
+        tails = [12]
+        if rotation in ("quat", "both"):
+            heads += self._quat_prefixes
+            tails += [16] * len(self.joints)
+        if rotation in ("euler", "both"):
+            heads += self._euler_prefixes
+            tails += [12] * len(self.joints)
+        self._packing = FixedPacking(heads, tails, bundle, bundle_limit)
 
     def encode_pose(self, pose: Any, positions: dict[str, Any] | None = None) -> list[bytes]:
         """One frame: root, rotations (quat and/or Euler), optional positions by joint name."""
         rot = np.asarray(pose.rotations, dtype=float)
         if rot.shape != (len(self.joints), 4):
             raise ValueError(f"one frame's rotations must be ({len(self.joints)}, 4), got {rot.shape}")
-        rot = np.where(np.isfinite(rot).all(axis=1, keepdims=True), rot, (0.0, 0.0, 0.0, 1.0))
+        if not math.isfinite(np.add.reduce(np.abs(rot), axis=None)):   # (as in live.output.vmc)
+            rot = np.where(np.isfinite(rot).all(axis=1, keepdims=True), rot, (0.0, 0.0, 0.0, 1.0))
         root = np.asarray(pose.root_position, dtype=float)
-        messages = [self._root_prefix + np.nan_to_num(root).astype(">f4").tobytes()]
+        raw = [np.nan_to_num(root).astype(">f4").tobytes()]
         if self.rotation in ("quat", "both"):
-            raw = rot.astype(">f4").tobytes()
-            messages += [p + raw[16 * i:16 * i + 16] for i, p in enumerate(self._quat_prefixes)]
+            raw.append(rot.astype(">f4").tobytes())
         if self.rotation in ("euler", "both"):
-            raw = quat_to_euler_zxy(rot).astype(">f4").tobytes()
-            messages += [p + raw[12 * i:12 * i + 12] for i, p in enumerate(self._euler_prefixes)]
-        for name, value in (positions or {}).items():
+            raw.append(quat_to_euler_zxy(rot).astype(">f4").tobytes())
+        if not positions and root.size == 3:
+            return self._packing.pack(b"".join(raw))
+        messages = [self._root_prefix + raw[0]]
+        if self.rotation in ("quat", "both"):
+            messages += [p + raw[1][16 * i:16 * i + 16] for i, p in enumerate(self._quat_prefixes)]
+        if self.rotation in ("euler", "both"):
+            raw_euler = raw[-1]
+            messages += [p + raw_euler[12 * i:12 * i + 12] for i, p in enumerate(self._euler_prefixes)]
+        for name, value in positions.items():
             prefix = self._pos_prefixes.get(name)
             if prefix is None:
                 prefix = self._pos_prefixes[name] = osc_string(f"{self.prefix}/pos/{name}") + osc_string(",fff")

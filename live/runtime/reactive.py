@@ -43,7 +43,7 @@ from live.motion.follow import (
     to_ready,
 )
 from live.motion.params import AutoParams, MotionParams
-from live.motion.reach import body_frame, left_extended
+from live.motion.reach import left_extended, shared_body_frame
 from live.motion.speed_profiles import End, Start, profile
 from live.motion.style import StyleState, styled
 from live.motion.timeline import Pieces, make_pieces
@@ -161,7 +161,7 @@ class ReactivePerformer(Performer):
         hand = np.array(plan.right.sample_one(start))
         velocity = (hand - np.array(plan.right.sample_one(start - VELOCITY_DT))) / VELOCITY_DT
         pieces, self.follow_state = to_ready(start, hand, velocity, self.follow_state,
-                                             body_frame(self.rig, self.motion), self.motion)
+                                             shared_body_frame(self.rig, self.motion), self.motion)
         self._part_s = self._coast_s = start
         self.plan = plan.with_parts(pieces, None, None, keep_from=render - KEEP_PAST_S)
 
@@ -252,10 +252,10 @@ class ReactivePerformer(Performer):
             note, now, hand, velocity, ahead, plan.nod.sample_one(now),
             plan.sway.sample_one(now), self.follow_state,
             expect, self.segmenter.params.max_notes, self._sweep_speed,
-            body_frame(self.rig, self._sweep_params), self._sweep_params,
+            shared_body_frame(self.rig, self._sweep_params), self._sweep_params,
             beat_grid(list(self._beats), key_time(note, now)),
             plan.lift.sample_one(now) if plan.lift is not None else 0.0,
-            turn=(turn_params, body_frame(self.rig, turn_params), turn_speed))
+            turn=(turn_params, shared_body_frame(self.rig, turn_params), turn_speed))
         if step.turned:
             self._sweep_params, self._sweep_speed = turn_params, turn_speed
             self._sweep_sizing = sizing
@@ -287,12 +287,12 @@ class ReactivePerformer(Performer):
         long_s = self.motion.long_note * self.tracker.sixteenth_s
         if now - sounding >= long_s:
             self._left_out = sounding
-            frame = body_frame(self.rig, self.motion)
+            frame = shared_body_frame(self.rig, self.motion)
             self._left_move(render, left_extended(frame, self.motion, 0.8))
 
     def _left_home(self, render: float) -> None:
         self._left_out = None
-        self._left_move(render, body_frame(self.rig, self.motion).home_left)
+        self._left_move(render, shared_body_frame(self.rig, self.motion).home_left)
 
     def _left_move(self, render: float, target: np.ndarray) -> None:
         plan = self.plan
