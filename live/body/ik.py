@@ -259,6 +259,15 @@ def solve_pose(rig: Rig, targets: BodyTargets, root_position: np.ndarray | None 
     return Pose(root, rot)
 
 
+def solve_pose_rows(rig: Rig, rows: tuple[tuple[float, ...], ...]) -> Pose:
+    """``solve_pose`` of one frame's targets as plain floats, the rows of
+    ``MotionPlan.sample_rows`` (the live frame thread): the same pose."""
+    from live.body.ik_frame import solve_pose_floats
+    rot, rest_root = solve_pose_floats(rig, _constants(rig), rows[0], rows[1], rows[2], rows[3],
+                                       rows[4:6])
+    return Pose(np.array(rest_root, dtype=float), rot)
+
+
 def _one_frame(targets: BodyTargets, root_position: np.ndarray | None
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray | None] | None:
     """The targets as float arrays if they are one frame's ((3,) each, hands

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import weakref
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -334,16 +335,26 @@ def solve_pose_one(rig: Rig, c: ik._ArmConstants, right: np.ndarray, left: np.nd
                    hands: np.ndarray | None) -> tuple[np.ndarray, tuple[float, float, float]]:
     """ik.solve_pose for one frame of (3,) targets: the (n, 4) local rotations
     and the rest root position."""
+    return solve_pose_floats(rig, c, right.tolist(), left.tolist(), torso.tolist(), head.tolist(),
+                             None if hands is None else hands.tolist())
+
+
+def solve_pose_floats(rig: Rig, c: ik._ArmConstants, right: Sequence[float], left: Sequence[float],
+                      torso: Sequence[float], head: Sequence[float],
+                      hands: Sequence[Sequence[float]] | None
+                      ) -> tuple[np.ndarray, tuple[float, float, float]]:
+    """``solve_pose_one`` on plain floats (x, y, z each; ``hands`` the two
+    leads), as the plan samples them (MotionPlan.sample_rows): a frame's
+    targets need not become arrays only to become floats again."""
     sides, (vl5, skull), root, rest = _pose_floats(rig, c)
     rot = list(rest)
-    rot[vl5] = _rotvec_quat(*torso.tolist())
-    rot[skull] = _rotvec_quat(*head.tolist())
-    leads = None if hands is None else hands.tolist()
-    for s, target in zip(sides, (right.tolist(), left.tolist()), strict=True):
+    rot[vl5] = _rotvec_quat(*torso)
+    rot[skull] = _rotvec_quat(*head)
+    for s, target in zip(sides, (right, left), strict=True):
         bx, by, bz = s.base
         shoulder, elbow = _arm(s, c.need, target[0] - bx, target[1] - by, target[2] - bz)
         rot[s.joint], rot[s.joint + 1] = shoulder, elbow
-        if leads is not None:
-            lead = leads[0] if s is sides[0] else leads[1]
+        if hands is not None:
+            lead = hands[0] if s is sides[0] else hands[1]
             rot[s.joint + 2] = _wrist(s, rig.wrist_bend, shoulder, elbow, lead)
     return np.array(rot), root

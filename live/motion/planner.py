@@ -572,6 +572,13 @@ class MotionPlan:
 
     def sample(self, t: float) -> BodyTargets:
         """Body targets at one time (the live path: plain floats inside)."""
+        rows = np.array(self.sample_rows(t))    # one numpy call, all views
+        return BodyTargets(rows[0], rows[1], rows[2], rows[3], rows[4:6])
+
+    def sample_rows(self, t: float) -> tuple[tuple[float, ...], ...]:
+        """``sample`` in plain floats: the right and left wrist targets, the
+        torso (0, 0, roll), the head (nod, 0, 0) and the two hands' leads
+        (live/body/ik.py solve_pose_rows takes them as they are)."""
         here_right, here_left = self.right.sample_one(t), self.left.sample_one(t)
         x, y, z = here_right
         if self.lift is not None:
@@ -593,11 +600,10 @@ class MotionPlan:
         c, s = math.cos(roll), math.sin(roll)
         px, py = self._pivot_xy
         dx, dy, lx, ly = x - px, y - py, lx - px, ly - py
-        rows = np.array(((px + c * dx + s * dy, py - s * dx + c * dy, z),
-                         (px + c * lx + s * ly, py - s * lx + c * ly, lz),
-                         (0.0, 0.0, roll), (nod, 0.0, 0.0))
-                        + self._leads_one(t, here_right, here_left))   # one numpy call, all views
-        return BodyTargets(rows[0], rows[1], rows[2], rows[3], rows[4:6])
+        return (((px + c * dx + s * dy, py - s * dx + c * dy, z),
+                 (px + c * lx + s * ly, py - s * lx + c * ly, lz),
+                 (0.0, 0.0, roll), (nod, 0.0, 0.0))
+                + self._leads_one(t, here_right, here_left))
 
     def _leads_one(self, t: float, here_right: tuple[float, float, float],
                    here_left: tuple[float, float, float]) -> tuple[tuple[float, ...], ...]:

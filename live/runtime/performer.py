@@ -20,7 +20,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from live.body.ik import solve_pose
+from live.body.ik import solve_pose, solve_pose_rows
 from live.body.rig import DEFAULT_RIG, Pose, Rig
 from live.config.sections import MidiSection
 from live.midi.follow import Followed, LiveLead
@@ -215,7 +215,7 @@ class Performer:
     # --- the frame thread ----------------------------------------------------
 
     def pose_at(self, render_s: float) -> Pose:
-        return solve_pose(self.rig, self.plan.sample(render_s))
+        return solve_pose_rows(self.rig, self.plan.sample_rows(render_s))
 
     def rest_pose(self) -> Pose:
         """The ready pose (arms down), what a stopped show leaves on screen:
