@@ -22,9 +22,10 @@ from live.midi.file_player import schedule
 from live.midi.follow import Followed, LiveLead
 from live.midi.smf import read_midi
 from live.midi.song import load_song
-from live.motion.idle import BREATH_S, IN_S, SHIFT_S, idle_at
+from live.motion.idle import BREATH_S, IN_S, SHIFT_S, idle_at, moving_spans
 from live.motion.params import MotionParams
 from live.motion.planner import MotionPlan, plan_song
+from live.motion.timeline import Extremes
 from live.runtime.band import PerformerSetup, build_performers
 from live.segmentation.dp import segment_notes
 from live.segmentation.objective import SegmentParams
@@ -387,3 +388,30 @@ def test_the_daemon_streams_the_idle_and_reports_who_led(tmp_path):
     angles = np.degrees(2 * np.arcsin(np.linalg.norm(np.array(quiet)[:, :3], axis=1)))
     assert 0.2 < angles.max() < 3.0, angles.max()             # the weight shifts by a degree or so
     assert np.abs(np.diff(angles)).max() < 0.05               # and smoothly
+
+
+@pytest.mark.parametrize("rig", RIGS)
+def test_where_each_part_moves_is_worked_out_once_and_as_the_arrays_say(rig):
+    """The stillness is asked of every part at each live re-plan; each part
+    keeps where it moves (``moving``). Those spans must be what its arrays
+    say (a piece that goes somewhere, an ease between different extremes),
+    clipped at the next part's start, on a planned song."""
+    plan = planned("demo", rig).plan
+    lines = [plan.right, plan.left, plan.nod, plan.sway]
+    checked = 0
+    for line in lines:
+        for k, part in enumerate(line.parts):
+            until = line.starts[k + 1] if k + 1 < len(line.parts) else np.inf
+            if isinstance(part, Extremes):
+                moves = np.abs(np.diff(part.values)) > 1e-9
+                a, b = part.times[:-1][moves], part.times[1:][moves]
+            else:
+                moves = np.any(np.abs(part.ctrl - part.ctrl[:, :1]) > 1e-9, axis=(1, 2))
+                a = part.t0[moves]
+                b = a + part.dur[moves]
+            b = np.minimum(b, until)
+            expected = list(zip(a[b > a].tolist(), b[b > a].tolist(), strict=True))
+            assert moving_spans(part, until) == expected
+            assert part.moving() is part.moving()        # once
+            checked += len(expected)
+    assert checked > 100

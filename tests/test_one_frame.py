@@ -1,5 +1,5 @@
 """The live frame's plain-float paths (live/body/ik_frame.py, live/body/fk_frame.py,
-``MotionPlan.sample``, ``Pieces.sample_one``) give the vectorised offline maths'
+``MotionPlan.sample``/``sample_rows``, ``Pieces.sample_one``) give the vectorised offline maths'
 numbers: one frame at a time, as the daemon asks for it, equals the offline
 render, on real music and every rig."""
 from __future__ import annotations
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from live.body.ik import elbow_turns, solve_pose
+from live.body.ik import elbow_turns, solve_pose, solve_pose_rows
 from live.body.rig import Pose, _fk_few, _fk_many, forward_kinematics
 from live.render.offline import render_plan
 from tests.support.motion_support import RIGS, planned
@@ -29,6 +29,10 @@ def test_the_live_frame_equals_the_offline_render(piece: str, rig: str) -> None:
         for name in ("right_wrist", "left_wrist", "torso", "head", "hands"):
             assert np.abs(getattr(targets, name) - getattr(many, name)[k]).max() < 1e-12, (k, name)
         pose = solve_pose(P.rig, targets)
+        # the frame thread's path, the plan's floats straight into the IK: the same pose
+        floats = solve_pose_rows(P.rig, P.plan.sample_rows(float(t)))
+        assert np.array_equal(floats.rotations, pose.rotations), k
+        assert np.array_equal(floats.root_position, pose.root_position)
         fk = forward_kinematics(P.rig, pose)
         assert np.abs(pose.rotations - offline.pose.rotations[k]).max() < 1e-9, k
         assert np.abs(pose.root_position - offline.pose.root_position[k]).max() < 1e-12
