@@ -259,7 +259,7 @@ def solve_pose(rig: Rig, targets: BodyTargets, root_position: np.ndarray | None 
     return Pose(root, rot)
 
 
-def solve_pose_rows(rig: Rig, rows: tuple[tuple[float, ...], ...]) -> Pose:
+def solve_pose_rows(rig: Rig, rows: tuple[tuple[float, float, float], ...]) -> Pose:
     """``solve_pose`` of one frame's targets as plain floats, the rows of
     ``MotionPlan.sample_rows`` (the live frame thread): the same pose."""
     from live.body.ik_frame import solve_pose_floats

@@ -340,8 +340,7 @@ def solve_pose_one(rig: Rig, c: ik._ArmConstants, right: np.ndarray, left: np.nd
 
 
 def solve_pose_floats(rig: Rig, c: ik._ArmConstants, right: Sequence[float], left: Sequence[float],
-                      torso: Sequence[float], head: Sequence[float],
-                      hands: Sequence[Sequence[float]] | None
+                      torso: Sequence[float], head: Sequence[float], hands: Sequence[Vec] | None
                       ) -> tuple[np.ndarray, tuple[float, float, float]]:
     """``solve_pose_one`` on plain floats (x, y, z each; ``hands`` the two
     leads), as the plan samples them (MotionPlan.sample_rows): a frame's

@@ -575,7 +575,7 @@ class MotionPlan:
         rows = np.array(self.sample_rows(t))    # one numpy call, all views
         return BodyTargets(rows[0], rows[1], rows[2], rows[3], rows[4:6])
 
-    def sample_rows(self, t: float) -> tuple[tuple[float, ...], ...]:
+    def sample_rows(self, t: float) -> tuple[tuple[float, float, float], ...]:
         """``sample`` in plain floats: the right and left wrist targets, the
         torso (0, 0, roll), the head (nod, 0, 0) and the two hands' leads
         (live/body/ik.py solve_pose_rows takes them as they are)."""
@@ -606,7 +606,7 @@ class MotionPlan:
                 + self._leads_one(t, here_right, here_left))
 
     def _leads_one(self, t: float, here_right: tuple[float, float, float],
-                   here_left: tuple[float, float, float]) -> tuple[tuple[float, ...], ...]:
+                   here_left: tuple[float, float, float]) -> tuple[tuple[float, float, float], ...]:
         """Each hand's follow-through (see ``_hands``), in plain floats; ``here``
         is each hand at ``t`` (sampled once for the target and the lead)."""
         gain, lag = self.follow

@@ -118,7 +118,7 @@ class FixedPacking:
         out = []
         for runs, cuts, last in self._datagrams:
             pieces = []
-            for run, (a, b) in zip(runs, cuts):
+            for run, (a, b) in zip(runs, cuts, strict=True):
                 pieces.append(run)
                 pieces.append(buffer[a:b])
             pieces.append(last)

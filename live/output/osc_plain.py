@@ -34,7 +34,13 @@ from typing import Any
 import numpy as np
 
 from live.body.rotations import quat_to_euler_zxy
-from live.output.osc import DEFAULT_BUNDLE_LIMIT, FixedPacking, osc_message, osc_string, pack_bundles
+from live.output.osc import (
+    DEFAULT_BUNDLE_LIMIT,
+    FixedPacking,
+    osc_message,
+    osc_string,
+    pack_bundles,
+)
 from live.output.sink import BeatCue, Cue, NoteCue, SegmentCue, TempoCue
 
 ROTATION_MODES = ("quat", "euler", "both")
@@ -98,7 +104,7 @@ class PlainOscEncoder:
         if self.rotation in ("euler", "both"):
             raw_euler = raw[-1]
             messages += [p + raw_euler[12 * i:12 * i + 12] for i, p in enumerate(self._euler_prefixes)]
-        for name, value in positions.items():
+        for name, value in (positions or {}).items():
             prefix = self._pos_prefixes.get(name)
             if prefix is None:
                 prefix = self._pos_prefixes[name] = osc_string(f"{self.prefix}/pos/{name}") + osc_string(",fff")

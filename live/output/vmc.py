@@ -40,7 +40,13 @@ import numpy as np
 
 from live.body.rotations import quat_multiply_one, quat_rotate_one
 from live.body.spine import share_one
-from live.output.osc import DEFAULT_BUNDLE_LIMIT, FixedPacking, osc_message, osc_string, pack_bundles
+from live.output.osc import (
+    DEFAULT_BUNDLE_LIMIT,
+    FixedPacking,
+    osc_message,
+    osc_string,
+    pack_bundles,
+)
 
 # --- handedness ---------------------------------------------------------------
 
