@@ -54,7 +54,8 @@ def _replay(path: Path, rig_name: str, lag_s: float, eased: bool) -> tuple[np.nd
             plan = [p for at, p in published if at <= next_frame][-1] if published[0][0] <= next_frame \
                 else published[0][1]
             render = START_S + next_frame - 0.1
-            targets.append(handover.targets(plan, render) if eased else plan.sample(render))
+            rows = handover.rows(plan, render) if eased else plan.sample_rows(render)
+            targets.append(BodyTargets(*(np.array(v) for v in rows[:4]), np.array(rows[4:6])))
             next_frame += 1.0 / FPS
         t += TICK_S
     stacked = BodyTargets(*(np.stack([getattr(b, f) for b in targets])

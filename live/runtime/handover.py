@@ -12,28 +12,27 @@ but for that.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
-import numpy as np
-
-from live.body.ik import BodyTargets
 from live.motion.planner import MotionPlan
 
 EASE_S = 0.1      # how long a late plan's gap takes to close (six frames at 60 fps)
 
-
-def _gap(shown: BodyTargets, new: BodyTargets) -> BodyTargets:
-    hands = None if shown.hands is None or new.hands is None else shown.hands - new.hands
-    return BodyTargets(shown.right_wrist - new.right_wrist, shown.left_wrist - new.left_wrist,
-                       shown.torso - new.torso, shown.head - new.head, hands)
+Rows = tuple[tuple[float, float, float], ...]   # MotionPlan.sample_rows: one frame's targets
 
 
-def _carried(targets: BodyTargets, gap: BodyTargets, weight: float) -> BodyTargets:
-    hands = targets.hands if targets.hands is None or gap.hands is None \
-        else targets.hands + weight * gap.hands
-    return BodyTargets(targets.right_wrist + weight * gap.right_wrist,
-                       targets.left_wrist + weight * gap.left_wrist,
-                       targets.torso + weight * gap.torso, targets.head + weight * gap.head, hands)
+def _gap(shown: Rows, new: Rows) -> Rows:
+    return tuple((a[0] - b[0], a[1] - b[1], a[2] - b[2]) for a, b in zip(shown, new, strict=True))
+
+
+def _carried(rows: Rows, gap: Rows, weight: float) -> Rows:
+    return tuple((a[0] + weight * g[0], a[1] + weight * g[1], a[2] + weight * g[2])
+                 for a, g in zip(rows, gap, strict=True))
+
+
+def _length(v: tuple[float, float, float]) -> float:
+    return math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
 
 
 def eased_weight(elapsed_s: float) -> float:
@@ -49,27 +48,27 @@ class Handover:
     """The frame thread's memory of the plan it last drew from (one per performer)."""
 
     plan: MotionPlan | None = None
-    gap: BodyTargets | None = None
+    gap: Rows | None = None
     since_s: float = 0.0
     handovers: int = 0
     widest_m: float = 0.0       # the largest wrist gap a new plan was taken over with
 
-    def targets(self, plan: MotionPlan, render_s: float) -> BodyTargets:
-        targets = plan.sample(render_s)
+    def rows(self, plan: MotionPlan, render_s: float) -> Rows:
+        """``plan.sample_rows(render_s)``, carrying what is left of a late plan's gap."""
+        rows = plan.sample_rows(render_s)
         if plan is not self.plan:
             if self.plan is not None:
-                gap = _gap(self.plan.sample(render_s), targets)
+                gap = _gap(self.plan.sample_rows(render_s), rows)
                 if self.gap is not None:     # a handover still easing: its rest is carried on
                     gap = _carried(gap, self.gap, eased_weight(render_s - self.since_s))
                 self.gap, self.since_s = gap, render_s
                 self.handovers += 1
-                self.widest_m = max(self.widest_m, float(np.linalg.norm(gap.right_wrist)),
-                                    float(np.linalg.norm(gap.left_wrist)))
+                self.widest_m = max(self.widest_m, _length(gap[0]), _length(gap[1]))
             self.plan = plan
         if self.gap is None:
-            return targets
+            return rows
         weight = eased_weight(render_s - self.since_s)
         if weight == 0.0:
             self.gap = None
-            return targets
-        return _carried(targets, self.gap, weight)
+            return rows
+        return _carried(rows, self.gap, weight)
