@@ -22,6 +22,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from live.body.rig import Pose, Rig
+from live.render.decimal_text import rows_text
 
 ROOT_CHANNELS = "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation"
 JOINT_CHANNELS = "CHANNELS 3 Zrotation Xrotation Yrotation"
@@ -99,13 +100,9 @@ def bvh_text(rig: Rig, frames: Pose, fps: float) -> str:
         raise ValueError(f"fps must be a positive number, got {fps!r}")
     table = motion_table(rig, frames)
     count, width = table.shape
-    table[:, :3] = np.round(table[:, :3], _POS_DECIMALS)
-    table[:, 3:] = np.round(table[:, 3:], _ROT_DECIMALS)
-    table += 0.0                                       # no "-0.00000"
-    row = " ".join([f"%.{_POS_DECIMALS}f"] * 3 + [f"%.{_ROT_DECIMALS}f"] * (width - 3))
-    # One % over all values: Python formats 1M floats this way in ~0.2 s,
-    # several times faster than a per-row loop or np.savetxt.
-    body = ((row + "\n") * count) % tuple(table.ravel().tolist())
+    # The same text as one % over the values rounded (docs/DESIGN.md §6.3),
+    # several times faster: live/render/decimal_text.py.
+    body = rows_text(table, [_POS_DECIMALS] * 3 + [_ROT_DECIMALS] * (width - 3))
     head = f"MOTION\nFrames: {count}\nFrame Time: {1.0 / fps:.10g}\n"
     return hierarchy(rig) + head + body
 
