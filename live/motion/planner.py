@@ -42,7 +42,14 @@ from live.motion.reach import (
 )
 from live.motion.speed_profiles import End, Start, profiles
 from live.motion.style import Style, StyleState, styled
-from live.motion.timeline import Extremes, Pieces, Timeline, make_pieces, sample_pieces
+from live.motion.timeline import (
+    Extremes,
+    Pieces,
+    Timeline,
+    make_pieces,
+    sample_pieces,
+    sample_pieces_at,
+)
 from live.motion.trajectory import (
     Leave,
     Shape,
@@ -686,14 +693,22 @@ def _joined(line: Timeline, part: Pieces) -> Pieces:
     marks), and a switch must not jump."""
     ctrl = part.ctrl.copy()
     here = np.asarray(line.sample_one(part.start), dtype=float)
+    # where each piece as planned has the hand when the next begins, all in one
+    # call: what the loop asks for while the piece before has not moved
+    planned = sample_pieces_at(part.t0, part.dur, part.ctrl, part.prof, part.arc,
+                               np.arange(len(part) - 1), part.t0[1:])
+    moved = False                               # the piece before was moved
     for i in range(len(part)):
-        if i:
+        if i and not moved:
+            here = planned[i - 1]
+        elif i:
             before = slice(i - 1, i)
             here = sample_pieces(part.t0[before], part.dur[before],
                                  ctrl[before], part.prof[before], bezier.arc_table(ctrl[before])[0],
                                  part.t0[i:i + 1])[0]
         shift = here - ctrl[i, 0]
-        if float(np.linalg.norm(shift)) >= 1e-4:
+        moved = float(np.linalg.norm(shift)) >= 1e-4
+        if moved:
             ctrl[i, 0] += shift
             ctrl[i, 1] += shift * (2.0 / 3.0)   # the piece bends over to its own end
             ctrl[i, 2] += shift * (1.0 / 3.0)
