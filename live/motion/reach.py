@@ -8,6 +8,7 @@ character's left), in metres; params give lengths in arm lengths.
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
@@ -87,8 +88,35 @@ def sway_margin(rig: Rig, params: MotionParams) -> float:
     return 2.0 * lever * math.sin(math.radians(params.sway_deg) / 2.0)
 
 
+# The params body_frame reads: a frame is made once per rig and these values
+# (the planner asks twice per segment, mostly for the same ones).
+_FRAME_PARAMS = ("sway_deg", "reach_factor", "plane_depth", "mid_height", "inward", "sweep",
+                 "forward_curve")
+_FRAMES: weakref.WeakKeyDictionary[Rig, dict[tuple[float, ...], BodyFrame]] = \
+    weakref.WeakKeyDictionary()
+_FRAMES_PER_RIG = 256            # bounded: the auto style and dynamics vary the params
+
+
 def body_frame(rig: Rig, params: MotionParams) -> BodyFrame:
-    """The planner's geometry for ``rig``; ConfigError if params leave no room."""
+    """The planner's geometry for ``rig``; ConfigError if params leave no room.
+
+    Its arrays are read-only: one frame is shared by every caller that asks
+    with the same values."""
+    key = tuple(getattr(params, name) for name in _FRAME_PARAMS)
+    frames = _FRAMES.setdefault(rig, {})
+    frame = frames.get(key)
+    if frame is None:
+        frame = _made_frame(rig, params)
+        for value in (frame.shoulder, frame.shoulder_left, frame.pivot, frame.neutral_right,
+                      frame.home_left):
+            value.flags.writeable = False
+        if len(frames) >= _FRAMES_PER_RIG:
+            frames.clear()
+        frames[key] = frame
+    return frame
+
+
+def _made_frame(rig: Rig, params: MotionParams) -> BodyFrame:
     arm, arm_l = rig.arm_length("right"), rig.arm_length("left")
     margin = sway_margin(rig, params)
     radius = reach_radius(rig, "right", params.reach_factor) - margin
