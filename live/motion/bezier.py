@@ -93,9 +93,7 @@ def invert_cubic_1d(c1: np.ndarray, c2: np.ndarray, x: np.ndarray) -> np.ndarray
     """v in [0, 1] with cubic_1d(c1, c2, v) == x, for 0 < c1 <= c2 < 1 (so the
     cubic is strictly increasing). Newton from v = x, a fixed number of steps:
     the same arithmetic as the scalar path of live.motion.timeline, so both agree."""
-    # np.minimum(np.maximum(...)) is np.clip's arithmetic (NaN stays NaN) at
-    # a fraction of its call overhead, which the planner's fits pay thousands of times
-    v = np.minimum(np.maximum(np.asarray(x, dtype=float), 0.0), 1.0)
+    v = np.clip(np.asarray(x, dtype=float), 0.0, 1.0)
     target = v
     # cubic_1d and cubic_1d_slope term by term, their shared factors made
     # once per step and the controls' differences once (the same values)
@@ -105,7 +103,7 @@ def invert_cubic_1d(c1: np.ndarray, c2: np.ndarray, x: np.ndarray) -> np.ndarray
         w3, vv = 3.0 * w, v * v
         value = w3 * w * v * c1 + w3 * v * v * c2 + vv * v
         slope = 3.0 * (w * w * c1 + 2.0 * w * v * c21 + vv * c2_end)
-        v = np.minimum(np.maximum(v - (value - target) / slope, 0.0), 1.0)
+        v = np.clip(v - (value - target) / slope, 0.0, 1.0)
     return v
 
 

@@ -122,21 +122,17 @@ def sample_pieces_at(t0: np.ndarray, dur: np.ndarray, ctrl: np.ndarray, prof: np
     """``sample_pieces`` with each time's piece given (``idx``, -1 before the
     first): the same arithmetic, elementwise, so a batch of pieces sampled
     once each gives what each would alone."""
-    # np.minimum(np.maximum(...)) below is np.clip's arithmetic at a fraction
-    # of its call overhead; indexing the gathered rows directly gives what
-    # take_along_axis gives
     before = idx < 0
     i = np.maximum(idx, 0)
-    x = np.minimum(np.maximum((times - t0[i]) / dur[i], 0.0), 1.0)
+    x = np.clip((times - t0[i]) / dur[i], 0.0, 1.0)
     x = np.where(before, 0.0, x)
     sigma = arc_share(prof[i], x)
     table = arc[i]
     k = table.shape[-1] - 1
-    j = np.minimum(np.maximum(np.count_nonzero(table <= sigma[..., None], axis=-1) - 1, 0), k - 1)
-    rows = np.indices(j.shape, sparse=True)
-    lo = table[(*rows, j)]
-    hi = table[(*rows, j + 1)]
-    frac = np.minimum(np.maximum((sigma - lo) / np.where(hi > lo, hi - lo, 1.0), 0.0), 1.0)
+    j = np.clip(np.sum(table <= sigma[..., None], axis=-1) - 1, 0, k - 1)
+    lo = np.take_along_axis(table, j[..., None], axis=-1)[..., 0]
+    hi = np.take_along_axis(table, j[..., None] + 1, axis=-1)[..., 0]
+    frac = np.clip((sigma - lo) / np.where(hi > lo, hi - lo, 1.0), 0.0, 1.0)
     u = (j + frac) / k
     return bezier.point(ctrl[i], u)
 
