@@ -90,3 +90,35 @@ def test_random_music_never_takes_a_wrist_out_of_reach(segments, rig_name, prese
             for pb, yb in pitched:
                 if pa > pb:
                     assert ya > yb
+
+
+def _frame_values(f) -> list:
+    return [np.asarray(getattr(f, name), dtype=float).tolist()
+            for name in f.__dataclass_fields__]
+
+
+@pytest.mark.parametrize("name", list(RIGS))
+def test_a_frame_is_made_once_per_rig_and_the_params_it_reads(name):
+    """body_frame shares one read-only frame per rig and values of the params it
+    reads; every other param leaves the frame as it is (so the key is whole)."""
+    import dataclasses
+
+    from live.motion.reach import _FRAME_PARAMS, _made_frame
+    rig = RIGS[name]
+    base = MotionParams()
+    shared = body_frame(rig, base)
+    assert body_frame(rig, MotionParams()) is shared
+    assert _frame_values(shared) == _frame_values(_made_frame(rig, base))
+    with pytest.raises(ValueError):
+        shared.neutral_right[0] += 1.0            # shared: nobody may change it
+    for field in dataclasses.fields(base):
+        value = getattr(base, field.name)
+        if not isinstance(value, float):
+            continue
+        other = dataclasses.replace(base, **{field.name: value * 0.97 + 0.001})
+        made = _frame_values(_made_frame(rig, other))
+        if field.name in _FRAME_PARAMS:
+            assert body_frame(rig, other) is not shared
+            assert _frame_values(body_frame(rig, other)) == made
+        else:
+            assert made == _frame_values(shared), field.name
