@@ -27,3 +27,7 @@ def test_bench_render_writes_its_figures(tmp_path, capsys):
     assert doc["live_frame_ms"]["p99"] > 0 and doc["live_sample_ms"]["median"] > 0
     assert 0.0 < doc["beat_alignment"]["score"] <= 1.0 and doc["beat_alignment"]["music_beats"] > 0
     assert 0 < doc["live_frame_cpu_ms"]["median"] <= doc["live_frame_cpu_ms"]["p99"]
+    # each frame's own cost (its fastest of a few solves), for every live frame
+    own = doc["live_frame_own_ms"]
+    assert own["n"] == 300 and 0 < own["median"] <= own["p99"] <= own["max"]
+    assert "fastest of" in text

@@ -1,11 +1,13 @@
 """Render benchmark: offline speed for a piece of about five minutes at 60 fps
 (the demo looped, or any file), and the per-frame cost the live path pays for
-one avatar: MotionPlan.sample, solve_pose and forward kinematics of one frame.
+one avatar: MotionPlan.sample, solve_pose and forward kinematics of one frame
+(each frame's wall and CPU time, and its own cost: its fastest of a few solves).
 Goals: at least 500x real time offline, per-frame p99 at most 0.5 ms."""
 from __future__ import annotations
 
 import argparse
 import gc
+import math
 import sys
 import time
 from dataclasses import replace
@@ -93,6 +95,33 @@ def _live_round(plan, rig, times: np.ndarray) -> tuple[dict, dict, dict]:
     return summary(sample_s), summary(frame_s), summary(cpu_s)
 
 
+FASTEST_OF = 3          # each frame solved this many times in a row for its own cost
+
+
+def _own_cost(plan, rig, times: np.ndarray) -> dict:
+    """Each frame's fastest of FASTEST_OF back-to-back solves (wall ms): what
+    the frame's work costs, a burst of other processes dropping out unless it
+    lasts through all of them. Its p99 against the round's tells how much of
+    that p99 is the music's slow frames and how much the machine's load."""
+    own = []
+    gc_was = gc.isenabled()
+    gc.disable()
+    clock = time.perf_counter
+    try:
+        for t in times:
+            t = float(t)
+            best = math.inf
+            for _ in range(FASTEST_OF):
+                t0 = clock()
+                forward_kinematics(rig, solve_pose(rig, plan.sample(t)))
+                best = min(best, clock() - t0)
+            own.append(best * 1e3)
+    finally:
+        if gc_was:
+            gc.enable()
+    return summary(own)
+
+
 def run(args: argparse.Namespace) -> int:
     config = load_config()
     params = MotionParams.from_config(config, args.preset)
@@ -124,6 +153,7 @@ def run(args: argparse.Namespace) -> int:
     rounds = [_live_round(plan, rig, live_times) for _ in range(max(1, args.repeats))]
     sample_ms, frame_ms, cpu_ms = min(rounds, key=lambda r: r[1]["p99"])
     all_p99 = [r[1]["p99"] for r in rounds]
+    own_ms = _own_cost(plan, rig, live_times)
 
     def rate(seconds: float) -> tuple[float, float]:
         return frames / seconds, duration / seconds
@@ -145,7 +175,9 @@ def run(args: argparse.Namespace) -> int:
                 [["MotionPlan.sample", sample_ms["median"], sample_ms["p99"], sample_ms["max"]],
                  ["sample + solve_pose + FK", frame_ms["median"], frame_ms["p99"],
                   frame_ms["max"]],
-                 ["the same, CPU time", cpu_ms["median"], cpu_ms["p99"], cpu_ms["max"]]]))
+                 ["the same, CPU time", cpu_ms["median"], cpu_ms["p99"], cpu_ms["max"]],
+                 [f"the same, each frame's fastest of {FASTEST_OF}", own_ms["median"],
+                  own_ms["p99"], own_ms["max"]]]))
     x_total = duration / total
     score = "-" if alignment.score is None else f"{alignment.score:.3f}"
     print(f"\nbeat alignment (Bailando's BAS over {alignment.music_beats} beats): {score}")
@@ -168,6 +200,7 @@ def run(args: argparse.Namespace) -> int:
         "live_frame_ms": frame_ms,
         "live_frame_cpu_ms": cpu_ms,
         "live_frame_p99_ms_rounds": all_p99,
+        "live_frame_own_ms": own_ms,
         "beat_alignment": alignment.as_json(),
         "goals": {"x_realtime": GOAL_REALTIME, "p99_ms": GOAL_P99_MS,
                   "offline_met": ok_offline, "live_met": ok_live},
