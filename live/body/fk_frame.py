@@ -12,6 +12,7 @@ tests/test_one_frame.py check it against them.
 from __future__ import annotations
 
 import weakref
+from itertools import chain
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -64,7 +65,11 @@ def fk_one(rig: Rig, root: np.ndarray, local: np.ndarray) -> tuple[np.ndarray, n
         pos.append((px + (ox + aw * tx + ay * tz - az * ty),
                     py + (oy + aw * ty + az * tx - ax * tz),
                     pz + (oz + aw * tz + ax * ty - ay * tx)))
-    return np.array(pos), np.array(world)
+    # fromiter over the flattened rows: the same floats, at half np.array's
+    # cost of working out a nested list's shape
+    n = len(pos)
+    return (np.fromiter(chain.from_iterable(pos), float, 3 * n).reshape(n, 3),
+            np.fromiter(chain.from_iterable(world), float, 4 * n).reshape(n, 4))
 
 
 _IDENTITY = (0.0, 0.0, 0.0, 1.0)

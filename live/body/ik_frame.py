@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 import weakref
 from dataclasses import dataclass
+from itertools import chain
 
 import numpy as np
 
@@ -346,4 +347,5 @@ def solve_pose_one(rig: Rig, c: ik._ArmConstants, right: np.ndarray, left: np.nd
         if leads is not None:
             lead = leads[0] if s is sides[0] else leads[1]
             rot[s.joint + 2] = _wrist(s, rig.wrist_bend, shoulder, elbow, lead)
-    return np.array(rot), root
+    # fromiter over the flattened rows: the same floats as np.array, faster
+    return np.fromiter(chain.from_iterable(rot), float, 4 * len(rot)).reshape(-1, 4), root

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, replace
+from itertools import chain
 from typing import Any
 
 import numpy as np
@@ -600,10 +601,13 @@ class MotionPlan:
         c, s = math.cos(roll), math.sin(roll)
         px, py = self._pivot_xy
         dx, dy, lx, ly = x - px, y - py, lx - px, ly - py
-        rows = np.array(((px + c * dx + s * dy, py - s * dx + c * dy, z),
-                         (px + c * lx + s * ly, py - s * lx + c * ly, lz),
-                         (0.0, 0.0, roll), (nod, 0.0, 0.0))
-                        + self._leads_one(t, here_right, here_left))   # one numpy call, all views
+        # one numpy call, all views (fromiter over the flattened rows: the same
+        # floats as np.array, without its working out a nested tuple's shape)
+        rows = np.fromiter(chain.from_iterable(
+            ((px + c * dx + s * dy, py - s * dx + c * dy, z),
+             (px + c * lx + s * ly, py - s * lx + c * ly, lz),
+             (0.0, 0.0, roll), (nod, 0.0, 0.0)) + self._leads_one(t, here_right, here_left)),
+            float, 18).reshape(6, 3)
         return BodyTargets(rows[0], rows[1], rows[2], rows[3], rows[4:6])
 
     def _leads_one(self, t: float, here_right: tuple[float, float, float],
