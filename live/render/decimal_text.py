@@ -2,8 +2,8 @@
 
 ``rows_text(table, decimals)`` is the text of ``" ".join("%.{d}f" ...)``
 per row, each row ending in a newline, byte for byte (``percent_rows``, the
-reference): Python's ``%`` formats about five million floats a second, and a
-five-minute BVH has a million.
+reference): Python's ``%`` formats about two million floats a second on this
+project's machines, and a five-minute BVH has a million.
 
 How: each value becomes the integer of its last decimal, ``rint(x * 10**d)``
 (what ``np.round(x, d)`` takes before it divides back), split into its whole
@@ -15,8 +15,8 @@ second. A mask of the bytes each field uses keeps the text.
 Why the digits are the same: ``np.round(x, d)`` is ``rint(x * 10**d) / 10**d``,
 the double nearest ``k / 10**d`` for the integer k, and that double, printed
 with d decimals, reads k again (its error is far under half a last digit for
-|k| < 2**52; here |k| < 10**12). A value rounding to zero prints unsigned, as the ``+ 0.0`` the
-writer adds before ``%`` makes it.
+|k| < 2**52; here |k| < 10**12). A value rounding to zero prints unsigned, as
+the ``+ 0.0`` the writer adds before ``%`` makes it.
 """
 from __future__ import annotations
 
@@ -25,11 +25,11 @@ from functools import lru_cache
 
 import numpy as np
 
-_MAX_WHOLE = 10 ** 6     # whole parts up to this (the first word: a sign and 7 digits)
+_MAX_WHOLE = 10 ** 6     # whole parts under this (the first word: a sign and 6 digits)
 _MAX_DECIMALS = 6        # the second word: point, decimals, separator
 _LUT_DECIMALS = 5        # a table of every 5-digit decimal run (100,000 words)
 _WORD = np.dtype("<u8")
-_ZERO, _POINT, _MINUS = ord("0"), ord("."), ord("-")
+_ZERO, _POINT = ord("0"), ord(".")
 
 
 def percent_rows(table: np.ndarray, decimals: Sequence[int]) -> str:
