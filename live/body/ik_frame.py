@@ -22,6 +22,7 @@ import math
 import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
+from itertools import chain
 
 import numpy as np
 
@@ -356,4 +357,5 @@ def solve_pose_floats(rig: Rig, c: ik._ArmConstants, right: Sequence[float], lef
         if hands is not None:
             lead = hands[0] if s is sides[0] else hands[1]
             rot[s.joint + 2] = _wrist(s, rig.wrist_bend, shoulder, elbow, lead)
-    return np.array(rot), root
+    # fromiter over the flattened rows: the same floats as np.array, faster
+    return np.fromiter(chain.from_iterable(rot), float, 4 * len(rot)).reshape(-1, 4), root

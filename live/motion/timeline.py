@@ -131,7 +131,15 @@ def sample_pieces(t0: np.ndarray, dur: np.ndarray, ctrl: np.ndarray, prof: np.nd
     """``Pieces.sample`` on its arrays (at least one piece; ``arc`` from
     ``bezier.arc_table(ctrl)``): for a piece or two sampled once, without
     making a Pieces (its checks and plain-float copies)."""
-    idx = np.searchsorted(t0, times, side="right") - 1
+    return sample_pieces_at(t0, dur, ctrl, prof, arc, np.searchsorted(t0, times, side="right") - 1,
+                            times)
+
+
+def sample_pieces_at(t0: np.ndarray, dur: np.ndarray, ctrl: np.ndarray, prof: np.ndarray,
+                     arc: np.ndarray, idx: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """``sample_pieces`` with each time's piece given (``idx``, -1 before the
+    first): the same arithmetic, elementwise, so a batch of pieces sampled
+    once each gives what each would alone."""
     before = idx < 0
     i = np.maximum(idx, 0)
     x = np.clip((times - t0[i]) / dur[i], 0.0, 1.0)
