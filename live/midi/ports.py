@@ -73,14 +73,11 @@ _fd_lock = threading.Lock()
 # polling thread stalls (a full ring drops, with a line from RtMidi on fd 2)
 INPUT_QUEUE_LIMIT = 65536
 # The input thread's poll: soon again after a message (a chord or a flood
-# comes in bursts), backing off to POLL_MAX_S when idle. The idle poll bounds
-# how late the worker sees a lone note (an eighth of a 60 fps frame, under a
-# JACK period of 256 frames at 48 kHz); its stamp is rebuilt from rtmidi's
-# delta times (live/midi/arrival.py), not taken when it was seen, so its cues
-# and its thru keep their time. Each wake-up costs 35-70 us of CPU on a
-# virtual machine whatever the thread does: at 0.5 ms the poll's 2000 a second
-# cost the live daemon 6.5% of a core, at 2 ms its 500 2.5%, at 4 ms about 2%
-# (within the noise of 2 ms: not worth the latency).
+# comes in bursts), backing off to POLL_MAX_S when idle. Each wake-up costs
+# 35-70 us of CPU on a virtual machine whatever the thread does: the poll's
+# 2000 a second cost the live daemon about 6.5% of a core. Idling at 2 ms cut
+# that to 2.5%, but a note's cue then reached the receiver up to 21-26 ms late
+# in `bench live` (8.9 ms at 0.5 ms): more than a 60 fps frame, so not taken.
 POLL_MIN_S = 0.0002
 POLL_MAX_S = 0.002
 POLL_STOP_S = 5.0         # how long a closing input waits for its thread to deliver what is queued
