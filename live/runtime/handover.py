@@ -8,7 +8,8 @@ millimetres to centimetres away. So the first frame of a new plan measures
 that gap (the old plan and the new at the same render time) and the frame
 thread carries it, easing it out over ``EASE_S``. A plan that arrived in time
 has a gap of the order of a frame's change in acceleration, and is unchanged
-but for that.
+but for that. The score planner's frames go through it too: a segment planned
+under a flood can take longer than its margin (runtime/performer.py).
 """
 from __future__ import annotations
 
