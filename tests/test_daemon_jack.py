@@ -177,7 +177,7 @@ def test_a_note_reaches_the_output_one_lookahead_after_it_arrived(live_run):
     # one look-ahead after it was sent, within one frame (JACK's transport, up
     # to a 5.3 ms period, included): cues go out at their own time, not with a frame
     assert lat.min() >= lookahead - 0.001
-    assert lat.max() <= lookahead + frame, f"latency {lat.min():.4f}..{lat.max():.4f}"
+    assert lat.max() <= lookahead + frame, f"latency {lat.min():.4f}..{lat.max():.4f} median {np.median(lat):.4f}"
 
 
 @pytest.mark.jack

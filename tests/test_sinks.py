@@ -73,24 +73,57 @@ def test_receiver_that_never_reads_keeps_submit_fast(rig):
 
 
 def test_mailbox_keeps_only_the_latest_frame():
-    gate = threading.Event()
-    seen: list[int] = []
+    """Frames submitted faster than they fall due replace one another: only
+    the latest goes out, the others are counted as dropped."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as rx:
+        rx.bind(("127.0.0.1", 0))
+        rx.settimeout(2.0)
+        with UdpSink(*rx.getsockname(), lambda f: [str(int(f.t)).encode()], name="latest") as sink:
+            due = time.perf_counter() + 0.2
+            for k in range(10):
+                sink.submit(marked(k), at=due)
+            assert rx.recv(64) == b"9"
+            rx.settimeout(0.3)
+            with pytest.raises(TimeoutError):
+                rx.recv(64)
+        stats = sink.stats()
+    assert stats.submitted == 10 and stats.sent == 1 and stats.dropped == 9
 
-    def slow_encode(frame: Frame) -> list[bytes]:
-        seen.append(int(frame.t))
-        gate.wait(2.0)  # the first frame holds the thread, as a stalled network would
-        return [b"/x\x00\x00,\x00\x00\x00"]
 
-    port = free_udp_port()
-    with UdpSink("127.0.0.1", port, slow_encode, name="slow") as sink:
-        sink.submit(marked(0))
-        assert wait_until(lambda: seen == [0])
-        for k in range(1, 10):
-            sink.submit(marked(k))
-        gate.set()
-        assert wait_until(lambda: 9 in seen)
-    assert seen == [0, 9]
-    assert sink.stats().dropped == 8
+def _voluntary_switches(thread: threading.Thread) -> int:
+    """How often a thread has gone to sleep (Linux counts it per thread)."""
+    with open(f"/proc/self/task/{thread.native_id}/status") as status:
+        for line in status:
+            if line.startswith("voluntary_ctxt_switches:"):
+                return int(line.split()[1])
+    raise AssertionError("no voluntary_ctxt_switches in /proc")
+
+
+def test_frames_on_a_grid_wake_the_sender_once_each():
+    """The sender sleeps until the next frame of the grid its frames keep, so
+    a frame due there goes out on that one wake-up: a submit (the frame
+    clock's, ahead of the deadline) does not wake it as well."""
+    period, frames = 1 / 60, 120
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as rx:
+        rx.bind(("127.0.0.1", 0))
+        rx.settimeout(2.0)
+        with UdpSink(*rx.getsockname(), lambda f: [b"f"], name="grid") as sink:
+            assert sink._thread is not None
+            before = _voluntary_switches(sink._thread)
+            t0 = time.perf_counter() + 0.05
+            for k in range(frames):
+                due = t0 + k * period
+                time.sleep(max(0.0, due - 0.004 - time.perf_counter()))   # the frame clock's lead
+                sink.submit(marked(k), at=due)
+            for _ in range(frames):
+                rx.recv(64)
+            woke = _voluntary_switches(sink._thread) - before
+        stats = sink.stats()
+    assert stats.sent == frames and stats.dropped == 0
+    # one wake-up a frame, some more where the machine delayed a submit off
+    # the grid; woken by each submit as well, it was twice as many
+    assert woke < 1.3 * frames, f"the sender woke {woke} times for {frames} frames"
+    assert stats.late_p99_ms < 10.0
 
 
 def test_timed_frame_is_encoded_at_once_and_sent_on_its_due_time():
@@ -120,23 +153,35 @@ def test_timed_frame_is_encoded_at_once_and_sent_on_its_due_time():
 
 
 def test_timed_frame_waiting_when_the_sink_closes_still_goes_out():
+    """Closing sends the frame waiting for its due time at once."""
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as rx:
         rx.bind(("127.0.0.1", 0))
         rx.settimeout(2.0)
-        taken = threading.Event()
-
-        def encode(frame: Frame) -> list[bytes]:
-            taken.set()
-            return [b"frame" if frame.t == 0 else b"rest"]
-
-        sink = UdpSink(*rx.getsockname(), encode, name="closing").start()
+        sink = UdpSink(*rx.getsockname(), lambda f: [b"frame"], name="closing").start()
         t0 = time.perf_counter()
-        sink.submit(marked(0), at=t0 + 5.0)  # held: due later
-        assert taken.wait(2.0)
-        sink.submit(marked(1))               # what the daemon sends last, at its exit
+        sink.submit(marked(0), at=t0 + 5.0)  # due later
         sink.close()
         assert time.perf_counter() - t0 < 1.0
-        assert [rx.recv(64), rx.recv(64)] == [b"frame", b"rest"]
+        assert rx.recv(64) == b"frame"
+        assert sink.stats().sent == 1
+
+
+def test_a_frame_that_cannot_be_encoded_is_counted_and_the_sink_goes_on():
+    def encode(frame: Frame) -> list[bytes]:
+        if frame.t == 1:
+            raise ValueError("no such joint")
+        return [b"ok"]
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as rx:
+        rx.bind(("127.0.0.1", 0))
+        rx.settimeout(2.0)
+        with UdpSink(*rx.getsockname(), encode, name="bad") as sink:
+            for k in range(3):
+                sink.submit(marked(k))
+                if k != 1:
+                    assert rx.recv(64) == b"ok"
+        stats = sink.stats()
+    assert stats.errors == 1 and stats.sent == 2 and stats.submitted == 3
 
 
 def test_events_are_not_replaced_by_frames(rig):

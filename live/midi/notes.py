@@ -298,6 +298,15 @@ class NoteTracker:
         """The onset of the melody note sounding now, if one is."""
         return self._sounding.onset_s if self._sounding is not None else None
 
+    def onset_due_s(self) -> float:
+        """When ``onsets`` next has a pitched note to hand over by time alone
+        (its chord and beat windows passed); inf if none waits."""
+        first = float("inf")
+        for note in (*self._closed, self._sounding):
+            if note is not None and note.onset_s > self._announced_s and note.onset_s < first:
+                first = note.onset_s
+        return first + max(self.beat_window_s, self.chord_window_s)
+
     def onsets(self, now: float) -> list[Note]:
         """The notes begun by ``now`` and not handed over yet, each once, in
         onset order, as soon as its pitch (the chord window) and ``is_beat``

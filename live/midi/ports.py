@@ -74,12 +74,14 @@ _fd_lock = threading.Lock()
 INPUT_QUEUE_LIMIT = 65536
 # The input thread's poll: soon again after a message (a chord or a flood
 # comes in bursts), backing off to POLL_MAX_S when idle. Each wake-up costs
-# 35-70 us of CPU on a virtual machine whatever the thread does: the poll's
-# 2000 a second cost the live daemon about 6.5% of a core. Idling at 2 ms cut
-# that to 2.5%, but a note's cue then reached the receiver up to 21-26 ms late
-# in `bench live` (8.9 ms at 0.5 ms): more than a 60 fps frame, so not taken.
-POLL_MIN_S = 0.0002
-POLL_MAX_S = 0.002
+# 35-70 us of CPU on a virtual machine whatever the thread does, and the poll
+# only delays when a message is handed on, not its stamp (rebuilt from
+# rtmidi's delta times): the worker needs a note by the time its chord and
+# beat windows close (live follow, 40 ms by default) or its segment is due
+# (the score planner, a look-ahead later), so 5 ms is soon enough. Cues still
+# leave one look-ahead after their notes to a few ms (tests/test_daemon_jack.py).
+POLL_MIN_S = 0.001
+POLL_MAX_S = 0.005
 POLL_STOP_S = 5.0         # how long a closing input waits for its thread to deliver what is queued
 ACTIVE_SENSING = 0xFE     # dropped, as mido did (rtmidi is told to keep it: see _open_polled)
 PR_SET_TIMERSLACK = 29

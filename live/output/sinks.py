@@ -10,10 +10,15 @@ lifecycle::
 
 A UDP sink keeps a one-slot mailbox: :meth:`UdpSink.submit` replaces the
 frame waiting there (the stale one is dropped and counted), so a slow or
-absent receiver never delays the frame clock or another sink. Encoding runs
-in the sink's thread, at once; a frame submitted with a due time ``at`` then
-waits for it, so frames computed ahead leave on the grid however many
-avatars there are. Cues (notes, beats) are encoded when posted and go
+absent receiver never delays the frame clock or another sink. A frame is
+encoded when submitted, in the caller's thread (the frame clock's, ahead of
+the deadline), and waits in the mailbox for its due time ``at``, so frames
+computed ahead leave on the grid however many avatars there are. The sink's
+thread wakes only when something falls due: it sleeps until the next frame
+of the grid its frames arrive on, and a submit wakes it only when that frame
+is due sooner. One wake-up per frame, not one per submit plus one per send:
+each costs 35-70 us of CPU on a virtual machine (docs/DESIGN.md §7).
+Cues (notes, beats) are encoded when posted and go
 through a bounded queue beside the mailbox, in time order
 (:meth:`UdpSink.post`); they are never replaced by newer ones. The socket is
 a connected, non-blocking UDP socket: a full send buffer (``EAGAIN``) drops
@@ -51,6 +56,10 @@ from live.output.vmc import VmcEncoder
 
 log = logging.getLogger(__name__)
 
+# A frame or cue due this little before the sender wakes anyway waits for that
+# wake-up (the grid's due times differ from the one it expects by rounding)
+GRID_SLACK_S = 0.0002
+
 
 def _stop_thread(sink: Any, timeout: float) -> bool:
     """Tell a sink's thread to stop (``_stop`` under ``_cond``) and join it;
@@ -83,9 +92,12 @@ class UdpSink:
         self._encode = encode
         self._encode_cue = encode_cue
         self._cond = threading.Condition()
-        self._slot: Frame | None = None
-        self._slot_at: float | None = None
+        self._slot: list[bytes] | None = None     # the latest frame's datagrams
+        self._slot_at = -math.inf                  # when they are due (-inf: at once)
         self._has_frame = False
+        # when the sender wakes by itself (-inf while it is awake): a submit due
+        # no sooner need not wake it
+        self._wakes_at = -math.inf
         self._late: deque[float] = deque(maxlen=4096)
         # (due time, sequence, datagram): events go out at their own time, not
         # with the next frame, so a beat cue is as punctual as the clock
@@ -141,13 +153,20 @@ class UdpSink:
 
     def submit(self, frame: Frame, at: float | None = None) -> None:
         """Offer the latest frame, to go out at time ``at`` (on the sink's
-        clock; None: at once); a frame still waiting is dropped (counted)."""
+        clock; None: at once); a frame still waiting is dropped (counted).
+        It is encoded here, in the caller's thread; one that cannot be is
+        counted as an error and leaves the mailbox as it was."""
+        datagrams = self._encode_frame(frame)
+        due = -math.inf if at is None else at
         with self._cond:
             self._n["submitted"] += 1
+            if datagrams is None:
+                return
             if self._has_frame:
                 self._n["dropped"] += 1
-            self._slot, self._slot_at, self._has_frame = frame, at, True
-            self._cond.notify()
+            self._slot, self._slot_at, self._has_frame = datagrams, due, True
+            if due < self._wakes_at - GRID_SLACK_S:
+                self._cond.notify()
 
     def post(self, cue: Cue, at: float | None = None) -> None:
         """Queue a cue's datagram, to go out at time ``at`` (on the sink's
@@ -160,9 +179,10 @@ class UdpSink:
             if len(self._events) >= self._max_events:
                 self._n["events_dropped"] += 1
                 return
-            heapq.heappush(self._events, (-math.inf if at is None else at,
-                                          next(self._event_seq), datagram))
-            self._cond.notify()
+            due = -math.inf if at is None else at
+            heapq.heappush(self._events, (due, next(self._event_seq), datagram))
+            if due < self._wakes_at - GRID_SLACK_S:
+                self._cond.notify()
 
     def stats(self) -> UdpStats:
         with self._cond:
@@ -177,39 +197,46 @@ class UdpSink:
     # --- the sender thread ------------------------------------------------------
 
     def _run(self) -> None:
-        held: list[bytes] | None = None   # an encoded frame waiting for its due time
-        held_at = -math.inf
+        # The next frame is expected one interval after the last, the interval
+        # its due times have kept: the sender sleeps until then and a frame due
+        # on that grid goes out on that one wake-up. Off the grid (the first
+        # frame, one skipped) a submit wakes it.
+        expected = math.inf
+        last_at = interval = math.nan
         while True:
             with self._cond:
-                while not self._stop and not (self._has_frame and held is None):
-                    due = min(held_at if held is not None else math.inf,
+                while not self._stop:
+                    due = min(self._slot_at if self._has_frame else expected,
                               self._events[0][0] if self._events else math.inf)
                     wait = due - self._now()
                     if wait <= 0:
                         break
+                    self._wakes_at = due
                     self._cond.wait(None if wait == math.inf else wait)
+                self._wakes_at = -math.inf
                 now = self._now()
                 events = []
                 while self._events and self._events[0][0] <= now:
                     events.append(heapq.heappop(self._events)[2])
-                if self._stop and self._events:   # cues for music never shown: dropped
+                stopping = self._stop
+                if stopping and self._events:   # cues for music never shown: dropped
                     self._n["events_dropped"] += len(self._events)
                     self._events.clear()
-                frame = at = None
-                take = held is None and self._has_frame
-                if take:
+                frame, at = None, -math.inf
+                if self._has_frame and (stopping or self._slot_at <= now):
                     frame, at = self._slot, self._slot_at
-                    self._slot, self._slot_at, self._has_frame = None, None, False
-                stopping = self._stop
+                    self._slot, self._slot_at, self._has_frame = None, -math.inf, False
+                elif not self._has_frame and expected <= now:
+                    expected = math.inf          # the expected frame did not come
             sent_events = sum(bool(self._send(d)) for d in events)
-            if frame is not None:   # taken from the mailbox just now
-                held, held_at = self._encode_frame(frame), -math.inf if at is None else at
-            if held is not None and (stopping or held_at <= self._now()):
-                self._send_frame(held, held_at)
-                held = None
+            if frame is not None:
+                self._send_frame(frame, at)
+                if at > -math.inf:
+                    interval, last_at = at - last_at, at
+                    expected = at + interval if interval > 0 else math.inf
             with self._cond:
                 self._n["events_sent"] += sent_events
-                done = stopping and not self._has_frame   # one behind the held frame goes out too
+                done = stopping and not self._has_frame
             if done:
                 return
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import logging
+import math
 import queue
 import sys
 import threading
@@ -55,7 +56,19 @@ from live.runtime.snapshot import (
 
 log = logging.getLogger(__name__)
 
-WORKER_TICK_S = 0.005     # the worker advances at least this often (stuck notes, forced commits)
+# The worker wakes for each message and when a performer has work due by time
+# alone (``Performer.due_s``), and at least this often for what has no due
+# time (stuck notes, a file's end): each wake-up costs 35-70 us of CPU on a
+# virtual machine (docs/DESIGN.md §7), so it does not tick faster.
+WORKER_TICK_S = 0.02
+WORKER_MIN_WAIT_S = 0.0005   # a due time already past never makes the worker spin
+
+
+def worker_wait_s(now: float, due: float) -> float:
+    """How long the worker waits for a message at ``now`` with work ``due``."""
+    return min(WORKER_TICK_S, max(WORKER_MIN_WAIT_S, due - now))
+
+
 FINISH_GRACE_S = 0.1      # after a file's last message, before its notes are flushed
 CONFIG_POLL_S = 1.0
 
@@ -299,7 +312,8 @@ class Daemon:
         last_poll = self.now()
         finish_at: float | None = None
         while not stop.is_set():
-            first = self.queue.get(timeout=WORKER_TICK_S)
+            due = min((station.performer.due_s() for station in self.stations), default=math.inf)
+            first = self.queue.get(timeout=worker_wait_s(self.now(), due))
             batch = [first, *self.queue.drain()] if first is not None else []
             # the input queue is unbounded (nothing is lost there): its high-water
             # mark in the stats shows whether the worker ever fell behind a flood

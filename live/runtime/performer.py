@@ -149,6 +149,18 @@ class Performer:
             pending = self.segmenter.pending
         return planned
 
+    def due_s(self) -> float:
+        """When (on the input clock) ``advance`` next has work that time alone
+        brings: the first pending segment's commit, as ``advance`` decides it;
+        inf if nothing waits. The worker sleeps until then or the next message."""
+        pending = self.segmenter.pending
+        if not pending:
+            return math.inf
+        due = part_start(pending[0].onset_s, self.state, self.motion)
+        if len(pending) < FEW_NOTES:
+            due = max(due, pending[0].onset_s - LATE_LEAD_S)
+        return due - PLAN_MARGIN_S + self.lookahead_s
+
     def finish(self, now: float) -> list[Segment]:
         """End of input: close what sounds, commit and plan everything left."""
         self._time_passes(now)
