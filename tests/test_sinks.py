@@ -126,6 +126,31 @@ def test_frames_on_a_grid_wake_the_sender_once_each():
     assert stats.late_p99_ms < 10.0
 
 
+def test_frames_delivered_by_their_maker_never_wake_the_sender():
+    """The daemon's frame thread prepares each sink's frame and delivers it on
+    the deadline itself: sent at once, counted, and the sink's thread sleeps
+    through it (it wakes for cues only)."""
+    frames = 60
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as rx:
+        rx.bind(("127.0.0.1", 0))
+        rx.settimeout(2.0)
+        with UdpSink(*rx.getsockname(), lambda f: [str(int(f.t)).encode()], name="made") as sink:
+            assert sink._thread is not None
+            before = _voluntary_switches(sink._thread)
+            got = []
+            for k in range(frames):
+                due = time.perf_counter()
+                sink.deliver(sink.prepare(marked(k)), due)
+                got.append(rx.recv(64))
+                time.sleep(0.002)
+            woke = _voluntary_switches(sink._thread) - before
+            sink.deliver(None, time.perf_counter())     # a frame that could not be encoded
+        stats = sink.stats()
+    assert got == [str(k).encode() for k in range(frames)]
+    assert stats.submitted == frames + 1 and stats.sent == frames and stats.dropped == 0
+    assert woke <= 2, f"the sender woke {woke} times"
+
+
 def test_timed_frame_is_encoded_at_once_and_sent_on_its_due_time():
     """What lets the frame clock compute poses ahead: the sink encodes a frame
     when it gets it, holds the datagrams until ``at``, and meanwhile still

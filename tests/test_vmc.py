@@ -9,6 +9,7 @@ import socket
 import statistics
 import subprocess
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,6 +22,8 @@ from live.output.sink import Frame
 from live.output.sinks import VmcSink
 from live.output.vmc import VmcEncoder, encode_frame
 from tests.support.oscwire import decode  # the independent OSC 1.0 decoder the tests share
+
+AVATAR = Path(__file__).parent / "data" / "vrm" / "cryptovoxels.vrm"
 
 
 @pytest.fixture(scope="module")
@@ -143,12 +146,14 @@ def test_bundle_packing_respects_the_limit():
 
 
 @pytest.mark.filterwarnings("ignore:overflow:RuntimeWarning", "ignore:invalid value:RuntimeWarning")
-@pytest.mark.parametrize("name", ["adult", "child", "tall"])
+@pytest.mark.parametrize("name", ["adult", "child", "tall", "avatar"])
 def test_frames_packed_once_are_the_messages_packed_each_time(name):
-    """The encoders lay out a frame's packing once (FixedPacking); their bytes
-    must be those of building every message and packing them (encode_frame,
-    pack_bundles), whatever the limit, the mode, and non-finite numbers."""
-    rig = load_rig(name)
+    """The encoders lay out a frame's packing once (FixedPacking) and write
+    its numbers in plain floats (frame_bytes); their bytes must be those of
+    building every message from frame_values and packing them (encode_frame,
+    pack_bundles), whatever the limit, the mode, and non-finite numbers, on
+    every rig and on a VRM avatar's (its spine shared, its extra bones)."""
+    rig = load_rig(AVATAR if name == "avatar" else name)
     layout = VmcEncoder(rig).layout
     poses = [random_pose(rig, seed) for seed in range(6)]
     rot = poses[1].rotations.copy()

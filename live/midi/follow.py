@@ -249,6 +249,15 @@ class LiveLead:
             self._end(self._leader_last + self.gap_s)
         return out
 
+    def due_s(self) -> float:
+        """When ``advance`` next releases something by time alone; inf if nothing waits."""
+        if self.leader is None:
+            return float("inf")
+        due = self._leader_last + self.gap_s
+        if self._held and not self._leader_sounding:
+            due = min(due, self._held[-1][0] + LEGATO_S)
+        return due
+
     def followed(self, now: float) -> tuple[Followed, ...]:
         """Who led when, the lead under way up to ``now``."""
         if self.leader is None:

@@ -17,7 +17,10 @@ computed ahead leave on the grid however many avatars there are. The sink's
 thread wakes only when something falls due: it sleeps until the next frame
 of the grid its frames arrive on, and a submit wakes it only when that frame
 is due sooner. One wake-up per frame, not one per submit plus one per send:
-each costs 35-70 us of CPU on a virtual machine (docs/DESIGN.md §7).
+each costs 35-70 us of CPU on a virtual machine (docs/DESIGN.md §7). The
+daemon's frame thread goes further: it encodes each sink's frame
+(:meth:`UdpSink.prepare`) and sends it on the deadline itself
+(:meth:`UdpSink.deliver`), so the sinks' threads wake only for cues.
 Cues (notes, beats) are encoded when posted and go
 through a bounded queue beside the mailbox, in time order
 (:meth:`UdpSink.post`); they are never replaced by newer ones. The socket is
@@ -167,6 +170,21 @@ class UdpSink:
             self._slot, self._slot_at, self._has_frame = datagrams, due, True
             if due < self._wakes_at - GRID_SLACK_S:
                 self._cond.notify()
+
+    def prepare(self, frame: Frame) -> list[bytes] | None:
+        """A frame's datagrams, for :meth:`deliver`; None if it cannot be
+        encoded (counted as an error)."""
+        return self._encode_frame(frame)
+
+    def deliver(self, datagrams: list[bytes] | None, at: float) -> None:
+        """Send a prepared frame due at ``at`` now, in the caller's thread:
+        the daemon's frame thread sends every sink's frame on its deadline
+        itself, so no sink thread wakes for frames (each wake-up costs CPU).
+        Never blocks on the network."""
+        with self._cond:
+            self._n["submitted"] += 1
+        if datagrams is not None:
+            self._send_frame(datagrams, at)
 
     def post(self, cue: Cue, at: float | None = None) -> None:
         """Queue a cue's datagram, to go out at time ``at`` (on the sink's

@@ -107,6 +107,7 @@ class VmcLayout:
     spine: int = -1                # the rig joint whose rotation is shared (vl5), or -1
     shared_rows: tuple[int, ...] = ()   # rows (Spine's, Chest's ...) each sent its share
     blank: np.ndarray = field(init=False, repr=False, compare=False)  # a frame's rows before its pose
+    _py: tuple[Any, ...] = field(init=False, repr=False, compare=False)  # what frame_bytes reads
 
     def __post_init__(self) -> None:
         blank = np.empty((len(self.rest) + 1, 7))
@@ -115,6 +116,11 @@ class VmcLayout:
         blank[1:, :3] = self.rest
         blank.flags.writeable = False
         object.__setattr__(self, "blank", blank)
+        shared = frozenset(self.shared_rows)
+        own = tuple((row + 1, j) for row, j in enumerate(self.joint_index.tolist()) if row not in shared)
+        object.__setattr__(self, "_py", (blank.tolist(), own, tuple(r + 1 for r in self.shared_rows),
+                                         tuple(self.root_rest.tolist()),
+                                         struct.Struct(f">{blank.size}f")))
 
     @classmethod
     def for_rig(cls, rig: Any) -> VmcLayout:
@@ -220,6 +226,50 @@ def frame_values(layout: VmcLayout, root_position: Any, rotations: Any) -> np.nd
     return rows.astype(">f4")
 
 
+def frame_bytes(layout: VmcLayout, root_position: Any, rotations: Any) -> bytes:
+    """``frame_values(...).tobytes()`` to the byte, in plain floats and one
+    ``struct.pack``: the encoder's path. The frame thread encodes each frame
+    once, with caches cold from the threads that ran since the last, where
+    numpy's dozen small calls cost 270 us against 170 us for these lists
+    (this machine; warm, both about 65 us)."""
+    rot = np.asarray(rotations, dtype=float)
+    if rot.ndim != 2 or rot.shape[1] != 4:
+        raise ValueError(f"one frame's rotations must be (n, 4), got {rot.shape}")
+    blank, own, shared, root_rest, packer = layout._py
+    isfinite = math.isfinite
+    q = rot.tolist()
+    x, y, z = np.asarray(root_position, dtype=float).reshape(3).tolist()
+    if not (isfinite(x) and isfinite(y) and isfinite(z)):
+        x, y, z = root_rest
+    rows = [row[:] for row in blank]
+    for row, j in own:
+        rows[row][3:] = q[j]
+    if shared:
+        share = share_one(q[layout.spine], len(shared))
+        for row in shared:
+            rows[row][3:] = share
+    for row in rows:
+        if not (isfinite(row[3]) and isfinite(row[4]) and isfinite(row[5]) and isfinite(row[6])):
+            row[3:] = _IDENTITY_PY
+    if layout.root_mapped:
+        rows[0][:3] = (0.0, 0.0, 0.0)
+        rows[1][:3] = (x, y, z)
+    else:
+        rx, ry, rz = root_rest
+        rows[0][:3] = (x - rx, y - ry, z - rz)
+        r0 = q[0] if all(isfinite(v) for v in q[0]) else _IDENTITY_PY
+        for row, offset in zip(layout.folded, layout.folded_offsets, strict=True):
+            ox, oy, oz = quat_rotate_one(r0, offset)
+            rows[row + 1] = [rx + ox, ry + oy, rz + oz, *quat_multiply_one(r0, rows[row + 1][3:])]
+    flat: list[float] = []
+    for px, py, pz, qx, qy, qz, qw in rows:    # to Unity axes; + 0.0 makes -0.0 0.0, as frame_values
+        flat += (-px + 0.0, py + 0.0, pz + 0.0, qx + 0.0, -qy + 0.0, -qz + 0.0, qw + 0.0)
+    try:
+        return packer.pack(*flat)
+    except OverflowError:                       # beyond float32: numpy's inf, as frame_values gives
+        return frame_values(layout, root_position, rotations).tobytes()
+
+
 def _finite(a: np.ndarray) -> bool:
     """Whether every number of ``a`` is finite: the sum of their sizes is
     (two calls, where ``isfinite(a).all()`` costs about twice as much; a sum
@@ -288,7 +338,7 @@ class VmcEncoder:
         status = self._next_status is None or t >= self._next_status or t < self._next_status - 2 * self.status_interval_s
         if status:
             self._next_status = t + self.status_interval_s
-        raw = frame_values(self.layout, pose.root_position, pose.rotations).tobytes()
+        raw = frame_bytes(self.layout, pose.root_position, pose.rotations)
         if not status:
             return self._plain.pack(raw)
         return self._status.pack(struct.pack(">f", _stream_time(t)) + raw)

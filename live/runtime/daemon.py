@@ -5,9 +5,11 @@
                     MIDI thru; CC and OSC control; config reloads
     frame thread    a FrameClock at ``fps``, woken ``frame_lead_s`` before each
                     deadline: each performer's pose at render time ``deadline -
-                    lookahead`` -> its sinks, which encode it at once and send it
-                    on the deadline (each sink has its own thread and a one-frame
-                    mailbox, so none delays another)
+                    lookahead``, encoded for each UDP sink at once and sent by
+                    this thread on the deadline (non-blocking sockets: none
+                    delays another); the window's feed takes the frame
+    sink threads    one per sink, for cues at their due times (and frames
+                    submitted from elsewhere, such as the rest pose at exit)
     main thread     waits (or runs the pyglet view) and handles signals
 
 Every output is a ``live.output.sink.Sink``: each performer holds a tuple of
@@ -39,7 +41,7 @@ from live.midi.file_player import release_messages
 from live.midi.ports import MidiOutput, StampedQueue, open_output
 from live.midi.sources import FileSource, PortSource
 from live.output.sink import BeatCue, Cue, Frame, MidiCue, NoteCue, SegmentCue, Sink
-from live.output.sinks import MidiThru, OscSink, VmcSink
+from live.output.sinks import MidiThru, OscSink, UdpSink, VmcSink
 from live.runtime.band import PerformerSetup, build_performers
 from live.runtime.control import apply_param, apply_preset, cc_changes, cc_rules
 from live.runtime.control_server import ControlServer
@@ -60,7 +62,7 @@ log = logging.getLogger(__name__)
 # alone (``Performer.due_s``), and at least this often for what has no due
 # time (stuck notes, a file's end): each wake-up costs 35-70 us of CPU on a
 # virtual machine (docs/DESIGN.md §7), so it does not tick faster.
-WORKER_TICK_S = 0.02
+WORKER_TICK_S = 0.05
 WORKER_MIN_WAIT_S = 0.0005   # a due time already past never makes the worker spin
 
 
@@ -398,9 +400,10 @@ class Daemon:
         clock = self.clock
         stop = self.stop_event
         lookahead = self.options.lookahead_s
-        # The clock wakes ``lead`` before each frame's deadline; the sinks
-        # encode at once and send on the deadline, so however many avatars
-        # there are, their frames leave together and on time.
+        # The clock wakes ``lead`` before each frame's deadline; every pose is
+        # computed and encoded then, and this thread sends them all on the
+        # deadline, so however many avatars there are, their frames leave
+        # together and on time, and no sink's thread wakes for them.
         lead = min(self.options.frame_lead_s, clock.period / 2)
         self._t_start = clock.start()
         next_status = self.now() + self.options.status_interval_s
@@ -410,8 +413,12 @@ class Daemon:
                 return
             deadline = woke_for + lead
             render = deadline - lookahead
+            outgoing: list[tuple[UdpSink, list[bytes] | None]] = []
             for station in self.stations:
-                self._frame(station, render, deadline)
+                outgoing += self._frame(station, render, deadline)
+            clock.sleep_until(deadline)
+            for sink, datagrams in outgoing:
+                sink.deliver(datagrams, deadline)
             now = self.now()
             if now >= next_status:
                 next_status = now + self.options.status_interval_s
@@ -423,10 +430,18 @@ class Daemon:
                 stop.set()          # the file has played out and the avatars are at rest
                 return
 
-    def _frame(self, station: Station, render: float, deadline: float) -> None:
+    def _frame(self, station: Station, render: float,
+               deadline: float) -> list[tuple[UdpSink, list[bytes] | None]]:
+        """One performer's frame: handed to its sinks, and the UDP sinks'
+        datagrams returned, for this thread to send on the deadline."""
         frame = Frame(station.performer.pose_at(render), deadline - self._t_start, render)
+        outgoing = []
         for sink in station.sinks:      # /VMC/Ext/T (frame.t): seconds since the stream started
-            sink.submit(frame, deadline)
+            if isinstance(sink, UdpSink):
+                outgoing.append((sink, sink.prepare(frame)))
+            else:
+                sink.submit(frame, deadline)
+        return outgoing
 
     def _post_events(self, station: Station) -> None:
         """Hand the musical events of newly planned segments to the sinks as

@@ -64,6 +64,12 @@ class FrameClock:
         assert self._t0 is not None, "start() the clock first"
         return self._t0 + (self._k if k is None else k) * self.period
 
+    def sleep_until(self, t: float) -> None:
+        """Sleep until ``t`` on the clock (at once if it has passed)."""
+        remaining = t - self.now()
+        if remaining > 0:
+            self.sleep(remaining)
+
     def wait(self, stop: Callable[[], bool] = lambda: False, max_sleep: float = 0.05) -> float | None:
         """Sleep until the next deadline and return it; None if ``stop()`` turned true.
         Sleeps in slices of at most ``max_sleep`` so a stop request is seen promptly."""

@@ -152,14 +152,17 @@ class Performer:
     def due_s(self) -> float:
         """When (on the input clock) ``advance`` next has work that time alone
         brings: the first pending segment's commit, as ``advance`` decides it;
-        inf if nothing waits. The worker sleeps until then or the next message."""
+        inf if nothing waits; and when the lead (another part leading while
+        the melody rests) next releases notes. The worker sleeps until then or
+        the next message."""
+        lead = self.lead.due_s()
         pending = self.segmenter.pending
         if not pending:
-            return math.inf
+            return lead
         due = part_start(pending[0].onset_s, self.state, self.motion)
         if len(pending) < FEW_NOTES:
             due = max(due, pending[0].onset_s - LATE_LEAD_S)
-        return due - PLAN_MARGIN_S + self.lookahead_s
+        return min(lead, due - PLAN_MARGIN_S + self.lookahead_s)
 
     def finish(self, now: float) -> list[Segment]:
         """End of input: close what sounds, commit and plan everything left."""

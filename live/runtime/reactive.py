@@ -127,8 +127,8 @@ class ReactivePerformer(Performer):
     def due_s(self) -> float:
         """When time alone next brings work (see ``Performer.due_s``): a note
         whose chord and beat windows close, or the left hand's cue for a
-        note that has sounded long enough."""
-        due = self.tracker.onset_due_s()
+        note that has sounded long enough, or the lead's next release."""
+        due = min(self.tracker.onset_due_s(), self.lead.due_s())
         sounding = self.tracker.sounding_since()
         if sounding is not None and self._left_out is None:
             due = min(due, sounding + self.motion.long_note * self.tracker.sixteenth_s)
