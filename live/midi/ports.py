@@ -20,9 +20,8 @@ JACK cycles and loses their MIDI under a flood (where ``jack_midi_dump`` loses
 none). mido's rtmidi backend always installs such a callback, so inputs are
 python-rtmidi ``MidiIn`` ports with none: rtmidi's C++ process callback puts
 each message on its own ring (``INPUT_QUEUE_LIMIT`` deep), and a thread of
-this process (``midi-in``) polls it, sleeping ``POLL_MIN_S`` after a message
-and up to ``POLL_MAX_S`` when idle. Each message is stamped with its arrival
-time on the queue's clock (``time.perf_counter``), rebuilt from rtmidi's
+this process (``midi-in``) polls it every ``POLL_S``. Each message is
+stamped with its arrival time on the queue's clock (``time.perf_counter``), rebuilt from rtmidi's
 delta times (live.midi.arrival), and handed on as ``(stamp, message)`` to a
 :class:`StampedQueue` (a plain callable gets the message alone). mido's
 ``msg.time`` stays 0: the stamp is the time. A worker thread drains the queue.
@@ -72,16 +71,15 @@ _fd_lock = threading.Lock()
 # rtmidi's ring of received messages: 13 s of a 5000 messages/s flood if the
 # polling thread stalls (a full ring drops, with a line from RtMidi on fd 2)
 INPUT_QUEUE_LIMIT = 65536
-# The input thread's poll: soon again after a message (a chord or a flood
-# comes in bursts), backing off to POLL_MAX_S when idle. Each wake-up costs
-# 35-70 us of CPU on a virtual machine whatever the thread does, and the poll
-# only delays when a message is handed on, not its stamp (rebuilt from
-# rtmidi's delta times): the worker needs a note by the time its chord and
-# beat windows close (live follow, 40 ms by default) or its segment is due
-# (the score planner, a look-ahead later), so 5 ms is soon enough. Cues still
+# The input thread polls every POLL_S. Each wake-up costs 35-70 us of CPU on a
+# virtual machine whatever the thread does, and the poll only delays when a
+# message is handed on, not its stamp (rebuilt from rtmidi's delta times): the
+# worker needs a note by the time its chord and beat windows close (live
+# follow, 40 ms by default) or its segment is due (the score planner, about a
+# look-ahead later), so 5 ms is soon enough, and polling faster after a
+# message (a chord, a flood) gains nothing a ring 65536 deep needs. Cues still
 # leave one look-ahead after their notes to a few ms (tests/test_daemon_jack.py).
-POLL_MIN_S = 0.001
-POLL_MAX_S = 0.005
+POLL_S = 0.005
 POLL_STOP_S = 5.0         # how long a closing input waits for its thread to deliver what is queued
 ACTIVE_SENSING = 0xFE     # dropped, as mido did (rtmidi is told to keep it: see _open_polled)
 PR_SET_TIMERSLACK = 29
@@ -452,7 +450,6 @@ class MidiInput(_Port):
         stamped = self.queue
         clock = stamped.clock if stamped is not None else time.perf_counter
         get = self._port.rt.get_message
-        wait = POLL_MIN_S
         empty = clock()
         while True:
             # take all there is first, each with the time it was seen; parse after
@@ -474,13 +471,11 @@ class MidiInput(_Port):
                                                            empty)
                 for (data, _, _), stamp in zip(batch, stamps, strict=True):
                     self._deliver(stamped, stamp, data)
-                wait = POLL_MIN_S
             empty = before
             if not self._polling:
                 return            # stopped, and the ring found empty after that
             if not batch:
-                time.sleep(wait)
-                wait = min(2 * wait, POLL_MAX_S)
+                time.sleep(POLL_S)
 
     def _deliver(self, stamped: StampedQueue | None, stamp: float, data: list[int]) -> None:
         if not data or data[0] == ACTIVE_SENSING:
