@@ -136,8 +136,9 @@ class LiveSection(Section):
         "a faster leap is played smaller")
     fps: float = setting(60.0, Float(1.0, 240.0), "frames per second sent to the sinks")
     frame_lead_s: float = setting(
-        0.004, Float(0.0, 0.05),
-        "poses are computed this long ahead and sent on the frame's deadline (at most half a frame)")
+        0.05, Float(0.0, 0.05),
+        "poses are computed this long ahead and sent on the frame's deadline (at most a frame: "
+        "then each right after the last is sent, one wake-up a frame)")
     control: str = setting(
         "127.0.0.1:9000", Text(100),
         "OSC control listener (/live/param/NAME value, /live/preset NAME); "

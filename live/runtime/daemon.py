@@ -83,7 +83,7 @@ class RunOptions:
     api: str = "auto"
     fps: float = 60.0
     lookahead_s: float = 4.0
-    frame_lead_s: float = 0.004        # poses are computed this long before their frame goes out
+    frame_lead_s: float = 0.05         # poses are computed up to this long (a period at most) before their frame goes out
     bpm: float | None = None
     loop: bool = False
     speed: float = 1.0
@@ -403,12 +403,15 @@ class Daemon:
         # The clock wakes ``lead`` before each frame's deadline; every pose is
         # computed and encoded then, and this thread sends them all on the
         # deadline, so however many avatars there are, their frames leave
-        # together and on time, and no sink's thread wakes for them.
-        lead = min(self.options.frame_lead_s, clock.period / 2)
+        # together and on time, and no sink's thread wakes for them. With a
+        # lead of a whole period (the default) the next frame is computed
+        # right after the last is sent: one wake-up a frame. The clock's
+        # stats count when frames went out, not when the thread woke.
+        lead = min(self.options.frame_lead_s, clock.period)
         self._t_start = clock.start()
         next_status = self.now() + self.options.status_interval_s
         while True:
-            woke_for = clock.wait(stop=stop.is_set)
+            woke_for = clock.wait(stop=stop.is_set, record=False)
             if woke_for is None:
                 return
             deadline = woke_for + lead
@@ -416,7 +419,7 @@ class Daemon:
             outgoing: list[tuple[UdpSink, list[bytes] | None]] = []
             for station in self.stations:
                 outgoing += self._frame(station, render, deadline)
-            clock.sleep_until(deadline)
+            clock.stats.record(clock.sleep_until(deadline), clock.period)
             for sink, datagrams in outgoing:
                 sink.deliver(datagrams, deadline)
             now = self.now()

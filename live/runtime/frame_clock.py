@@ -33,6 +33,15 @@ class ClockStats:
     worst_error_s: float = 0.0
     errors: deque = field(default_factory=lambda: deque(maxlen=4096))  # recent wake - deadline
 
+    def record(self, error: float, period: float) -> None:
+        """One frame that went out ``error`` seconds after its deadline."""
+        self.frames += 1
+        self.errors.append(error)
+        if error > self.worst_error_s:
+            self.worst_error_s = error
+        if error > period / 2:
+            self.late += 1
+
     def recent(self) -> dict[str, float]:
         a = np.asarray(self.errors, dtype=float)
         if a.size == 0:
@@ -64,15 +73,19 @@ class FrameClock:
         assert self._t0 is not None, "start() the clock first"
         return self._t0 + (self._k if k is None else k) * self.period
 
-    def sleep_until(self, t: float) -> None:
-        """Sleep until ``t`` on the clock (at once if it has passed)."""
+    def sleep_until(self, t: float) -> float:
+        """Sleep until ``t`` on the clock (at once if it has passed); how late it woke."""
         remaining = t - self.now()
         if remaining > 0:
             self.sleep(remaining)
+        return self.now() - t
 
-    def wait(self, stop: Callable[[], bool] = lambda: False, max_sleep: float = 0.05) -> float | None:
+    def wait(self, stop: Callable[[], bool] = lambda: False, max_sleep: float = 0.05,
+             record: bool = True) -> float | None:
         """Sleep until the next deadline and return it; None if ``stop()`` turned true.
-        Sleeps in slices of at most ``max_sleep`` so a stop request is seen promptly."""
+        Sleeps in slices of at most ``max_sleep`` so a stop request is seen promptly.
+        ``record``: count the wake's lateness in the stats (False: the caller
+        records when its frame went out, ``stats.record``)."""
         target = self.deadline()
         while True:
             if stop():
@@ -81,15 +94,10 @@ class FrameClock:
             if remaining <= 0:
                 break
             self.sleep(min(remaining, max_sleep))
-        woke = self.now()
-        error = woke - target
+        error = self.now() - target
         stats = self.stats
-        stats.frames += 1
-        stats.errors.append(error)
-        if error > stats.worst_error_s:
-            stats.worst_error_s = error
-        if error > self.period / 2:
-            stats.late += 1
+        if record:
+            stats.record(error, self.period)
         behind = int(error // self.period)
         if behind > 0:  # more than a whole frame late: skip, don't burst
             stats.skipped += behind
