@@ -254,9 +254,12 @@ class Timeline:
 
     parts: tuple[TimedPart, ...]
     starts: tuple[float, ...] = field(init=False, repr=False)
+    # the parts as one batch for ``sample`` (made on first use; False: mixed kinds)
+    _batch: Any = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "starts", tuple(p.start for p in self.parts))
+        object.__setattr__(self, "_batch", None)
 
     def appended(self, part: TimedPart) -> Timeline:
         return self._made(self.parts + (part,), self.starts + (part.start,))
@@ -268,6 +271,7 @@ class Timeline:
         out = object.__new__(Timeline)
         object.__setattr__(out, "parts", parts)
         object.__setattr__(out, "starts", starts)
+        object.__setattr__(out, "_batch", None)
         return out
 
     def since(self, t: float) -> Timeline:
@@ -283,21 +287,119 @@ class Timeline:
 
     def sample(self, times: np.ndarray) -> np.ndarray:
         times = np.asarray(times, dtype=float)
-        which = np.maximum(np.searchsorted(np.asarray(self.starts), times, side="right") - 1, 0)
-        first = self.parts[0].sample(times.reshape(-1)[:1])     # a value's shape: (3,) or ()
-        out = np.empty(times.shape + first.shape[1:])
         if len(self.parts) == 1:
-            out[...] = self.parts[0].sample(times)
-            return out
+            return np.array(self.parts[0].sample(times), dtype=float)
+        which = np.maximum(np.searchsorted(np.asarray(self.starts), times, side="right") - 1, 0)
         # each part's times as one slice of a stable sort (not a mask per part:
         # a long song has hundreds of parts)
         flat_which = which.reshape(-1)
         order = np.argsort(flat_which, kind="stable")
         flat_times = times.reshape(-1)[order]
-        flat_out = out.reshape((-1,) + first.shape[1:])
         cuts = np.searchsorted(flat_which[order], np.arange(len(self.parts) + 1))
+        batch = self._batch
+        if batch is None:
+            batch = _batched(self.parts)
+            object.__setattr__(self, "_batch", batch)
+        if batch is not False:
+            got = batch.sample(cuts, flat_times)
+            out = np.empty(times.shape + got.shape[1:])
+            out.reshape((-1,) + got.shape[1:])[order] = got
+            return out
+        first = self.parts[0].sample(times.reshape(-1)[:1])     # a value's shape: (3,) or ()
+        out = np.empty(times.shape + first.shape[1:])
+        flat_out = out.reshape((-1,) + first.shape[1:])
         for k in range(len(self.parts)):
             lo, hi = cuts[k], cuts[k + 1]
             if hi > lo:
                 flat_out[order[lo:hi]] = self.parts[k].sample(flat_times[lo:hi])
         return out
+
+
+def _local_indices(firsts: Sequence[np.ndarray], offsets: np.ndarray, cuts: np.ndarray,
+                   times: np.ndarray) -> np.ndarray:
+    """For times grouped by part (part k's are ``times[cuts[k]:cuts[k + 1]]``),
+    the index in the concatenated arrays of the last entry of ``firsts[k]``
+    at or before each time (one before the part's first if none is)."""
+    idx = np.empty(len(times), dtype=np.intp)
+    for k, starts in enumerate(firsts):
+        lo, hi = cuts[k], cuts[k + 1]
+        if hi > lo:
+            idx[lo:hi] = np.searchsorted(starts, times[lo:hi], side="right") + (offsets[k] - 1)
+        # (an empty part's times get its offset - 1: the caller fills them)
+    return idx
+
+
+@dataclass(frozen=True, slots=True)
+class _PiecesBatch:
+    """A Timeline's Pieces as one set of arrays, so all of its parts sample in
+    one vectorised call: each time through its own part's pieces, with the
+    arithmetic of ``sample_pieces_at``, so every value is what its part alone
+    gives (a long render's parts are hundreds of small numpy calls otherwise)."""
+
+    starts: tuple[np.ndarray, ...]
+    offsets: np.ndarray
+    counts: np.ndarray
+    holds: np.ndarray
+    t0: np.ndarray
+    dur: np.ndarray
+    ctrl: np.ndarray
+    prof: np.ndarray
+    arc: np.ndarray
+
+    def sample(self, cuts: np.ndarray, times: np.ndarray) -> np.ndarray:
+        part = np.repeat(np.arange(len(self.counts)), np.diff(cuts))
+        first = self.offsets[part]
+        idx = _local_indices(self.starts, self.offsets, cuts, times)
+        empty = self.counts[part] == 0
+        if len(self.t0) == 0:
+            return self.holds[part].copy()
+        # before its part's first piece a time holds that piece's start: its
+        # time share is 0, as sample_pieces_at gives it
+        i = np.where(empty, 0, np.maximum(idx, first))
+        at = np.where(idx < first, self.t0[i], times)
+        out = sample_pieces_at(self.t0, self.dur, self.ctrl, self.prof, self.arc, i, at)
+        if empty.any():
+            out[empty] = self.holds[part[empty]]
+        return out
+
+
+@dataclass(frozen=True, slots=True)
+class _ExtremesBatch:
+    """A Timeline's Extremes as one pair of arrays (as _PiecesBatch; the
+    arithmetic of ``Extremes.sample``)."""
+
+    starts: tuple[np.ndarray, ...]
+    offsets: np.ndarray
+    counts: np.ndarray
+    times: np.ndarray
+    values: np.ndarray
+
+    def sample(self, cuts: np.ndarray, times: np.ndarray) -> np.ndarray:
+        part = np.repeat(np.arange(len(self.counts)), np.diff(cuts))
+        first = self.offsets[part]
+        last = first + self.counts[part] - 1
+        i = np.clip(_local_indices(self.starts, self.offsets, cuts, times), first, last)
+        j = np.minimum(i + 1, last)
+        tt, vv = self.times, self.values
+        span = tt[j] - tt[i]
+        x = np.clip((times - tt[i]) / np.where(span > 0, span, 1.0), 0.0, 1.0)
+        return vv[i] + (vv[j] - vv[i]) * smoothstep(x)
+
+
+def _batched(parts: Sequence[TimedPart]) -> _PiecesBatch | _ExtremesBatch | bool:
+    """The parts as one batch, or False if they are not all of one kind."""
+    counts = np.array([len(p) if isinstance(p, Pieces) else len(p.times)
+                       if isinstance(p, Extremes) else -1 for p in parts], dtype=np.intp)
+    offsets = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.intp)
+    if all(isinstance(p, Pieces) for p in parts):
+        pieces = [p for p in parts if isinstance(p, Pieces)]
+        return _PiecesBatch(tuple(p.t0 for p in pieces), offsets, counts,
+                            np.array([p.hold for p in pieces]),
+                            *(np.concatenate([getattr(p, name) for p in pieces])
+                              for name in ("t0", "dur", "ctrl", "prof", "arc")))
+    if all(isinstance(p, Extremes) for p in parts):
+        extremes = [p for p in parts if isinstance(p, Extremes)]
+        return _ExtremesBatch(tuple(p.times for p in extremes), offsets, counts,
+                              np.concatenate([p.times for p in extremes]),
+                              np.concatenate([p.values for p in extremes]))
+    return False
