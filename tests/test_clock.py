@@ -1,5 +1,8 @@
-"""The frame clock on simulated time: no drift, late frames counted, prompt stop."""
+"""The frame clock on simulated time: no drift, late frames counted, prompt stop;
+and the daemon's frames after a stall."""
 from __future__ import annotations
+
+import time
 
 import pytest
 
@@ -57,3 +60,40 @@ def test_stop_is_seen_within_a_sleep_slice():
 
     assert clock.wait(stop=stop, max_sleep=0.05) is None
     assert max(fake.sleeps[-2:]) <= 0.05
+
+
+def test_a_frame_whose_send_a_stall_outlived_is_dropped_not_sent_stale():
+    """The daemon computes each pose a period before its deadline. A stall
+    between the two (the machine, a JACK server starting) would send that
+    pose late, followed at once by one a stall's motion ahead: a jump the
+    viewer sees. Such a frame is dropped instead; every frame that goes out
+    leaves within a period of its deadline, and the frames resume on the grid."""
+    import socket
+
+    from live.runtime.band import PerformerSetup
+    from live.runtime.daemon import Daemon, RunOptions
+    from tests.support.jack import wait_until
+
+    stall_s, calls = 0.15, []
+
+    def sleep(seconds: float) -> None:
+        calls.append(seconds)
+        time.sleep(seconds + (stall_s if len(calls) == 90 else 0.0))
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as vmc_rx:
+        vmc_rx.bind(("127.0.0.1", 0))
+        options = RunOptions(source="demo", lookahead_s=0.3, speed=4.0, control=None,
+                             setup=PerformerSetup(vmc=vmc_rx.getsockname()))
+        daemon = Daemon(options, status=lambda line: None)
+        daemon.clock = FrameClock(options.fps, now=daemon.now, sleep=sleep)
+        daemon.start()
+        try:
+            assert wait_until(lambda: len(calls) > 150, timeout=10.0)
+            vmc = daemon.stations[0].sinks[0].stats()
+            clock = daemon.clock.stats
+        finally:
+            daemon.close()
+    period_ms = 1e3 / options.fps
+    assert clock.worst_error_s > stall_s              # the stall happened, on a frame's wait
+    assert clock.skipped >= 1
+    assert vmc.sent > 100 and vmc.late_max_ms < period_ms, vmc

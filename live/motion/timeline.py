@@ -37,7 +37,7 @@ class Pieces:
     hold: np.ndarray                       # (3,) where the hand is with no piece yet
     arc: np.ndarray = field(init=False, repr=False)
     length: np.ndarray = field(init=False, repr=False)
-    _py: tuple[Any, ...] = field(init=False, repr=False, compare=False)
+    _py: tuple[Any, ...] | None = field(init=False, repr=False, compare=False)
     _moving: list[tuple[float, float]] | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -54,10 +54,21 @@ class Pieces:
                             ("hold", np.asarray(self.hold, dtype=float).reshape(3)),
                             ("arc", arc), ("length", length)):
             object.__setattr__(self, name, value)
-        py = (t0.tolist(), dur.tolist(), ctrl.reshape(n, 12).tolist(), prof.tolist(),
-              arc.tolist(), (ctrl[0, 0] if n else self.hold).tolist())
-        object.__setattr__(self, "_py", py)
+        object.__setattr__(self, "_py", None)
         object.__setattr__(self, "_moving", None)
+
+    def plain(self) -> tuple[Any, ...]:
+        """The arrays as plain floats for ``sample_one``, made once: when the
+        pieces join a Timeline (the worker's time, live), not for each of
+        the planner's tries, which are only sampled with numpy."""
+        py = self._py
+        if py is None:
+            n = len(self.t0)
+            py = (self.t0.tolist(), self.dur.tolist(), self.ctrl.reshape(n, 12).tolist(),
+                  self.prof.tolist(), self.arc.tolist(),
+                  (self.ctrl[0, 0] if n else self.hold).tolist())
+            object.__setattr__(self, "_py", py)
+        return py
 
     def __len__(self) -> int:
         return len(self.t0)
@@ -94,7 +105,7 @@ class Pieces:
 
     def sample_one(self, t: float) -> tuple[float, float, float]:
         """The position at one time, in plain floats (the live path)."""
-        t0s, durs, ctrls, profs, arcs, first = self._py
+        t0s, durs, ctrls, profs, arcs, first = self._py or self.plain()
         i = bisect_right(t0s, t) - 1
         if i < 0:
             return first[0], first[1], first[2]
@@ -260,8 +271,11 @@ class Timeline:
     def __post_init__(self) -> None:
         object.__setattr__(self, "starts", tuple(p.start for p in self.parts))
         object.__setattr__(self, "_batch", None)
+        for part in self.parts:
+            _ready_to_sample_one(part)
 
     def appended(self, part: TimedPart) -> Timeline:
+        _ready_to_sample_one(part)
         return self._made(self.parts + (part,), self.starts + (part.start,))
 
     @staticmethod
@@ -313,6 +327,13 @@ class Timeline:
             if hi > lo:
                 flat_out[order[lo:hi]] = self.parts[k].sample(flat_times[lo:hi])
         return out
+
+
+def _ready_to_sample_one(part: TimedPart) -> None:
+    """Pieces joining a timeline get their plain-float copy now, so the
+    frame thread's first ``sample_one`` of them does not pay for it."""
+    if isinstance(part, Pieces):
+        part.plain()
 
 
 def _local_indices(firsts: Sequence[np.ndarray], offsets: np.ndarray, cuts: np.ndarray,

@@ -36,13 +36,14 @@ from typing import Any
 import mido
 
 from live.config.loader import load_config
+from live.config.sections import LiveSection
 from live.errors import ConfigError, LiveMotionError
 from live.midi.file_player import release_messages
 from live.midi.ports import MidiOutput, StampedQueue, open_output
 from live.midi.sources import FileSource, PortSource
 from live.output.sink import BeatCue, Cue, Frame, MidiCue, NoteCue, SegmentCue, Sink
 from live.output.sinks import MidiThru, OscSink, UdpSink, VmcSink
-from live.runtime.band import PerformerSetup, build_performers
+from live.runtime.band import PerformerSetup, build_performers, parse_endpoint
 from live.runtime.control import apply_param, apply_preset, cc_changes, cc_rules
 from live.runtime.control_server import ControlServer
 from live.runtime.frame_clock import FrameClock, favour_the_frame_thread
@@ -75,22 +76,25 @@ FINISH_GRACE_S = 0.1      # after a file's last message, before its notes are fl
 CONFIG_POLL_S = 1.0
 
 
+_LIVE = LiveSection()       # the config's live defaults (stated there once)
+
+
 @dataclass(frozen=True, slots=True)
 class RunOptions:
     source: str | None = None          # a MIDI file or "demo"
     port: str | None = None            # an input port (substring)
     virtual: str | None = None         # a virtual input name
-    api: str = "auto"
-    fps: float = 60.0
-    lookahead_s: float = 4.0
-    frame_lead_s: float = 0.05         # poses are computed up to this long (a period at most) before their frame goes out
+    api: str = _LIVE.api
+    fps: float = _LIVE.fps
+    lookahead_s: float = _LIVE.lookahead_s
+    frame_lead_s: float = _LIVE.frame_lead_s
     bpm: float | None = None
     loop: bool = False
     speed: float = 1.0
     config_path: str | None = None
     midi_out: str | None = None
-    control: tuple[str, int] | None = ("127.0.0.1", 9000)
-    status_interval_s: float = 5.0
+    control: tuple[str, int] | None = parse_endpoint(_LIVE.control, "live.control")
+    status_interval_s: float = _LIVE.status_interval_s
     setup: PerformerSetup = field(default_factory=PerformerSetup)
 
 
@@ -419,7 +423,15 @@ class Daemon:
             outgoing: list[tuple[UdpSink, list[bytes] | None]] = []
             for station in self.stations:
                 outgoing += self._frame(station, render, deadline)
-            clock.stats.record(clock.sleep_until(deadline), clock.period)
+            late = clock.sleep_until(deadline)
+            clock.stats.record(late, clock.period)
+            if late > clock.period:
+                # A stall (the machine, a server starting) outlived the frame: its
+                # pose is of a moment a frame or more gone, and sent now it would
+                # be followed at once by one that jumped ahead. It is dropped, as
+                # the clock drops deadlines it missed; the next is computed now.
+                clock.stats.skipped += 1
+                continue
             for sink, datagrams in outgoing:
                 sink.deliver(datagrams, deadline)
             now = self.now()
