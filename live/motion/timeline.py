@@ -336,18 +336,20 @@ def _ready_to_sample_one(part: TimedPart) -> None:
         part.plain()
 
 
-def _local_indices(firsts: Sequence[np.ndarray], offsets: np.ndarray, cuts: np.ndarray,
-                   times: np.ndarray) -> np.ndarray:
-    """For times grouped by part (part k's are ``times[cuts[k]:cuts[k + 1]]``),
-    the index in the concatenated arrays of the last entry of ``firsts[k]``
-    at or before each time (one before the part's first if none is)."""
+def _located(firsts: Sequence[np.ndarray], offsets: np.ndarray, cuts: np.ndarray,
+             times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For times grouped by part (part k's are ``times[cuts[k]:cuts[k + 1]]``):
+    each time's part, that part's first index in the concatenated arrays, and
+    the index there of the last entry of ``firsts[k]`` at or before the time
+    (one before the part's first if none is)."""
+    part = np.repeat(np.arange(len(firsts)), np.diff(cuts))
     idx = np.empty(len(times), dtype=np.intp)
     for k, starts in enumerate(firsts):
         lo, hi = cuts[k], cuts[k + 1]
         if hi > lo:
             idx[lo:hi] = np.searchsorted(starts, times[lo:hi], side="right") + (offsets[k] - 1)
         # (an empty part's times get its offset - 1: the caller fills them)
-    return idx
+    return part, offsets[part], idx
 
 
 @dataclass(frozen=True, slots=True)
@@ -368,12 +370,10 @@ class _PiecesBatch:
     arc: np.ndarray
 
     def sample(self, cuts: np.ndarray, times: np.ndarray) -> np.ndarray:
-        part = np.repeat(np.arange(len(self.counts)), np.diff(cuts))
-        first = self.offsets[part]
-        idx = _local_indices(self.starts, self.offsets, cuts, times)
-        empty = self.counts[part] == 0
+        part, first, idx = _located(self.starts, self.offsets, cuts, times)
         if len(self.t0) == 0:
             return self.holds[part].copy()
+        empty = self.counts[part] == 0
         # before its part's first piece a time holds that piece's start: its
         # time share is 0, as sample_pieces_at gives it
         i = np.where(empty, 0, np.maximum(idx, first))
@@ -396,10 +396,9 @@ class _ExtremesBatch:
     values: np.ndarray
 
     def sample(self, cuts: np.ndarray, times: np.ndarray) -> np.ndarray:
-        part = np.repeat(np.arange(len(self.counts)), np.diff(cuts))
-        first = self.offsets[part]
+        part, first, idx = _located(self.starts, self.offsets, cuts, times)
         last = first + self.counts[part] - 1
-        i = np.clip(_local_indices(self.starts, self.offsets, cuts, times), first, last)
+        i = np.clip(idx, first, last)
         j = np.minimum(i + 1, last)
         tt, vv = self.times, self.values
         span = tt[j] - tt[i]
