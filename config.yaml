@@ -33,6 +33,7 @@ live:
   follow_speed_max: 0.5     # live follow: the hand's mean speed into a note announced late (m/s); a faster leap is played smaller
   fps: 60.0                 # frames per second sent to the sinks
   frame_lead_s: 0.05        # poses are computed this long ahead and sent on the frame's deadline (at most a frame: then each right after the last is sent, one wake-up a frame)
+  frame_priority: 1         # the frame thread's realtime (SCHED_FIFO) priority where the system grants it (root, or an rtprio limit as JACK setups give); 1, the lowest, stays below every audio thread (JACK's clients run at 5); 0: ordinary scheduling
   control: 127.0.0.1:9000   # OSC control listener (/live/param/NAME value, /live/preset NAME); 127.0.0.1 keeps it private
   control_enabled: true     # listen for OSC control at all
   status_interval_s: 5.0    # a one-line status on stderr this often

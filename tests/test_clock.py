@@ -3,6 +3,7 @@ and the daemon's frames after a stall."""
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import pytest
 
@@ -97,3 +98,90 @@ def test_a_frame_whose_send_a_stall_outlived_is_dropped_not_sent_stale():
     assert clock.worst_error_s > stall_s              # the stall happened, on a frame's wait
     assert clock.skipped >= 1
     assert vmc.sent > 100 and vmc.late_max_ms < period_ms, vmc
+
+
+def test_the_frame_thread_waits_with_a_short_switch_interval_and_computes_with_a_longer_one():
+    """The interpreter's policy for a show (frame_clock.favour_the_frame_thread):
+    every sleep of the frame thread is taken at the short interval that wakes
+    it on time, every frame computed at the longer one, the start-up heap is
+    frozen out of the collector while the show runs, and closing gives all
+    of it back."""
+    import gc
+    import socket
+    import sys
+
+    from live.runtime.band import PerformerSetup
+    from live.runtime.daemon import Daemon, RunOptions
+    from live.runtime.frame_clock import DEFAULT_SWITCH_S, WAKE_SWITCH_S, WORK_SWITCH_S
+    from tests.support.jack import wait_until
+
+    asleep, computing, frozen = [], [], []
+
+    def sleep(seconds: float) -> None:
+        asleep.append(sys.getswitchinterval())
+        frozen.append(gc.get_freeze_count())
+        time.sleep(seconds)
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as vmc_rx:
+        vmc_rx.bind(("127.0.0.1", 0))
+        options = RunOptions(source="demo", lookahead_s=0.3, speed=4.0, control=None,
+                             setup=PerformerSetup(vmc=vmc_rx.getsockname()))
+        daemon = Daemon(options, status=lambda line: None)
+        daemon.clock = FrameClock(options.fps, now=daemon.now, sleep=sleep)
+        frame = daemon._frame
+
+        def timed_frame(*args):
+            computing.append(sys.getswitchinterval())
+            return frame(*args)
+
+        daemon._frame = timed_frame
+        daemon.start()
+        try:
+            assert wait_until(lambda: len(computing) > 60, timeout=10.0)
+            priority = daemon.snapshot().clock.priority
+        finally:
+            daemon.close()
+    assert priority == options.frame_priority > 0      # granted: the suite runs as root
+    assert asleep and all(s == pytest.approx(WAKE_SWITCH_S) for s in asleep)
+    assert all(s == pytest.approx(WORK_SWITCH_S) for s in computing)
+    assert min(frozen) > 1000                     # the modules, numpy's and ours, and the rig
+    assert gc.get_freeze_count() == 0
+    assert sys.getswitchinterval() == pytest.approx(DEFAULT_SWITCH_S)
+
+
+def test_the_frame_thread_is_scheduled_realtime_where_the_system_grants_it():
+    """``realtime_priority`` puts the calling thread, and only it, under
+    SCHED_FIFO; refused (an ordinary user with no rtprio limit) it answers 0
+    and the thread goes on as it was."""
+    import os
+    import subprocess
+    import sys
+    import threading
+
+    from live.runtime.frame_clock import realtime_priority
+
+    got = {}
+
+    def frame_thread() -> None:
+        got["priority"] = realtime_priority(7)
+        me = threading.get_native_id()
+        got["policy"], got["param"] = os.sched_getscheduler(me), os.sched_getparam(me).sched_priority
+
+    thread = threading.Thread(target=frame_thread)
+    thread.start()
+    thread.join(5.0)
+    assert got == {"priority": 7, "policy": os.SCHED_FIFO, "param": 7}   # as root
+    assert os.sched_getscheduler(0) == os.SCHED_OTHER          # the test's own thread is untouched
+    assert realtime_priority(0) == 0
+
+    def no_rtprio_limit() -> None:
+        import resource
+        resource.setrlimit(resource.RLIMIT_RTPRIO, (0, 0))
+
+    # an ordinary user's rights: no CAP_SYS_NICE (setpriv, util-linux) and no rtprio limit
+    code = ("import os; from live.runtime.frame_clock import realtime_priority; "
+            "print(realtime_priority(5), os.sched_getscheduler(0) == os.SCHED_OTHER)")
+    out = subprocess.run(["setpriv", "--bounding-set=-sys_nice", sys.executable, "-c", code],
+                         capture_output=True, text=True, timeout=60, preexec_fn=no_rtprio_limit,
+                         cwd=Path(__file__).resolve().parents[1])
+    assert out.stdout.split() == ["0", "True"], out.stderr

@@ -64,10 +64,12 @@ def cpu_burner() -> Iterator[None]:
 @contextlib.contextmanager
 def gil_hog() -> Iterator[None]:
     """A thread of this process busy in pure Python (it holds the GIL but for
-    the switch interval, which the daemon sets to 0.5 ms)."""
+    the switch interval, the daemon's while its frame thread waits)."""
+    from live.runtime.frame_clock import WAKE_SWITCH_S
+
     stop = threading.Event()
     saved = sys.getswitchinterval()
-    sys.setswitchinterval(0.0005)
+    sys.setswitchinterval(WAKE_SWITCH_S)
 
     def spin() -> None:
         while not stop.is_set():

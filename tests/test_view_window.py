@@ -71,7 +71,7 @@ def _child() -> None:
     import pyglet
 
     from live.body.rig import forward_kinematics, load_rig
-    from live.runtime.frame_clock import FrameClock, favour_the_frame_thread
+    from live.runtime.frame_clock import FrameClock, favour_the_frame_thread, frame_work
     from live.view import Param, ViewState, open_view
     from live.view.demo import swing_poses
 
@@ -90,8 +90,9 @@ def _child() -> None:
         k = 0
         while (deadline := clock.wait(stop.is_set)) is not None:
             t = deadline - t0
-            ahead = swing_poses(rig, t + np.linspace(0.0, 1.0, 31))
-            pos = forward_kinematics(rig, ahead).positions[:, wrist]
+            with frame_work():
+                ahead = swing_poses(rig, t + np.linspace(0.0, 1.0, 31))
+                pos = forward_kinematics(rig, ahead).positions[:, wrist]
             trail.append(pos[0])
             latest[0] = ViewState(rig=rig, pose=ahead.frame(0), time_s=t, trail=np.array(trail),
                                   path=pos, boundaries=pos[[15]], last_beat_s=t - (t % 0.625),

@@ -22,9 +22,10 @@ import socket
 from pathlib import Path
 
 from live.body.rig import DEFAULT_RIG, load_rig, rest_pose
+from live.config.sections import LiveSection
 from live.output.vmc import VmcEncoder
 from live.runtime.band import parse_endpoint
-from live.runtime.frame_clock import FrameClock
+from live.runtime.frame_clock import FrameClock, realtime_priority
 
 
 def frames_for(rig_name: str, status_interval_s: float) -> tuple[list[bytes], list[bytes]]:
@@ -38,8 +39,9 @@ def frames_for(rig_name: str, status_interval_s: float) -> tuple[list[bytes], li
 
 
 def run_loop(fps: float, targets: list[tuple[str, int]], rig_name: str,
-             status_interval_s: float) -> dict:
+             status_interval_s: float, priority: int = 0) -> dict:
     with_status, plain = frames_for(rig_name, status_interval_s)
+    priority = realtime_priority(priority)      # as the daemon's frame thread asks for
     socks = []
     for host, port in targets:
         sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -75,6 +77,7 @@ def run_loop(fps: float, targets: list[tuple[str, int]], rig_name: str,
             "late_frames": stats.late, "skipped_frames": stats.skipped,
             "scheduling_error_ms": stats.recent(),
             "worst_scheduling_error_ms": round(stats.worst_error_s * 1e3, 3),
+            "frame_thread_priority": priority,
             "datagrams_sent": sent, "send_failures": failed,
             "datagrams_per_frame": len(plain), "bytes_per_frame": sum(map(len, plain))}
 
@@ -86,9 +89,12 @@ def main(argv: list[str] | None = None) -> int:
                         help="one VMC receiver per avatar")
     parser.add_argument("--rig", default=DEFAULT_RIG)
     parser.add_argument("--status-interval", type=float, default=1.0)
+    parser.add_argument("--priority", type=int, default=LiveSection().frame_priority,
+                        help="realtime priority, as live.frame_priority (0: ordinary)")
     parser.add_argument("--stats-json", required=True, metavar="FILE")
     args = parser.parse_args(argv)
-    doc = run_loop(args.fps, [parse_endpoint(t) for t in args.to], args.rig, args.status_interval)
+    doc = run_loop(args.fps, [parse_endpoint(t) for t in args.to], args.rig, args.status_interval,
+                   args.priority)
     Path(args.stats_json).write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
     return 0
 

@@ -216,6 +216,7 @@ def daemon_case(ctx: _Context, fps: float, n: int) -> dict:
            "late_frames": own["late_frames"], "skipped_frames": own["skipped_frames"],
            "scheduling_error_ms": own["scheduling_error_ms"],
            "worst_scheduling_error_ms": own["worst_scheduling_error_ms"],
+           "frame_thread_priority": own["frame_thread_priority"],
            "vmc_dropped": sum((p["vmc"] or {}).get("dropped", 0) for p in own["performers"]),
            "messages": own["messages"], "segments": own["segments"],
            "thread_failures": own["thread_failures"], "jack_xruns": ctx.jack.xruns() - xruns0,
@@ -255,7 +256,8 @@ def floor_case(ctx: _Context, fps: float, n: int) -> dict:
     own = json.loads(stats_path.read_text())
     doc = {"cpu_share": cpu["floor"], "bench_cpu_share": cpu["bench"], "window_s": w1 - w0,
            **{k: own[k] for k in ("frames", "late_frames", "skipped_frames", "scheduling_error_ms",
-                                  "worst_scheduling_error_ms", "send_failures")}}
+                                  "worst_scheduling_error_ms", "frame_thread_priority",
+                                  "send_failures")}}
     doc.update(_frame_figures(cap, range(n), fps, w0, w1))
     ctx.kernel_stamps &= cap.kernel_stamps
     _keep(ctx, stats_path, log)
@@ -370,6 +372,9 @@ def _run(args: argparse.Namespace, data, fpss: list[float], avatars: list[int]) 
           " includes the helpers it ran: " + ", ".join(
               f"{c['daemon']['children_cpu_share']:.1%} at {c['fps']:g}x{c['avatars']}" for c in cases)
           + ";\n jackd used " + ", ".join(f"{c['daemon']['jackd_cpu_share']:.1%}" for c in cases)
+          + ";\n the frame threads' realtime priority (0: ordinary), daemon / floor: " + ", ".join(
+              f"{c['daemon']['frame_thread_priority']} / {c['floor']['frame_thread_priority']}"
+              for c in cases)
           + ";\n own: the process's wake - deadline, and late: its frames over half a period late,\n"
           " both over the whole run; grid: arrival after the ideal grid, over the window)")
     print("\nadded latency of a note (arrival - send - look-ahead):")

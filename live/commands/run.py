@@ -110,6 +110,7 @@ def options_from(args: argparse.Namespace, config: dict) -> RunOptions:
         midi_out=midi_out, control=control,
         status_interval_s=live.status_interval_s,
         frame_lead_s=live.frame_lead_s,
+        frame_priority=live.frame_priority,
         setup=PerformerSetup(melody=args.melody, rhythm=args.rhythm, rig=args.rig,
                              preset=args.preset, vmc=vmc_to, osc=osc_to,
                              vmc_bundled=not args.vmc_unbundled and vmc.bundle),

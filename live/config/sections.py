@@ -139,6 +139,11 @@ class LiveSection(Section):
         0.05, Float(0.0, 0.05),
         "poses are computed this long ahead and sent on the frame's deadline (at most a frame: "
         "then each right after the last is sent, one wake-up a frame)")
+    frame_priority: int = setting(
+        1, Int(0, 98),
+        "the frame thread's realtime (SCHED_FIFO) priority where the system grants it (root, "
+        "or an rtprio limit as JACK setups give); 1, the lowest, stays below every audio "
+        "thread (JACK's clients run at 5); 0: ordinary scheduling")
     control: str = setting(
         "127.0.0.1:9000", Text(100),
         "OSC control listener (/live/param/NAME value, /live/preset NAME); "

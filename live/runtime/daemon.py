@@ -46,7 +46,13 @@ from live.output.sinks import MidiThru, OscSink, UdpSink, VmcSink
 from live.runtime.band import PerformerSetup, build_performers, parse_endpoint
 from live.runtime.control import apply_param, apply_preset, cc_changes, cc_rules
 from live.runtime.control_server import ControlServer
-from live.runtime.frame_clock import FrameClock, favour_the_frame_thread
+from live.runtime.frame_clock import (
+    FrameClock,
+    favour_the_frame_thread,
+    frame_work,
+    realtime_priority,
+    release_the_interpreter,
+)
 from live.runtime.performer import Event, Performer
 from live.runtime.run_stats import RunStats, report, status_line
 from live.runtime.snapshot import (
@@ -88,6 +94,7 @@ class RunOptions:
     fps: float = _LIVE.fps
     lookahead_s: float = _LIVE.lookahead_s
     frame_lead_s: float = _LIVE.frame_lead_s
+    frame_priority: int = _LIVE.frame_priority
     bpm: float | None = None
     loop: bool = False
     speed: float = 1.0
@@ -162,6 +169,7 @@ class Daemon:
         self.clock = FrameClock(options.fps, now=now)
         self._thru_delay_s = 0.0                # a message's arrival stamp -> its thru due time
         self._threads: list[threading.Thread] = []
+        self._frame_priority = 0
         self._finished = threading.Event()     # a file source has played out and been flushed
         self._cc = cc_rules(self.config)
         self._config_mtime = self._mtime()
@@ -300,6 +308,8 @@ class Daemon:
             self.thru_port.all_notes_off()
             self.thru_port.close()
         self.stats.summary = report(self.snapshot())
+        if self._threads:
+            release_the_interpreter()
 
     def _guard(self, body: Callable[[], None]) -> Callable[[], None]:
         def run() -> None:
@@ -412,6 +422,9 @@ class Daemon:
         # right after the last is sent: one wake-up a frame. The clock's
         # stats count when frames went out, not when the thread woke.
         lead = min(self.options.frame_lead_s, clock.period)
+        self._frame_priority = realtime_priority(self.options.frame_priority)
+        if self.options.frame_priority and not self._frame_priority:
+            log.info("frame thread: ordinary scheduling (the system grants no realtime priority)")
         self._t_start = clock.start()
         next_status = self.now() + self.options.status_interval_s
         while True:
@@ -421,8 +434,9 @@ class Daemon:
             deadline = woke_for + lead
             render = deadline - lookahead
             outgoing: list[tuple[UdpSink, list[bytes] | None]] = []
-            for station in self.stations:
-                outgoing += self._frame(station, render, deadline)
+            with frame_work():
+                for station in self.stations:
+                    outgoing += self._frame(station, render, deadline)
             late = clock.sleep_until(deadline)
             clock.stats.record(late, clock.period)
             if late > clock.period:
@@ -490,7 +504,7 @@ class Daemon:
             fps_target=self.options.fps,
             lookahead_s=self.options.lookahead_s,
             clock=ClockSnapshot(clock.frames, clock.late, clock.skipped, clock.worst_error_s,
-                                clock.recent()),
+                                clock.recent(), self._frame_priority),
             messages=stats.messages,
             input_callback_failures=self.queue.failures,
             input_queue_max=stats.queue_max,

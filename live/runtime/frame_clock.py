@@ -8,21 +8,73 @@ on simulated time.
 """
 from __future__ import annotations
 
+import gc
+import os
 import sys
+import threading
 import time
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
 
-THREAD_SWITCH_S = 0.0005   # CPython's default 5 ms would let a planning burst hold a frame up
+WAKE_SWITCH_S = 0.0001   # a waking frame thread takes the interpreter within this of asking
+WORK_SWITCH_S = 0.002    # ... and, computing a frame (about 1 ms for four avatars), keeps it
+DEFAULT_SWITCH_S = 0.005  # CPython's own, given back when the show closes
 
 
 def favour_the_frame_thread() -> None:
-    """Let a waking frame thread take the interpreter within half a millisecond
-    from a thread computing in Python (the worker planning, the window drawing)."""
-    sys.setswitchinterval(THREAD_SWITCH_S)
+    """Let the frame thread wake on time beside a thread computing in Python
+    (the worker planning, the window drawing).
+
+    Waking from a sleep, a thread waits one switch interval before it makes
+    the holder drop the interpreter, and numpy's loops, which let it go and
+    take it again, restart that wait: at 0.5 ms the frame thread woke up to
+    5 ms late behind a planning worker (bench live, four avatars), at 0.1 ms
+    within about 1 ms. The heap that start-up built (modules, the rig, the
+    config) is frozen out of the collector, whose full pass over it held the
+    interpreter for 30-40 ms."""
+    sys.setswitchinterval(WAKE_SWITCH_S)
+    gc.collect()
+    gc.freeze()
+
+
+def realtime_priority(priority: int) -> int:
+    """Ask for realtime (SCHED_FIFO) scheduling of the calling thread at
+    ``priority``; the priority it has after (0: ordinary scheduling, also
+    when the system refuses, as it does without root or an rtprio limit).
+
+    On a machine also running the worker, JACK, a receiver and a sequencer,
+    an ordinary thread waits its turn for a core when it wakes; a realtime
+    one takes it. The frame thread sleeps most of every period and gives the
+    interpreter up at each sleep, so it cannot keep a core from the rest."""
+    if priority <= 0 or not hasattr(os, "sched_setscheduler"):
+        return 0
+    try:
+        os.sched_setscheduler(threading.get_native_id(), os.SCHED_FIFO, os.sched_param(priority))
+    except OSError:
+        return 0
+    return priority
+
+
+def release_the_interpreter() -> None:
+    """Undo ``favour_the_frame_thread`` (a process that goes on after its show)."""
+    gc.unfreeze()
+    sys.setswitchinterval(DEFAULT_SWITCH_S)
+
+
+@contextmanager
+def frame_work() -> Iterator[None]:
+    """The frame thread computing a frame: the short interval that wakes it
+    would also let a worker take turns with it every 0.1 ms, doubling a
+    frame's time, so while it computes the interval is longer."""
+    sys.setswitchinterval(WORK_SWITCH_S)
+    try:
+        yield
+    finally:
+        sys.setswitchinterval(WAKE_SWITCH_S)
 
 
 @dataclass(slots=True)

@@ -78,6 +78,7 @@ def report(snap: DaemonSnapshot) -> dict[str, Any]:
         "skipped_frames": clock.skipped,
         "scheduling_error_ms": dict(clock.recent),
         "worst_scheduling_error_ms": round(clock.worst_error_s * 1e3, 3),
+        "frame_thread_priority": clock.priority,        # realtime (SCHED_FIFO); 0: ordinary
         "messages": snap.messages,
         "input_callback_failures": snap.input_callback_failures,
         "input_queue_max": snap.input_queue_max,

@@ -27,6 +27,7 @@ class ClockSnapshot:
     skipped: int
     worst_error_s: float
     recent: Mapping[str, float]       # median_ms, p99_ms, max_ms of recent wake errors
+    priority: int = 0                 # the frame thread's realtime priority (0: ordinary scheduling)
 
 
 @dataclass(frozen=True, slots=True)
