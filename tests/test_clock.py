@@ -112,7 +112,7 @@ def test_the_frame_thread_waits_with_a_short_switch_interval_and_computes_with_a
 
     from live.runtime.band import PerformerSetup
     from live.runtime.daemon import Daemon, RunOptions
-    from live.runtime.frame_clock import DEFAULT_SWITCH_S, WAKE_SWITCH_S, WORK_SWITCH_S
+    from live.runtime.frame_clock import WAKE_SWITCH_S, WORK_SWITCH_S
     from tests.support.jack import wait_until
 
     asleep, computing, frozen = [], [], []
@@ -135,18 +135,22 @@ def test_the_frame_thread_waits_with_a_short_switch_interval_and_computes_with_a
             return frame(*args)
 
         daemon._frame = timed_frame
+        saved, before = sys.getswitchinterval(), 0.003     # a caller's own interval, given back
+        sys.setswitchinterval(before)
         daemon.start()
         try:
             assert wait_until(lambda: len(computing) > 60, timeout=10.0)
             priority = daemon.snapshot().clock.priority
         finally:
             daemon.close()
+            after = sys.getswitchinterval()
+            sys.setswitchinterval(saved)
     assert priority == options.frame_priority > 0      # granted: the suite runs as root
     assert asleep and all(s == pytest.approx(WAKE_SWITCH_S) for s in asleep)
     assert all(s == pytest.approx(WORK_SWITCH_S) for s in computing)
     assert min(frozen) > 1000                     # the modules, numpy's and ours, and the rig
     assert gc.get_freeze_count() == 0
-    assert sys.getswitchinterval() == pytest.approx(DEFAULT_SWITCH_S)
+    assert after == pytest.approx(before)
 
 
 def test_the_frame_thread_is_scheduled_realtime_where_the_system_grants_it():

@@ -170,6 +170,7 @@ class Daemon:
         self._thru_delay_s = 0.0                # a message's arrival stamp -> its thru due time
         self._threads: list[threading.Thread] = []
         self._frame_priority = 0
+        self._switch_interval_s = sys.getswitchinterval()   # what the show's interval replaced
         self._finished = threading.Event()     # a file source has played out and been flushed
         self._cc = cc_rules(self.config)
         self._config_mtime = self._mtime()
@@ -190,7 +191,7 @@ class Daemon:
         except BaseException:
             self.close()
             raise
-        favour_the_frame_thread()
+        self._switch_interval_s = favour_the_frame_thread()
         self._threads = [threading.Thread(target=self._guard(self._work), name="worker", daemon=True),
                          threading.Thread(target=self._guard(self._frames), name="frames", daemon=True)]
         for thread in self._threads:
@@ -309,7 +310,7 @@ class Daemon:
             self.thru_port.close()
         self.stats.summary = report(self.snapshot())
         if self._threads:
-            release_the_interpreter()
+            release_the_interpreter(self._switch_interval_s)
 
     def _guard(self, body: Callable[[], None]) -> Callable[[], None]:
         def run() -> None:

@@ -22,10 +22,9 @@ import numpy as np
 
 WAKE_SWITCH_S = 0.0001   # a waking frame thread takes the interpreter within this of asking
 WORK_SWITCH_S = 0.002    # ... and, computing a frame (about 1 ms for four avatars), keeps it
-DEFAULT_SWITCH_S = 0.005  # CPython's own, given back when the show closes
 
 
-def favour_the_frame_thread() -> None:
+def favour_the_frame_thread() -> float:
     """Let the frame thread wake on time beside a thread computing in Python
     (the worker planning, the window drawing).
 
@@ -35,10 +34,12 @@ def favour_the_frame_thread() -> None:
     5 ms late behind a planning worker (bench live, four avatars), at 0.1 ms
     within about 1 ms. The heap that start-up built (modules, the rig, the
     config) is frozen out of the collector, whose full pass over it held the
-    interpreter for 30-40 ms."""
+    interpreter for 30-40 ms. Returns the switch interval it replaced."""
+    replaced = sys.getswitchinterval()
     sys.setswitchinterval(WAKE_SWITCH_S)
     gc.collect()
     gc.freeze()
+    return replaced
 
 
 def realtime_priority(priority: int) -> int:
@@ -59,10 +60,11 @@ def realtime_priority(priority: int) -> int:
     return priority
 
 
-def release_the_interpreter() -> None:
-    """Undo ``favour_the_frame_thread`` (a process that goes on after its show)."""
+def release_the_interpreter(switch_interval_s: float) -> None:
+    """Undo ``favour_the_frame_thread``, given the interval it replaced (a
+    process that goes on after its show)."""
     gc.unfreeze()
-    sys.setswitchinterval(DEFAULT_SWITCH_S)
+    sys.setswitchinterval(switch_interval_s)
 
 
 @contextmanager
