@@ -63,6 +63,20 @@ def test_stop_is_seen_within_a_sleep_slice():
     assert max(fake.sleeps[-2:]) <= 0.05
 
 
+def _demo_daemon(vmc_rx, sleep):
+    """A daemon playing the demo at 4x into ``vmc_rx`` (bound here), its frame
+    clock sleeping through ``sleep``; not started."""
+    from live.runtime.band import PerformerSetup
+    from live.runtime.daemon import Daemon, RunOptions
+
+    vmc_rx.bind(("127.0.0.1", 0))
+    options = RunOptions(source="demo", lookahead_s=0.3, speed=4.0, control=None,
+                         setup=PerformerSetup(vmc=vmc_rx.getsockname()))
+    daemon = Daemon(options, status=lambda line: None)
+    daemon.clock = FrameClock(options.fps, now=daemon.now, sleep=sleep)
+    return daemon
+
+
 def test_a_frame_whose_send_a_stall_outlived_is_dropped_not_sent_stale():
     """The daemon computes each pose a period before its deadline. A stall
     between the two (the machine, a JACK server starting) would send that
@@ -71,8 +85,6 @@ def test_a_frame_whose_send_a_stall_outlived_is_dropped_not_sent_stale():
     leaves within a period of its deadline, and the frames resume on the grid."""
     import socket
 
-    from live.runtime.band import PerformerSetup
-    from live.runtime.daemon import Daemon, RunOptions
     from tests.support.jack import wait_until
 
     stall_s, calls = 0.15, []
@@ -82,11 +94,8 @@ def test_a_frame_whose_send_a_stall_outlived_is_dropped_not_sent_stale():
         time.sleep(seconds + (stall_s if len(calls) == 90 else 0.0))
 
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as vmc_rx:
-        vmc_rx.bind(("127.0.0.1", 0))
-        options = RunOptions(source="demo", lookahead_s=0.3, speed=4.0, control=None,
-                             setup=PerformerSetup(vmc=vmc_rx.getsockname()))
-        daemon = Daemon(options, status=lambda line: None)
-        daemon.clock = FrameClock(options.fps, now=daemon.now, sleep=sleep)
+        daemon = _demo_daemon(vmc_rx, sleep)
+        options = daemon.options
         daemon.start()
         try:
             assert wait_until(lambda: len(calls) > 150, timeout=10.0)
@@ -110,8 +119,6 @@ def test_the_frame_thread_waits_with_a_short_switch_interval_and_computes_with_a
     import socket
     import sys
 
-    from live.runtime.band import PerformerSetup
-    from live.runtime.daemon import Daemon, RunOptions
     from live.runtime.frame_clock import WAKE_SWITCH_S, WORK_SWITCH_S
     from tests.support.jack import wait_until
 
@@ -123,11 +130,8 @@ def test_the_frame_thread_waits_with_a_short_switch_interval_and_computes_with_a
         time.sleep(seconds)
 
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as vmc_rx:
-        vmc_rx.bind(("127.0.0.1", 0))
-        options = RunOptions(source="demo", lookahead_s=0.3, speed=4.0, control=None,
-                             setup=PerformerSetup(vmc=vmc_rx.getsockname()))
-        daemon = Daemon(options, status=lambda line: None)
-        daemon.clock = FrameClock(options.fps, now=daemon.now, sleep=sleep)
+        daemon = _demo_daemon(vmc_rx, sleep)
+        options = daemon.options
         frame = daemon._frame
 
         def timed_frame(*args):
