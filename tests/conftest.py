@@ -1,4 +1,14 @@
-"""Shared fixtures. ``jack_server``: one private JACK dummy server per test
+"""The suite's tiers, and shared fixtures.
+
+Tiers (chosen once, here and in pyproject.toml's markers): a test on real
+clocks (JACK, UDP peers, windows, subprocess daemons, browsers: the ``jack``,
+``display`` and ``network`` markers imply it) is ``realtime``; a long one is
+``slow``. A plain ``python3 -m pytest`` runs the fast tier, the others
+deselected with a line that says so; ``-m realtime``, ``-m slow`` or ``--all``
+runs them, and so does naming test files or node ids on the command line.
+Under CI (``CI`` set) every tier runs.
+
+``jack_server``: one private JACK dummy server per test
 session (tests/support/jack.py), with JACK_DEFAULT_SERVER set for this process while
 it runs; mark the tests that use it ``@pytest.mark.jack``.
 
@@ -14,6 +24,71 @@ from collections.abc import Iterator
 import pytest
 
 from tests.support.jack import JackServer, JackUnavailable
+
+TIERS = ("realtime", "slow")                      # deselected by a plain run
+IMPLIES_REALTIME = ("jack", "display", "network")
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    parser.addoption("--all", action="store_true", dest="all_tiers",
+                     help="run every tier: fast, realtime and slow (the default under CI)")
+
+
+def runs_every_tier(config: pytest.Config) -> bool:
+    return bool(config.getoption("all_tiers") or os.environ.get("CI") or config.getoption("markexpr")
+                or config.args_source == pytest.Config.ArgsSource.ARGS)
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    for item in items:
+        if any(item.get_closest_marker(name) for name in IMPLIES_REALTIME):
+            item.add_marker(pytest.mark.realtime)
+    if runs_every_tier(config):
+        module_rank: dict[str, int] = {}
+        for item in items:
+            key = item.nodeid.split("::")[0]
+            module_rank[key] = min(module_rank.get(key, 2), tier_rank(item))
+        items.sort(key=lambda item: module_rank[item.nodeid.split("::")[0]])
+        return
+    kept, left = [], []
+    for item in items:
+        (left if any(item.get_closest_marker(t) for t in TIERS) else kept).append(item)
+    if left:
+        config.hook.pytest_deselected(items=left)
+        config.stash[_DESELECTED] = len(left)
+        items[:] = kept
+
+
+_DESELECTED = pytest.StashKey[int]()
+
+# Workers for -n auto. The fast tier is CPU-bound: one a core. The realtime
+# tests mostly wait on clocks (a piece replayed, a daemon started), so with
+# them twice as many keep the cores busy.
+REALTIME_WORKERS_PER_CORE = 2
+
+
+def pytest_xdist_auto_num_workers(config: pytest.Config) -> int:
+    cores = len(os.sched_getaffinity(0))
+    return cores * (REALTIME_WORKERS_PER_CORE if runs_every_tier(config) else 1)
+
+
+def tier_rank(item: pytest.Item) -> int:
+    """Slow modules first, then realtime, then the fast tier: the long ones
+    start at once on their workers instead of making the run's tail."""
+    return 0 if item.get_closest_marker("slow") else 1 if item.get_closest_marker("realtime") else 2
+
+
+def pytest_report_header(config: pytest.Config) -> str | None:
+    if runs_every_tier(config):
+        return "tiers: all (fast, realtime, slow)"
+    return "tiers: fast only (python3 -m pytest --all runs realtime and slow too)"
+
+
+def pytest_terminal_summary(terminalreporter, config: pytest.Config) -> None:
+    left = config.stash.get(_DESELECTED, 0)
+    if left:
+        terminalreporter.write_line(f"fast tier: {left} realtime/slow tests not run "
+                                    "(-m realtime, -m slow or --all runs them)")
 
 
 def _without_jack(reason: str) -> None:

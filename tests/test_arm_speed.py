@@ -9,10 +9,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.support.motion_support import PIECES, RIGS, planned
-
-VIEW_FPS = 60.0
-MAX_DEG = 8.0
+from tests.support.motion_support import MAX_UPPER_ARM_DEG as MAX_DEG
+from tests.support.motion_support import PIECES, RIGS, VIEW_FPS, planned
 
 
 def _turns(piece: str, rig: str) -> dict[str, np.ndarray]:

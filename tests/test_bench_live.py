@@ -13,6 +13,8 @@ import pytest
 from live.bench import timing
 from live.cli import main
 
+pytestmark = pytest.mark.realtime
+
 
 def test_grid_lateness_keeps_each_frame_in_its_slot():
     fps, period = 60.0, 1 / 60.0

@@ -9,6 +9,8 @@ import pytest
 
 from live.runtime.frame_clock import FrameClock
 
+pytestmark = pytest.mark.realtime
+
 
 class FakeTime:
     def __init__(self, jitter=0.0):

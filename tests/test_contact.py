@@ -6,8 +6,7 @@ import pytest
 
 from live.body.contact import arm_penetration, segment_distance
 from live.body.rig import load_rig
-
-DEPTH_LIMIT = 0.01     # metres: the deepest overlap allowed anywhere
+from tests.support.motion_support import DEPTH_LIMIT, worst_depth
 
 
 def _brute(p0, p1, q0, q1, k=301):
@@ -61,25 +60,17 @@ def test_a_hand_on_the_chest_is_a_contact():
 PRESETS = (None, "e1", "e2", "large_l1", "small_l1", "classical", "country", "jazz", "auto")
 
 
-def _worst(piece, rig, preset):
-    from tests.support.motion_support import planned
-    p = planned(piece, rig, preset)
-    times = np.arange(0.0, p.song.duration_s + 1.0, 1.0 / 60.0)
-    pos, rot = p.fk(times)
-    return arm_penetration(p.rig, pos, rot)
-
-
 @pytest.mark.parametrize("piece", ["demo", "folk", "reel", "drums"])
 @pytest.mark.parametrize("preset", PRESETS)
 def test_no_arm_enters_the_body_or_the_other_arm_with_any_preset(piece, preset):
-    depth = _worst(piece, "adult", preset)
+    depth = worst_depth(piece, "adult", preset)
     assert depth.max() < DEPTH_LIMIT, f"{depth.max() * 100:.1f} cm at frame {depth.argmax()}"
 
 
 @pytest.mark.parametrize("piece", ["demo", "reel", "drums"])
 @pytest.mark.parametrize("rig", ["child", "tall"])
 def test_no_arm_enters_the_body_on_every_rig(piece, rig):
-    depth = _worst(piece, rig, None)
+    depth = worst_depth(piece, rig, None)
     assert depth.max() < DEPTH_LIMIT, f"{depth.max() * 100:.1f} cm at frame {depth.argmax()}"
 
 

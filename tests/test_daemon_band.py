@@ -5,12 +5,15 @@ from __future__ import annotations
 import signal
 
 import numpy as np
+import pytest
 import yaml
 
 from live.body.rig import load_rig
 from tests.support.daemon_proc import DaemonProcess
 from tests.support.jack import wait_until
 from tests.support.oscwire import UdpRecorder, vmc_frames
+
+pytestmark = pytest.mark.realtime
 
 
 def upper_arm_rotations(datagrams, rig):

@@ -9,7 +9,6 @@ import threading
 import time
 from pathlib import Path
 
-import mido
 import numpy as np
 import pytest
 import yaml
@@ -19,48 +18,20 @@ from live.config.loader import load_config
 from live.midi.file_player import play, schedule
 from live.midi.ports import open_output
 from live.midi.smf import read_midi
-from live.midi.song import DEMO_FILE, load_song
+from live.midi.song import load_song
 from live.motion.params import MotionParams
 from live.render.offline import render_song
 from live.segmentation.dp import segment_notes
 from live.segmentation.objective import SegmentParams
 from tests.support.daemon_proc import DaemonProcess
+from tests.support.demo_piece import BPM, PIECE_S, first_bars
 from tests.support.faultkit import KernelStampedRecorder
 from tests.support.jack import wait_until
 from tests.support.oscwire import UdpRecorder, decode, hanim_pose, vmc_frames
 
+pytestmark = pytest.mark.realtime
+
 FPS = 60.0
-BPM = 72.0             # the demo's tempo: fixed so live durations equal the file's
-PIECE_S = 10.0         # the first bars of the demo
-
-
-def first_bars(tmp_path, seconds=PIECE_S):
-    """The demo cut after ``seconds`` (notes sounding then are ended there)."""
-    mid = mido.MidiFile(DEMO_FILE)
-    limit = int(mido.second2tick(seconds, mid.ticks_per_beat, 833333))
-    out = mido.MidiFile(type=mid.type, ticks_per_beat=mid.ticks_per_beat)
-    for track in mid.tracks:
-        new, now, sounding = mido.MidiTrack(), 0, set()
-        for msg in track:
-            now += msg.time
-            if now >= limit:
-                break
-            if msg.type == "end_of_track":
-                continue
-            new.append(msg)
-            if msg.type == "note_on" and msg.velocity:
-                sounding.add((msg.channel, msg.note))
-            elif msg.type in ("note_on", "note_off"):
-                sounding.discard((msg.channel, msg.note))
-        gap = limit - sum(m.time for m in new)
-        for channel, note in sorted(sounding):
-            new.append(mido.Message("note_off", channel=channel, note=note, time=gap))
-            gap = 0
-        new.append(mido.MetaMessage("end_of_track", time=gap))
-        out.tracks.append(new)
-    path = tmp_path / "air_first_bars.mid"
-    out.save(path)
-    return path
 
 
 @pytest.fixture(scope="module")

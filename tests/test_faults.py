@@ -63,6 +63,8 @@ from tests.support.jack import JackServer
 from tests.support.midi_flood import MELODY, flood_messages, kinds
 from tests.support.oscwire import hanim_pose, vmc_frames
 
+pytestmark = pytest.mark.realtime
+
 FPS = 60.0
 LOOKAHEAD = 0.5
 MAX_NOTE_S = 10.0        # midi.max_note_s in the shipped config

@@ -19,9 +19,11 @@ from live.midi.song import load_song
 from live.segmentation.dp import segment_notes
 from live.segmentation.objective import SegmentParams
 from tests.support.daemon_proc import DaemonProcess
+from tests.support.demo_piece import BPM, PIECE_S, first_bars
 from tests.support.faultkit import KernelStampedRecorder
 from tests.support.oscwire import decode, hanim_pose, vmc_frames
-from tests.test_daemon_jack import BPM, PIECE_S, first_bars
+
+pytestmark = pytest.mark.realtime
 
 FPS = 60.0
 JACK_PERIOD_S = 0.0054     # JACK hands MIDI over at period boundaries (256 frames at 48 kHz)

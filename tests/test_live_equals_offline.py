@@ -23,7 +23,7 @@ from live.motion.planner import plan_song
 from live.runtime.band import PerformerSetup, build_performers
 from live.segmentation.dp import segment_notes
 from live.segmentation.objective import SegmentParams
-from tests.test_daemon_jack import BPM, PIECE_S, first_bars
+from tests.support.demo_piece import BPM, PIECE_S, first_bars
 
 RIG = load_rig("adult")
 

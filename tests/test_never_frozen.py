@@ -359,6 +359,7 @@ def silence_then_band(path, quiet_s: float = 4.0):
     return path
 
 
+@pytest.mark.realtime
 def test_the_daemon_streams_the_idle_and_reports_who_led(tmp_path):
     from live.runtime.daemon import Daemon, RunOptions
     from tests.support.oscwire import UdpRecorder, vmc_frames

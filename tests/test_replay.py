@@ -22,6 +22,8 @@ from live.midi import ports
 from live.midi.smf import read_midi, read_midi_bytes
 from tests.support.jack import wait_until
 
+pytestmark = pytest.mark.realtime
+
 DEMO = Path(__file__).resolve().parent.parent / "live" / "data" / "bach_air_bwv1068.mid"
 ROOT = DEMO.parent.parent.parent
 

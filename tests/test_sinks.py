@@ -17,6 +17,8 @@ from live.output.sink import BeatCue, Frame, MidiCue, NoteCue, SegmentCue
 from live.output.sinks import MidiThru, OscSink, UdpSink, VmcSink
 from tests.support.jack import wait_until
 
+pytestmark = pytest.mark.realtime
+
 
 def free_udp_port() -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:

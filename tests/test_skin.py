@@ -23,7 +23,7 @@ from live.body.spine import carried_joints, spread
 from live.view import OrbitCamera, ViewState
 from live.view.demo import raised_arm_pose
 from live.view.theme import Theme
-from tests.test_vrm import AVATAR, read_glb, vrm1_copy, write_glb
+from tests.support.avatar_files import AVATAR, read_glb, vrm1_copy, write_glb
 
 W, H = 320, 240
 THEME = Theme()

@@ -1,5 +1,5 @@
-"""Soak (docs/FAULTS.md): more than 20 minutes of real music replayed four times as
-fast (about 5.5 minutes of wall time) through JACK into the daemon's virtual
+"""Soak (docs/FAULTS.md): more than 20 minutes of real music replayed eight times
+as fast (about 2.7 minutes of wall time) through JACK into the daemon's virtual
 port, as a sequencer would play it, while its VMC stream is received and its
 resident memory read from /proc.
 
@@ -7,7 +7,7 @@ What must hold: memory levels off after the warm-up (the first piece, the
 densest, and the 30 s of plan history behind it) and grows by at most 5 MB
 after it; the frame schedule does not drift (the delay from each frame's
 deadline, read back from ``/VMC/Ext/T``, to its arrival is the same late in
-the run as early), the frame rate is the same in every minute, and the daemon
+the run as early), the frame rate is the same in every half minute, and the daemon
 ends cleanly. The piece played first is played again last, so a leak cannot
 hide behind a quieter ending.
 """
@@ -29,17 +29,20 @@ from tests.support.daemon_proc import DaemonProcess
 from tests.support.faultkit import KernelStampedRecorder, rss_kb
 from tests.support.oscwire import vmc_frames
 
+pytestmark = pytest.mark.realtime
+
 PIECES = Path(__file__).parent / "data" / "midi" / "permissive"
 PLAYLIST = ("rock_multitrack_with_drums_magenta", "ragtime_joplin_entertainer_tonejs",
             "folk_english_william_and_nancy_magenta", "folk_jig_banish_misfortune_cre",
             "folk_hornpipe_boyne_water_cre", "folk_reel_masons_apron_cre",
             "folk_reel_sally_gardens_cre", "folk_english_dusty_miller_magenta",
             "rock_multitrack_with_drums_magenta")
-SPEED = 4.0
+SPEED = 8.0              # every note of the playlist, in half the wall time of 4x
 FPS = 60.0
 LOOKAHEAD = 1.0
 GAP_S = 1.0              # silence between pieces
-WARM_UP_S = 110.0        # the first piece (74 s at 4x), the plan history (30 s) and a margin
+WARM_UP_S = 80.0         # the first piece (37 s at 8x), the plan history (30 s) and a margin
+WINDOW_S = 30.0          # the schedule and the rate compared window by window
 MAX_GROWTH_MB = 5.0
 
 
@@ -115,17 +118,16 @@ def test_soak(jack_server, tmp_path):
     at, offset = schedule_offsets(frames)
     offset -= np.median(offset)
 
-    def minute(k):
-        lo, hi = t0 + 60 * k, t0 + 60 * (k + 1)
+    def window(k):
+        lo, hi = t0 + WINDOW_S * k, t0 + WINDOW_S * (k + 1)
         inside = arrivals[(arrivals >= lo) & (arrivals < hi)]
         sel = (at >= lo) & (at < hi)
-        return len(inside) / 60.0, offset[sel]
+        return len(inside) / WINDOW_S, offset[sel]
 
-    minutes = int(report.elapsed_s // 60)
-    per_minute = [minute(k) for k in range(minutes)]
-    rates = [r for r, _ in per_minute]
-    medians = [float(np.median(o)) * 1e3 for _, o in per_minute]
-    p99s = [float(np.percentile(o, 99)) * 1e3 for _, o in per_minute]
+    per_window = [window(k) for k in range(int(report.elapsed_s // WINDOW_S))]
+    rates = [r for r, _ in per_window]
+    medians = [float(np.median(o)) * 1e3 for _, o in per_window]
+    p99s = [float(np.percentile(o, 99)) * 1e3 for _, o in per_window]
     kb = [k for _, k in samples]
     warm = [k for t, k in samples if t - t0 <= WARM_UP_S]
     after = [k for t, k in samples if t - t0 > WARM_UP_S]
@@ -136,7 +138,7 @@ def test_soak(jack_server, tmp_path):
           f"{stats['frames']} frames, {stats['late_frames']} late, {stats['skipped_frames']} skipped; "
           f"RSS {kb[0] / 1024:.1f} MB at the start, {warm[-1] / 1024:.1f} after the warm-up, "
           f"at most {max(after) / 1024:.1f} after it (+{growth_mb:.2f} MB), {kb[-1] / 1024:.1f} at the end")
-    print(f"  per minute: frames/s {[round(r, 2) for r in rates]}")
+    print(f"  per {WINDOW_S:.0f} s: frames/s {[round(r, 2) for r in rates]}")
     print(f"  deadline-to-arrival, median ms {[round(m, 2) for m in medians]}")
     print(f"  deadline-to-arrival, p99 ms {[round(p, 2) for p in p99s]}")
     print(f"  daemon: scheduling error of the last 4096 frames {stats['scheduling_error_ms']}, "
@@ -147,8 +149,9 @@ def test_soak(jack_server, tmp_path):
     assert failures == 0 and not report.interrupted
     assert daemon.proc.returncode == 0 and exit_s < 1.0 and stats["thread_failures"] == 0
     assert growth_mb <= MAX_GROWTH_MB
-    # no drift: every minute at the frame rate, the deadline-to-arrival delay of
-    # the last minutes that of the first (each within a millisecond of the run's)
+    # no drift: every window at the frame rate, the deadline-to-arrival delay of
+    # the last windows that of the first (each within a millisecond of the run's)
+    assert len(per_window) >= 4
     assert min(rates) >= 0.98 * FPS and max(rates) <= 1.01 * FPS
     assert abs(np.mean(medians[-2:]) - np.mean(medians[:2])) < 1.0
     assert max(abs(m) for m in medians) < 1.0

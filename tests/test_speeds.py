@@ -5,30 +5,24 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from live.motion.keyframes import Kind
-from tests.support.motion_support import PIECES, RIGS, planned
+from tests.support.motion_support import (
+    HIGH_FPS,
+    PIECES,
+    RIGS,
+    VIEW_FPS,
+    beat_times,
+    planned,
+    wrist_path,
+)
 
-HIGH_FPS = 240.0
-VIEW_FPS = 60.0
 PRESETS = (None, "large_l1", "classical", "country", "jazz", "auto")
-
-
-def _wrist(P, fps):
-    t = np.arange(0.0, P.song.duration_s + 0.5, 1.0 / fps)
-    return t, P.joint(t, "r_wrist")
-
-
-def _beats(P):
-    return np.array([t for sp in P.plan.plans
-                     for t, k in zip(sp.keyframes.times, sp.keyframes.kinds, strict=True)
-                     if k == Kind.BEAT])
 
 
 @pytest.mark.parametrize("piece", list(PIECES))
 @pytest.mark.parametrize("preset", PRESETS)
 def test_wrist_speed_and_acceleration_stay_human(piece, preset):
     P = planned(piece, "adult", preset)
-    t, w = _wrist(P, HIGH_FPS)
+    t, w = wrist_path(P, HIGH_FPS)
     dt = 1.0 / HIGH_FPS
     v = np.linalg.norm(np.diff(w, axis=0), axis=-1) / dt
     assert v.max() <= P.params.wrist_speed_max * 1.02, (v.max(), t[v.argmax()])
@@ -40,7 +34,7 @@ def test_wrist_speed_and_acceleration_stay_human(piece, preset):
     acc = np.linalg.norm(vel[step:] - vel[:-step], axis=-1) / (step * dt)
     mid = 0.5 * (t[1:-step] + t[step + 1:])
     ictus = np.zeros(len(acc), dtype=bool)
-    for tb in _beats(P):
+    for tb in beat_times(P):
         ictus |= (mid > tb - P.params.ictus_brake_s) & (mid < tb + P.params.beat_hold_s + dt)
     over = acc[~ictus] > P.params.wrist_accel_max
     assert over.mean() < 0.005, over.mean()
@@ -51,7 +45,7 @@ def test_the_beat_stop_is_seen_at_60_fps(piece, rig):
     """Sampled on a 60 fps grid (any phase), some frame step at the beat moves
     the wrist under a tenth of the approach's (or 2 cm/s): at 95% of beats."""
     P = planned(piece, rig)
-    beats = _beats(P)
+    beats = beat_times(P)
     seen = []
     for phase in (0.0, 0.37):
         for tb in beats:

@@ -12,7 +12,7 @@ from scipy.spatial.transform import Rotation
 from live.body.rig import Pose, forward_kinematics, load_rig, rest_pose
 from live.body.spine import carried_joints, share, share_one, spine_points, spread
 from live.output.vmc import VmcLayout
-from tests.test_vrm import AVATAR, sent_bones
+from tests.support.avatar_files import AVATAR, sent_bones
 
 # Unity's left-handed axes <-> H-Anim's: the same sign flip both ways
 TO_HANIM_Q = np.array([1.0, -1.0, -1.0, 1.0])

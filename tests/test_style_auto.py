@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from live.body.rig import load_rig
 from live.config.loader import load_config
 from live.config.sections import AUTO_ANCHORS
 from live.errors import ConfigError
@@ -25,9 +26,23 @@ from live.runtime.control import apply_param, apply_preset
 from live.runtime.performer import Performer, PerformerSpec
 from live.segmentation.dp import segment_notes
 from live.segmentation.objective import SegmentParams
-from tests.support.motion_support import MIDI, PIECES, config, planned, song
-from tests.test_contact import DEPTH_LIMIT, _worst
-from tests.test_styles import nod_and_sway_deg, stop_hardness
+from tests.support.demo_piece import BPM, PIECE_S, first_bars
+from tests.support.motion_support import (
+    DEPTH_LIMIT,
+    HIGH_FPS,
+    MAX_UPPER_ARM_DEG,
+    MIDI,
+    PIECES,
+    VIEW_FPS,
+    beat_times,
+    config,
+    nod_and_sway_deg,
+    planned,
+    song,
+    stop_hardness,
+    worst_depth,
+    wrist_path,
+)
 
 RENDERED = MIDI.parent / "rendered"
 FILES = {
@@ -144,20 +159,19 @@ def test_the_plan_is_planned_with_the_values_auto_chose():
 @pytest.mark.parametrize("rig", ["adult", "child", "tall"])
 @pytest.mark.parametrize("piece", ["demo", "reel"])
 def test_no_arm_enters_the_body_under_auto(piece, rig):
-    depth = _worst(piece, rig, "auto")
+    depth = worst_depth(piece, rig, "auto")
     assert depth.max() < DEPTH_LIMIT, f"{depth.max() * 100:.1f} cm at frame {depth.argmax()}"
 
 
 @pytest.mark.parametrize("rig", ["adult", "child", "tall"])
 @pytest.mark.parametrize("piece", ["demo", "reel"])
 def test_wrist_speed_stays_human_and_beats_stop_under_auto(piece, rig):
-    from tests.test_speeds import HIGH_FPS, VIEW_FPS, _beats, _wrist
     P = planned(piece, rig, "auto")
-    t, w = _wrist(P, HIGH_FPS)
+    t, w = wrist_path(P, HIGH_FPS)
     v = np.linalg.norm(np.diff(w, axis=0), axis=-1) * HIGH_FPS
     assert v.max() <= P.params.wrist_speed_max * 1.02, (v.max(), t[v.argmax()])
     seen = []
-    for tb in _beats(P):
+    for tb in beat_times(P):
         grid = (np.floor(tb * VIEW_FPS) + np.arange(-3, 4)) / VIEW_FPS
         g = np.linalg.norm(np.diff(P.joint(grid, "r_wrist"), axis=0), axis=-1) * VIEW_FPS
         seen.append(g[2:5].min() < max(0.02, 0.1 * g[:2].max()))
@@ -167,28 +181,25 @@ def test_wrist_speed_stays_human_and_beats_stop_under_auto(piece, rig):
 @pytest.mark.parametrize("rig", ["adult", "child", "tall"])
 @pytest.mark.parametrize("piece", ["demo", "reel"])
 def test_upper_arms_turn_at_human_speed_under_auto(piece, rig):
-    from tests.test_arm_speed import MAX_DEG, VIEW_FPS
     P = planned(piece, rig, "auto")
     _, rot = P.fk(np.arange(0.0, P.song.duration_s + 1.0, 1.0 / VIEW_FPS))
     for joint in ("r_shoulder", "l_shoulder"):
         q = rot[:, P.rig.index(joint)]
         deg = np.degrees(2.0 * np.arccos(np.clip(np.abs(np.sum(q[1:] * q[:-1], axis=-1)), 0.0, 1.0)))
         if (piece, rig) == ("reel", "child"):   # as tests/test_arm_speed.py allows it
-            assert (deg > MAX_DEG).mean() < 0.01 and deg.max() < 18.0, (joint, deg.max())
+            assert (deg > MAX_UPPER_ARM_DEG).mean() < 0.01 and deg.max() < 18.0, (joint, deg.max())
         else:
-            assert deg.max() <= MAX_DEG, f"{joint}: {deg.max():.1f} deg at frame {deg.argmax()}"
+            assert deg.max() <= MAX_UPPER_ARM_DEG, f"{joint}: {deg.max():.1f} deg at frame {deg.argmax()}"
 
 
 def test_live_plays_what_offline_plans_under_auto(tmp_path):
-    from tests.test_daemon_jack import BPM, PIECE_S, first_bars
-    from tests.test_live_equals_offline import RIG
     path = first_bars(tmp_path)
     cfg = load_config()
     cfg["motion"]["preset"] = "auto"
     song = load_song(path, melody=1, rhythm=2, config=cfg)
     seg_params = SegmentParams.from_config(cfg).for_notes(song.notes)
     cfg["segment"]["rho_ref"] = seg_params.rho_ref
-    offline = plan_song(segment_notes(song.notes, seg_params), RIG, MotionParams.from_config(cfg))
+    offline = plan_song(segment_notes(song.notes, seg_params), load_rig("adult"), MotionParams.from_config(cfg))
     perf = build_performers(cfg, PerformerSetup(melody=1, rhythm=2), None, PIECE_S + 2.0, BPM)[0]
     start = 100.0
     for t, message in schedule(read_midi(path)):

@@ -6,38 +6,14 @@ import numpy as np
 import pytest
 
 from live.motion.keyframes import Kind
-from tests.support.motion_support import RIGS, planned
-
-FPS = 240.0
-
-
-def _speed(P):
-    t = np.arange(P.song.notes[0].onset_s, P.song.notes[-1].end_s, 1.0 / FPS)
-    return t, np.linalg.norm(np.diff(P.plan.world_right(t), axis=0), axis=-1) * FPS
-
-
-def stop_hardness(P) -> float:
-    """Median over beats of the speed 20 ms before the beat over the peak of
-    the 300 ms before it: near 1 the hand arrives at full speed and stops
-    dead, low it brakes gently."""
-    t, v = _speed(P)
-    out = []
-    for sp in P.plan.plans:
-        for tb, kind in zip(sp.keyframes.times, sp.keyframes.kinds, strict=True):
-            i = int(np.searchsorted(t, tb))
-            if kind != Kind.BEAT or i < 80:
-                continue
-            peak = v[i - 72:i].max()
-            if peak > 0.05:
-                out.append(v[i - 5] / peak)
-    return float(np.median(out))
-
-
-def nod_and_sway_deg(P) -> tuple[float, float]:
-    t = np.arange(0.0, P.song.duration_s, 1.0 / 60.0)
-    tg = P.plan.sample_many(t)
-    return (float(np.percentile(np.degrees(tg.head[:, 0]), 99)),
-            float(np.percentile(np.abs(np.degrees(tg.torso[:, 2])), 99)))
+from tests.support.motion_support import (
+    HIGH_FPS,
+    RIGS,
+    nod_and_sway_deg,
+    planned,
+    speed_along,
+    stop_hardness,
+)
 
 
 @pytest.mark.parametrize("piece", ["demo", "folk"])
@@ -80,9 +56,9 @@ def test_jazz_swings_the_head():
 @pytest.mark.parametrize("rig", RIGS)
 def test_e1_travels_half_again_as_far_as_e2_and_stays_in_reach(rig):
     e1, e2 = planned("demo", rig, "e1"), planned("demo", rig, "e2")
-    path = [float(_speed(P)[1].sum() / FPS) for P in (e1, e2)]
+    path = [float(speed_along(P)[1].sum() / HIGH_FPS) for P in (e1, e2)]
     assert path[0] >= 1.5 * path[1], path
-    t = np.arange(0.0, e1.song.duration_s, 1.0 / FPS)
+    t = np.arange(0.0, e1.song.duration_s, 1.0 / HIGH_FPS)
     wrist = e1.joint(t, "r_wrist")
     planned_wrist = e1.plan.world_right(t)
     assert np.abs(wrist - planned_wrist).max() < 1e-6      # the IK reaches every point

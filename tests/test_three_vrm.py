@@ -25,10 +25,12 @@ from live.motion.params import MotionParams
 from live.motion.planner import plan_song
 from live.output.vmc import VmcLayout, encode_frame
 from live.render.offline import frame_times, render_plan
+from tests.support.avatar_files import AVATAR, vrm1_copy
 from tests.support.motion_support import config
 from tests.support.motion_support import song as demo_song
 from tests.support.three_vrm_bridge import PeerBridge
-from tests.test_vrm import AVATAR, vrm1_copy
+
+pytestmark = pytest.mark.realtime
 
 PEER = Path(__file__).parent / "support" / "three_vrm"
 FPS = 60.0

@@ -223,6 +223,7 @@ def test_encode_time(rig):
 
 # --- over UDP ----------------------------------------------------------------------
 
+@pytest.mark.realtime
 def test_vmc_sink_over_udp(rig):
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as rx:
         rx.bind(("127.0.0.1", 0))

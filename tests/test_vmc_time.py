@@ -15,6 +15,8 @@ from live.output.vmc import VmcEncoder
 from tests.support.daemon_proc import DaemonProcess
 from tests.support.oscwire import UdpRecorder, decode, vmc_frames
 
+pytestmark = pytest.mark.realtime
+
 LOOKAHEAD_S = 2.0   # the avatar runs this far behind: the first 2 s of frames render t < 0
 
 

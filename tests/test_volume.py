@@ -10,8 +10,8 @@ from live.body.contact import arm_penetration, body_capsules, segment_distance
 from live.body.rig import forward_kinematics, load_rig, rest_pose
 from live.body.skin import joint_matrices, load_skinned, skin_vertices
 from live.body.volume import mesh_volume
-from tests.test_contact import DEPTH_LIMIT
-from tests.test_vrm import AVATAR, edited
+from tests.support.avatar_files import AVATAR, edited
+from tests.support.motion_support import DEPTH_LIMIT
 
 
 @pytest.fixture(scope="module")

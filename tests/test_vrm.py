@@ -3,10 +3,7 @@ proportions; broken files get one line. The expectations are computed here
 from the file's JSON chunk directly (struct + json, no pygltflib)."""
 from __future__ import annotations
 
-import copy
 import dataclasses
-import json
-import struct
 from pathlib import Path
 
 import numpy as np
@@ -19,45 +16,14 @@ from live.body.spine import carried_joints, spread
 from live.cli import main
 from live.config.loader import load_config
 from live.errors import LiveMotionError, RigError
-from live.output.vmc import VmcEncoder
 from live.runtime.band import PerformerSetup, build_performers
-from tests.support.oscwire import decode
+from tests.support.avatar_files import AVATAR, edited, read_glb, sent_bones, vrm1_copy, write_glb
 
-AVATAR = Path(__file__).parent / "data" / "vrm" / "cryptovoxels.vrm"
 # Node indices of the cryptovoxels humanoid (from its humanBones list).
 HIPS, SPINE, HEAD = 1, 12, 42
 L_UPPER_ARM, L_LOWER_ARM, L_HAND = 15, 16, 17
 R_UPPER_ARM, R_LOWER_ARM, R_HAND = 47, 48, 49
 L_FOOT, L_TOES = 4, 5
-
-
-# --- a GLB reader and writer of its own ------------------------------------------
-
-def read_glb(path: Path) -> tuple[dict, bytes]:
-    data = path.read_bytes()
-    magic, version, length = struct.unpack_from("<4sII", data, 0)
-    assert magic == b"glTF" and version == 2 and length == len(data)
-    doc, blob, at = None, b"", 12
-    while at < length:
-        size, kind = struct.unpack_from("<I4s", data, at)
-        chunk = data[at + 8:at + 8 + size]
-        if kind == b"JSON":
-            doc = json.loads(chunk)
-        elif kind == b"BIN\x00":
-            blob = chunk
-        at += 8 + size
-    assert doc is not None
-    return doc, blob
-
-
-def write_glb(path: Path, doc: dict, blob: bytes) -> Path:
-    text = json.dumps(doc).encode()
-    text += b" " * (-len(text) % 4)
-    blob += b"\x00" * (-len(blob) % 4)
-    chunks = struct.pack("<I4s", len(text), b"JSON") + text
-    chunks += struct.pack("<I4s", len(blob), b"BIN\x00") + blob
-    path.write_bytes(struct.pack("<4sII", b"glTF", 2, 12 + len(chunks)) + chunks)
-    return path
 
 
 def world_positions(doc: dict) -> np.ndarray:
@@ -77,29 +43,6 @@ def world_positions(doc: dict) -> np.ndarray:
                 p * np.asarray(n.get("scale", [1, 1, 1]))) + np.asarray(n.get("translation", [0, 0, 0]))
         out[i] = p
     return out
-
-
-def vrm1_copy(tmp_path: Path, turn: bool = True, name: str = "avatar1.vrm") -> Path:
-    """The test avatar as VRM 1.0: the humanoid under VRMC_vrm and, since a VRM
-    1.0 avatar faces +Z where a 0.x one faces -Z, the scene turned half a turn
-    about Y (on its root nodes: their children follow)."""
-    doc, blob = read_glb(AVATAR)
-    vrm0 = doc["extensions"].pop("VRM")
-    doc["extensionsUsed"] = [e for e in doc["extensionsUsed"] if e != "VRM"] + ["VRMC_vrm"]
-    doc["extensions"]["VRMC_vrm"] = {
-        "specVersion": "1.0",
-        "meta": {"name": vrm0["meta"]["title"], "authors": [vrm0["meta"]["author"]],
-                 "licenseUrl": "https://vrm.dev/licenses/1.0/"},
-        "humanoid": {"humanBones": {b["bone"]: {"node": b["node"]}
-                                    for b in vrm0["humanoid"]["humanBones"]}},
-    }
-    if turn:
-        half = Rotation.from_euler("y", 180, degrees=True)
-        for root in doc["scenes"][doc.get("scene", 0)]["nodes"]:
-            n = doc["nodes"][root]
-            n["translation"] = list(half.apply(n.get("translation", [0.0, 0.0, 0.0])))
-            n["rotation"] = list((half * Rotation.from_quat(n.get("rotation", [0, 0, 0, 1]))).as_quat())
-    return write_glb(tmp_path / name, doc, blob)
 
 
 # --- the avatar's own proportions -------------------------------------------------
@@ -162,14 +105,6 @@ def test_vrm0_avatar_faces_the_rigs_front(avatar) -> None:
         assert abs(tip[0]) > abs(rest[rig.index(f"{side}_wrist")][0]) + 0.05  # fingers outward
     pos, _ = forward_kinematics(rig, rest_pose(rig))
     assert np.allclose(pos, rest)
-
-
-def sent_bones(rig, pose: Pose | None = None) -> dict[str, tuple]:
-    """Bone/Pos and Root/Pos arguments of one encoded frame, by name."""
-    pose = rest_pose(rig) if pose is None else pose
-    messages = [m for d in VmcEncoder(rig).encode(pose, 0.0) for m in decode(d)]
-    return {args[0]: args[1:] for address, _, args in messages
-            if address in ("/VMC/Ext/Bone/Pos", "/VMC/Ext/Root/Pos")}
 
 
 def humanoid_nodes(doc: dict) -> dict[str, int]:
@@ -352,13 +287,6 @@ def one_line_error(path: Path | str) -> str:
     assert "\n" not in message and message.startswith(f"{path}: ")
     assert isinstance(info.value, LiveMotionError)
     return message
-
-
-def edited(tmp_path: Path, change, name: str = "broken.vrm") -> Path:
-    doc, blob = read_glb(AVATAR)
-    doc = copy.deepcopy(doc)
-    change(doc)
-    return write_glb(tmp_path / name, doc, blob)
 
 
 def _drop_bones(doc: dict, *names: str) -> None:

@@ -63,7 +63,7 @@ def quantiles(values: list[float]) -> dict[str, float]:
 def bench(rate: float, seconds: float, load: bool) -> dict:
     from live.midi.ports import open_input
     from tests.support.jack import JackServer
-    from tests.test_input_flood import Worker, _realtime, cpu_burner, gil_hog, settled
+    from tests.support.machine_load import Worker, cpu_burner, gil_hog, realtime_child, settled
 
     with JackServer(realtime=True) as server:
         os.environ["JACK_DEFAULT_SERVER"] = server.name
@@ -78,7 +78,7 @@ def bench(rate: float, seconds: float, load: bool) -> dict:
             sender = subprocess.Popen([sys.executable, "-m", "tests.support.midi_flood", "bench-out",
                                        "--virtual", "--seconds", str(seconds), "--rate", str(rate)],
                                       stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
-                                      cwd=ROOT, preexec_fn=_realtime)
+                                      cwd=ROOT, preexec_fn=realtime_child)
             source = json.loads(sender.stdout.readline())["port"]
             for target in (inp.name, ref_port):
                 subprocess.run(["jack_connect", source, target], check=True, timeout=10)
