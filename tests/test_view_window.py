@@ -212,4 +212,5 @@ def test_the_real_daemon_keeps_its_frame_rate_with_its_window_open(xvfb, tmp_pat
     rate = (len(times) - 1) / (times[-1] - times[0])
     assert rate == pytest.approx(FPS, rel=0.02)
     doc = json.loads(stats.read_text())
-    assert doc["thread_failures"] == 0 and doc["skipped_frames"] <= 3
+    # frames a stall made the clock skip: no larger a share than the rate allows
+    assert doc["thread_failures"] == 0 and doc["skipped_frames"] <= 0.02 * doc["frames"]

@@ -165,7 +165,8 @@ def _jack_lsp(*flags: str, timeout: float = 1.0, attempts: int = 3) -> str | Non
     once (the daemon's watch and a DAW's, or a test's) can collide in jackd
     ("NotifyAddClient new_client fails name = lsp") and fail, or rarely hang,
     and one such failure must not pass for a dead server. A dead server is
-    quick to refuse, so the retries cost a few ms."""
+    quick to refuse, so the retries cost a few ms; a slow answer is a live
+    server on a loaded machine, so each try waits twice as long as the last."""
     if shutil.which("jack_lsp") is None:
         return None
     for attempt in range(attempts):
@@ -173,7 +174,7 @@ def _jack_lsp(*flags: str, timeout: float = 1.0, attempts: int = 3) -> str | Non
             time.sleep(0.05)
         try:
             done = subprocess.run(["jack_lsp", *flags], capture_output=True, text=True,
-                                  timeout=timeout)
+                                  timeout=timeout * 2 ** attempt)
         except (OSError, subprocess.TimeoutExpired):
             continue
         if done.returncode == 0:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import fcntl
 import os
 import shutil
 import signal
@@ -26,6 +27,7 @@ from pathlib import Path
 
 SAMPLE_RATE = 48000
 PERIOD = 256
+START_ATTEMPTS = 2
 
 
 def _die_with_parent() -> None:
@@ -50,6 +52,24 @@ class JackServer:
     def start(self) -> JackServer:
         if shutil.which("jackd") is None or shutil.which("jack_wait") is None:
             raise JackUnavailable("jackd / jack_wait not found: run tests/setup.sh (Debian: jackd2)")
+        # JACK servers share one registry in /dev/shm: two starting at the same
+        # moment (parallel test workers) can make one fail, so starts take turns
+        # across processes, and a start that failed is tried once more
+        with open(Path(tempfile.gettempdir()) / "lmtest-jack-start.lock", "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            try:
+                for attempt in range(START_ATTEMPTS):
+                    try:
+                        return self._start_once()
+                    except RuntimeError:
+                        if attempt == START_ATTEMPTS - 1:
+                            raise
+                        time.sleep(0.5)
+            finally:
+                fcntl.flock(lock, fcntl.LOCK_UN)
+        raise AssertionError("unreachable")
+
+    def _start_once(self) -> JackServer:
         env = {**os.environ, "JACK_NO_AUDIO_RESERVATION": "1"}
         with open(self.log_path, "wb") as log:
             self.proc = subprocess.Popen(
