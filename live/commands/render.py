@@ -5,13 +5,11 @@ keyframes)."""
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, TextIO
 
 from live.body.rig import DEFAULT_RIG, load_rig
 from live.commands import checks
@@ -27,16 +25,15 @@ from live.commands.checks import (
     refuse_output,
 )
 from live.commands.outputs import save_all
+from live.commands.progress import Progress
 from live.commands.segment import add_song_arguments
 from live.config.loader import load_config
 from live.errors import OutputError, UsageError
 from live.midi.notes import METRE, RHYTHM
 from live.midi.song import load_song
 from live.motion.params import MotionParams
-from live.motion.planner import SegmentPlan, plan_song
-from live.render.beat_alignment import beat_alignment
-from live.render.bvh import bvh_text
-from live.render.offline import frame_times, render_plan, trace
+from live.render.offline import frame_count
+from live.render.piece import piece_bvh, piece_json, render_piece
 from live.render.plot import require_matplotlib
 from live.render.video import (
     VideoError,
@@ -45,9 +42,8 @@ from live.render.video import (
     export_video,
     wants_video,
 )
-from live.segmentation.dp import segment_notes
 from live.segmentation.objective import SegmentParams
-from live.segmentation.report import beat_counts, segment_report
+from live.segmentation.report import beat_counts
 
 PROGRESS_MIN_FRAMES = 3000     # shorter renders finish before a bar is worth drawing
 FPS = Bounded(1.0, 1000.0)     # an offline frame rate (the live one is live.fps)
@@ -71,24 +67,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         size=Size("view.video_width", "view.video_height"))
 
 
-class Progress:
-    """A one-line bar on a terminal; silent otherwise."""
-
-    def __init__(self, stream: TextIO, label: str, enabled: bool) -> None:
-        self.stream, self.label, self.enabled = stream, label, enabled
-
-    def __call__(self, done: int, total: int) -> None:
-        if not self.enabled:
-            return
-        width = 30
-        fill = int(width * done / max(total, 1))
-        self.stream.write(f"\r{self.label} [{'#' * fill}{'.' * (width - fill)}] "
-                          f"{done}/{total} frames")
-        if done >= total:
-            self.stream.write("\n")
-        self.stream.flush()
-
-
 def default_output(file: str) -> Path:
     return Path(Path(file).stem + ".bvh")
 
@@ -106,18 +84,6 @@ def check_plot_format(path: str) -> None:
                          f"(it writes {', '.join(sorted(formats))})")
 
 
-def sweep_record(plan: SegmentPlan) -> dict:
-    """A segment's sweep in the JSON trace; under ``--preset auto`` with what
-    the style heard and chose (``style``: energy, swing, the anchors' weights,
-    the values laid over the params)."""
-    out: dict[str, Any] = {"segment": plan.index, "start_s": round(plan.start_s, 6),
-                           "end_s": round(plan.end_s, 6), "direction": plan.direction,
-                           "y_factor": round(plan.y_factor, 6)}
-    if plan.style is not None:
-        out["style"] = plan.style.as_json()
-    return out
-
-
 def run(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     config = load_config(args.config)
@@ -131,31 +97,12 @@ def run(args: argparse.Namespace) -> int:
         check_plot_format(args.plot)
     check_video(args, song, config)   # a bad size or a missing ffmpeg fails before any rendering
     checks.start_work()
-    seg_params = SegmentParams.from_config(config).for_notes(song.notes)
-    segments = segment_notes(song.notes, seg_params)
-    plan = plan_song(segments, rig, params)
-    times = frame_times(song.duration_s, args.fps)
+    seg_params = SegmentParams.from_config(config)
+    frames = frame_count(song.duration_s, args.fps)
     stderr_tty = hasattr(sys.stderr, "isatty") and sys.stderr.isatty()
-    progress = Progress(sys.stderr, "rendering", stderr_tty and len(times) >= PROGRESS_MIN_FRAMES)
-    rendered = render_plan(plan, rig, times, progress)
-    alignment = beat_alignment(rendered.positions, args.fps,
-                               [n.onset_s for n in song.notes if n.is_beat])
-
-    def json_trace() -> str:
-        doc = segment_report(song, segments, seg_params)
-        doc.update({
-            "fps": args.fps,
-            "frames": len(times),
-            "rig": rig.name,
-            "preset": params.preset,
-            "motion": params.as_json(),
-            "sweeps": [sweep_record(p) for p in plan.plans],
-            "keyframes": plan.keyframes(),
-            "followed": [f.as_json() for f in song.followed],   # who led while the melody rested
-            "beat_alignment": alignment.as_json(),
-        })
-        doc.update(trace(rendered, rig))
-        return json.dumps(doc, separators=(",", ":")) + "\n"
+    progress = Progress(sys.stderr, "rendering", stderr_tty and frames >= PROGRESS_MIN_FRAMES)
+    piece = render_piece(song, rig, params, seg_params, args.fps, progress)
+    plan, segments, rendered, alignment = piece.plan, piece.segments, piece.rendered, piece.alignment
 
     def plot_image() -> bytes:
         from live.render.plot import plot_trajectories
@@ -169,9 +116,9 @@ def run(args: argparse.Namespace) -> int:
     # each output is made and written in turn; one that cannot be written is
     # kept aside and reported, and the others are still written
     writes: list[tuple[str, str | Path, Callable[[], str | bytes]]] = [
-        ("-o/--output", out, lambda: bvh_text(rig, rendered.pose, args.fps))]
+        ("-o/--output", out, lambda: piece_bvh(piece))]
     if args.json:
-        writes.append(("--json", args.json, json_trace))
+        writes.append(("--json", args.json, lambda: piece_json(piece)))
     if args.plot:
         writes.append(("--plot", args.plot, plot_image))
     wrote, failed = save_all(writes)
@@ -185,7 +132,7 @@ def run(args: argparse.Namespace) -> int:
             failed.append(str(err))
     elapsed = time.perf_counter() - started
     print(f"{song.path}: melody ch {song.melody_channel}, rhythm ch {song.rhythm_channel} "
-          f"({song.rhythm_source}), {len(segments)} segments, {len(times)} frames at "
+          f"({song.rhythm_source}), {len(segments)} segments, {piece.frames} frames at "
           f"{args.fps:g} fps ({song.duration_s:.1f} s), rig {rig.name}, preset {params.preset}")
     counts = beat_counts(song.notes)
     score = "-" if alignment.score is None else f"{alignment.score:.2f}"
