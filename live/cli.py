@@ -19,6 +19,7 @@ COMMANDS: dict[str, str] = {
     "run": "follow live MIDI and drive an avatar (VMC / OSC / window)",
     "segment": "read a MIDI file and print its DP segmentation",
     "render": "render a MIDI file offline to BVH (and a plot, JSON, video)",
+    "batch": "render a corpus of MIDI files to a motion data set (BVH, JSON, .npz)",
     "replay": "play a MIDI file into a MIDI port, paced in real time",
     "ports": "list MIDI input and output ports",
     "bench": "run a benchmark (segment, render, live, view)",

@@ -9,6 +9,7 @@ value and the cause:
   in every command that takes it;
 - ``Bounded(lo, hi)``: a number that is no config setting (a repeat count);
 - ``Numbers(item)``: a comma-separated list, each item checked by ``item``;
+- ``Words(allowed)``: a comma-separated list of words out of ``allowed``;
 - ``Name(key)``: a non-empty name (a port, a preset), as long as ``key`` allows;
 - ``Size(width_key, height_key)``: ``WxH``, each side bounded by its setting;
 - ``Endpoint()``: ``HOST:PORT``;
@@ -16,7 +17,8 @@ value and the cause:
   exists and is writable, and it is not a folder where a file is expected, or
   the reverse;
 - ``InputFile``: a file to read (a text one must not be binary), ``MidiFile``
-  (one, or ``demo``) and ``RigArg`` (a bundled rig's name, or a rig file).
+  (one, or ``demo``) and ``RigArg`` (a bundled rig's name, or a rig file);
+- ``CorpusInput``: a batch's input, a folder, a file or a glob that matches.
 
 The same path checks as functions (``output_file_problem`` and the like)
 serve paths that come from elsewhere, a default or a setting
@@ -122,6 +124,25 @@ class Numbers:
             return [self.item(p) for p in parts]
         except argparse.ArgumentTypeError as err:
             raise argparse.ArgumentTypeError(f"in the list {shown(text)}: {err}") from None
+
+
+@dataclass(frozen=True, slots=True)
+class Words:
+    """A comma-separated list of words out of ``allowed``: a tuple of them in
+    the order of ``allowed``, each once."""
+
+    allowed: tuple[str, ...]
+
+    def __call__(self, text: str) -> tuple[str, ...]:
+        parts = [p.strip().lower() for p in text.split(",")]
+        if not text.strip() or not all(parts):
+            raise argparse.ArgumentTypeError(
+                f"{shown(text)}: must be a comma-separated list of {', '.join(self.allowed)}")
+        unknown = [p for p in parts if p not in self.allowed]
+        if unknown:
+            raise argparse.ArgumentTypeError(
+                f"{shown(unknown[0])}: not one of {', '.join(self.allowed)}")
+        return tuple(w for w in self.allowed if w in parts)
 
 
 @dataclass(frozen=True, slots=True)
@@ -298,6 +319,19 @@ class MidiFile:
     def __call__(self, text: str) -> str:
         from live.midi.song import DEMO_NAME
         return text if text == DEMO_NAME else InputFile("MIDI file")(text)
+
+
+@dataclass(frozen=True, slots=True)
+class CorpusInput:
+    """An input of ``batch``: a folder, a file (MIDI, or a list of paths) or a
+    glob that matches something. What is in the files is each file's job to find."""
+
+    def __call__(self, text: str) -> str:
+        from live.corpus.inputs import input_problem
+        problem = input_problem(str(_path(text)))
+        if problem:
+            raise argparse.ArgumentTypeError(f"{text}: {problem}")
+        return text
 
 
 @dataclass(frozen=True, slots=True)

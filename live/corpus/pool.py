@@ -1,0 +1,180 @@
+"""Where a batch's tasks run: here (``--jobs 1``), in a pool of processes on
+this machine (``--jobs N``), or on a Dask cluster (``--dask ADDRESS``). Each
+runner calls ``emit(record)`` in this process as each task finishes, in the
+order they finish.
+
+A task is handed out only when a worker is near free (a window of a few per
+worker), so a corpus of any size costs a few tasks of memory. A worker that
+dies (killed, out of memory) takes its tasks down with it: the pool is made
+anew and they run again; a task present at ``MAX_TRIES`` deaths is failed.
+On a cluster, Dask itself runs a dead worker's tasks elsewhere.
+
+On an interrupt the tasks not started are dropped and the running ones finish
+(each a second or so) and are emitted; a second interrupt stops them at once
+(their temporary files are removed as they stop).
+"""
+from __future__ import annotations
+
+import collections
+import contextlib
+import multiprocessing
+import signal
+import time
+import uuid
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from itertools import islice
+from typing import Any, NoReturn
+
+from live.corpus.job import Task, record, render_file
+from live.corpus.manifest import FAILED, Record
+from live.errors import LiveMotionError, UsageError
+
+Emit = Callable[[Record], None]
+Runner = Callable[[Sequence[Task], Emit], None]
+PER_WORKER = 2           # tasks in flight per worker
+MAX_TRIES = 3            # worker deaths a task may be present at
+CLUSTER_EXTRA = "pip install 'live-motion[cluster]'"
+
+
+class ClusterError(LiveMotionError, OSError):
+    """The Dask scheduler cannot be reached."""
+
+
+def _raise_exit(signum: int, frame: object) -> NoReturn:
+    raise SystemExit(128 + signum)
+
+
+def _worker_start() -> None:
+    """In each pool worker: the terminal's Ctrl-C is the batch's to handle, and
+    a SIGTERM unwinds (removing a temporary file) rather than dying in place."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _raise_exit)
+
+
+def run_here(tasks: Sequence[Task], emit: Emit) -> None:
+    for task in tasks:
+        emit(render_file(task))
+
+
+def run_pool(tasks: Sequence[Task], emit: Emit, jobs: int) -> None:
+    """``tasks`` over ``jobs`` worker processes."""
+    queue = collections.deque(tasks)
+    deaths: collections.Counter[Task] = collections.Counter()
+    while queue:
+        with ProcessPoolExecutor(jobs, initializer=_worker_start) as pool:
+            running: dict[Future[Record], Task] = {}
+            try:
+                lost = _drain(pool, queue, running, emit, jobs * PER_WORKER)
+            except KeyboardInterrupt:
+                _finish_running(running, emit)
+                raise
+        for task in reversed(lost):
+            deaths[task] += 1
+            if deaths[task] >= MAX_TRIES:
+                emit(record(task, FAILED, time.perf_counter(),
+                            f"the worker process died while rendering it, {MAX_TRIES} times "
+                            "(out of memory?)"))
+            else:
+                queue.appendleft(task)
+
+
+def _drain(pool: ProcessPoolExecutor, queue: collections.deque[Task],
+           running: dict[Future[Record], Task], emit: Emit, window: int) -> list[Task]:
+    """Run the queue through ``pool``; the tasks it held when it broke, if it did."""
+    while queue or running:
+        while queue and len(running) < window:
+            task = queue.popleft()
+            running[pool.submit(render_file, task)] = task
+        done, _ = wait(running, return_when=FIRST_COMPLETED)
+        lost = []
+        for future in done:
+            task = running.pop(future)
+            try:
+                emit(future.result())
+            except BrokenProcessPool:
+                lost.append(task)
+        if lost:
+            return lost + list(running.values())
+    return []
+
+
+def _finish_running(running: dict[Future[Record], Task], emit: Emit) -> None:
+    """After an interrupt: drop the tasks not started, emit those that finish;
+    at a second interrupt, stop the workers."""
+    for future in running:
+        future.cancel()
+    try:
+        for future in running:
+            if not future.cancelled():
+                with contextlib.suppress(BrokenProcessPool):
+                    emit(future.result())
+    except KeyboardInterrupt:
+        for child in multiprocessing.active_children():
+            child.terminate()
+
+
+# --- Dask -------------------------------------------------------------------
+
+def require_dask() -> None:
+    """A one-line UsageError if dask.distributed is not installed."""
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        raise UsageError(f"--dask needs dask.distributed, in the extra [cluster]: {CLUSTER_EXTRA}") \
+            from None
+
+
+def connect(address: str) -> Any:
+    """A ``distributed.Client`` of the scheduler at ``address``."""
+    require_dask()
+    from distributed import Client
+    try:
+        return Client(address, timeout="10s")
+    except (OSError, TimeoutError, ValueError) as err:
+        cause = " ".join(str(err).split()) or type(err).__name__
+        raise ClusterError(f"--dask {address}: cannot reach the scheduler ({cause})") from None
+
+
+def run_dask(tasks: Sequence[Task], emit: Emit, client: Any) -> None:
+    """``tasks`` on the cluster of ``client``, a few per worker thread in flight."""
+    from distributed import as_completed
+    batch = uuid.uuid4().hex[:8]
+    threads = max(1, sum(client.nthreads().values()))
+    pending: Iterator[tuple[int, Task]] = enumerate(tasks)
+    futures: dict[Any, Task] = {}
+    finished = as_completed()
+
+    def submit(index: int, task: Task) -> None:
+        future = client.submit(render_file, task, key=f"live-motion-{batch}-{index}", pure=False)
+        futures[future] = task
+        finished.add(future)
+
+    for index, task in islice(pending, threads * PER_WORKER):
+        submit(index, task)
+    try:
+        for future in finished:
+            task = futures.pop(future)
+            try:
+                emit(future.result())
+            except Exception as err:   # the cluster gave up on it (a task that kills its workers)
+                emit(record(task, FAILED, time.perf_counter(),
+                            f"the cluster lost it: {type(err).__name__}: {err}"))
+            future.release()
+            following = next(pending, None)
+            if following is not None:
+                submit(*following)
+    except KeyboardInterrupt:
+        client.cancel(list(futures))
+        raise
+
+
+def runner_for(jobs: int, client: Any = None) -> Runner:
+    """The runner of a batch: on the cluster of ``client``, else over ``jobs`` processes."""
+    if client is not None:
+        return lambda tasks, emit: run_dask(tasks, emit, client)
+    if jobs <= 1:
+        return run_here
+    return lambda tasks, emit: run_pool(tasks, emit, jobs)
+
