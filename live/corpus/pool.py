@@ -5,8 +5,8 @@ order they finish.
 
 A task is handed out only when a worker is near free (a window of a few per
 worker), so a corpus of any size costs a few tasks of memory. A worker that
-dies (killed, out of memory) takes its tasks down with it: the pool is made
-anew and they run again; a task present at ``MAX_TRIES`` deaths is failed.
+dies (killed, out of memory) breaks the pool: the tasks it held run again one
+by one, and the one that kills its worker alone is failed.
 On a cluster, Dask itself runs a dead worker's tasks elsewhere.
 
 On an interrupt the tasks not started are dropped and the running ones finish
@@ -34,7 +34,6 @@ from live.errors import LiveMotionError, UsageError
 Emit = Callable[[Record], None]
 Runner = Callable[[Sequence[Task], Emit], None]
 PER_WORKER = 2           # tasks in flight per worker
-MAX_TRIES = 3            # worker deaths a task may be present at
 CLUSTER_EXTRA = "pip install 'live-motion[cluster]'"
 
 
@@ -59,25 +58,28 @@ def run_here(tasks: Sequence[Task], emit: Emit) -> None:
 
 
 def run_pool(tasks: Sequence[Task], emit: Emit, jobs: int) -> None:
-    """``tasks`` over ``jobs`` worker processes."""
+    """``tasks`` over ``jobs`` worker processes. When a worker dies, the tasks
+    the pool held are suspects: each runs again alone, and one that kills its
+    worker alone is failed; the others go on as usual."""
     queue = collections.deque(tasks)
-    deaths: collections.Counter[Task] = collections.Counter()
     while queue:
-        with ProcessPoolExecutor(jobs, initializer=_worker_start) as pool:
-            running: dict[Future[Record], Task] = {}
-            try:
-                lost = _drain(pool, queue, running, emit, jobs * PER_WORKER)
-            except KeyboardInterrupt:
-                _finish_running(running, emit)
-                raise
-        for task in reversed(lost):
-            deaths[task] += 1
-            if deaths[task] >= MAX_TRIES:
+        suspects = _in_pool(jobs, queue, emit)
+        for task in suspects:
+            if _in_pool(1, collections.deque([task]), emit):
                 emit(record(task, FAILED, time.perf_counter(),
-                            f"the worker process died while rendering it, {MAX_TRIES} times "
-                            "(out of memory?)"))
-            else:
-                queue.appendleft(task)
+                            "the worker process died while rendering it (out of memory?)"))
+
+
+def _in_pool(jobs: int, queue: collections.deque[Task], emit: Emit) -> list[Task]:
+    """Run the queue through a new pool of ``jobs``; the tasks it held when it
+    broke, if it did (the queue then holds those it had not taken)."""
+    with ProcessPoolExecutor(jobs, initializer=_worker_start) as pool:
+        running: dict[Future[Record], Task] = {}
+        try:
+            return _drain(pool, queue, running, emit, jobs * PER_WORKER)
+        except KeyboardInterrupt:
+            _finish_running(running, emit)
+            raise
 
 
 def _drain(pool: ProcessPoolExecutor, queue: collections.deque[Task],
