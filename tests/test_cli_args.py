@@ -14,6 +14,7 @@ import argparse
 import copy
 import json
 import shutil
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -83,6 +84,10 @@ def must_refuse(action: argparse.Action, values: dict[str, str]) -> set[str]:
 def valid_value(action: argparse.Action) -> str:
     if isinstance(action.type, checks.MidiFile):
         return "demo"
+    if isinstance(action.type, checks.CorpusInput):
+        return str(DATA / "permissive")
+    if isinstance(action.type, checks.OutputFolder):
+        return tempfile.gettempdir()      # the probes stop before anything is written
     raise AssertionError(f"no valid value known for the required {action.dest}")
 
 
@@ -184,7 +189,7 @@ def test_every_flag_of_every_command_refuses_bad_values_in_one_line(
 
 def test_the_walk_finds_every_command_and_their_flags():
     words = {w for w, _ in leaves(cli.build_parser([]))}
-    assert {("run",), ("segment",), ("render",), ("replay",), ("ports",),
+    assert {("run",), ("segment",), ("render",), ("batch",), ("replay",), ("ports",),
             ("bench", "segment"), ("bench", "render"), ("bench", "live"),
             ("bench", "view")} <= words
     flags = {f for _, p in leaves(cli.build_parser([])) for a in p._actions

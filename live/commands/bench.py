@@ -1,4 +1,4 @@
-"""Run a benchmark: segment, render, live, view or follow. Prints a table, writes JSON."""
+"""Run a benchmark: segment, render, live, view, follow or batch. Prints a table, writes JSON."""
 from __future__ import annotations
 
 import argparse
@@ -11,6 +11,7 @@ BENCHMARKS = {
     "render": "offline render speed and per-frame sample + IK cost",
     "live": "the live daemon: scheduling error, jitter and CPU over real JACK and UDP",
     "view": "draw time per frame of the avatar view",
+    "batch": "files and music-hours per second of batch, --jobs 1 against --jobs 2",
     "follow": "motion quality against look-ahead: real pieces replayed through the performer",
 }
 

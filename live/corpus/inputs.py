@@ -34,6 +34,13 @@ def is_list_file(path: Path) -> bool:
 
 def input_problem(text: str) -> str | None:
     """Why ``text`` is no INPUT, or None (what is in the files is the job's to find)."""
+    try:
+        return _input_problem(text)
+    except OSError as err:          # a name too long, a loop of links
+        return f"unusable path ({err.strerror or err})"
+
+
+def _input_problem(text: str) -> str | None:
     if is_glob(text):
         return None if glob.glob(text, recursive=True) else "the pattern matches no file"
     path = Path(text)
