@@ -103,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
                      m2["music_h_per_s"] * 3600])
     print(f"batch at {args.fps:g} fps, formats {','.join(FORMATS)}, {os.cpu_count()} cores, "
           f"load {os.getloadavg()[0]:.2f} at the end")
-    print(table(["corpus", "files", "failed", "music h", "files/s j1", "files/s j2", "x",
+    print(table(["corpus", "files", "failed", "music h", "files/s j1", "files/s j2", "j2/j1",
                  "music s/s j1", "music s/s j2"], rows))
     print(f"\nLakh MIDI Dataset ({LAKH_FILES:,} files), hours, at these per-file rates:")
     print(table(["corpus"] + [f"{c} cores" for c in CORES],

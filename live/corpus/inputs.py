@@ -52,7 +52,7 @@ def _input_problem(text: str) -> str | None:
 
 
 def _midi_below(folder: Path, skip: Path | None) -> list[Path]:
-    found = []
+    found: list[Path] = []
     for top, dirs, files in os.walk(folder):
         dirs[:] = sorted(d for d in dirs if skip is None or os.path.abspath(Path(top, d)) != str(skip))
         found.extend(Path(top, f) for f in sorted(files) if Path(f).suffix.lower() in MIDI_SUFFIXES)

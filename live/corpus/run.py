@@ -8,6 +8,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from live.corpus.atomic import sweep
 from live.corpus.inputs import Source
@@ -44,9 +45,9 @@ class Summary:
         return self.inputs - self.ok - self.failed - self.skipped
 
 
-def _is_done(previous: Record | None, task: Task, out: Path) -> bool:
+def _is_done(previous: Record | None, task: Task, out: Path, wanted: dict[str, Any]) -> bool:
     return (previous is not None and previous.get("status") in DONE
-            and previous.get("settings") == task.settings.as_json()
+            and previous.get("settings") == wanted
             and all((out / task.output(fmt)).is_file() for fmt in task.formats))
 
 
@@ -57,6 +58,7 @@ def plan(sources: Sequence[Source], out: Path, formats: tuple[str, ...], setting
     tasks: list[Task] = []
     standing: dict[str, Record] = {}
     stems: dict[str, str] = {}
+    wanted = settings.as_json()
     for source in sources:
         task = Task(source.input, str(out), str(source.stem), formats, settings)
         before = previous.get(source.input)
@@ -64,13 +66,13 @@ def plan(sources: Sequence[Source], out: Path, formats: tuple[str, ...], setting
         if first != source.input:
             standing[source.input] = record(task, FAILED, time.perf_counter(),
                                             f"its outputs would overwrite those of {first}")
-        elif _is_done(before, task, out):
+        elif _is_done(before, task, out, wanted):
             assert before is not None
             there = [task.output(fmt) for fmt in FORMATS if (out / task.output(fmt)).is_file()]
             standing[source.input] = {**before, "status": SKIPPED, "reason": DONE_BEFORE,
                                       "outputs": there}
         elif (before is not None and before.get("status") == FAILED and not retry_failed
-              and before.get("settings") == settings.as_json()):
+              and before.get("settings") == wanted):
             standing[source.input] = before
         else:
             tasks.append(task)
@@ -89,7 +91,8 @@ def run_batch(sources: Sequence[Source], out: str | Path, formats: tuple[str, ..
     previous = read_manifest(manifest)
     tasks, standing = plan(sources, out, formats, settings, previous, retry_failed)
     latest = dict(standing)
-    fresh: list[Record] = []
+    shared = settings.as_json()     # one dict for every record's settings: a corpus has many
+    done, music_s = 0, 0.0
     interrupted = False
     with Appender(manifest) as appender:
         for new in standing.values():
@@ -97,11 +100,16 @@ def run_batch(sources: Sequence[Source], out: str | Path, formats: tuple[str, ..
                 appender.add(new)
 
         def emit(rec: Record) -> None:
+            nonlocal done, music_s
             appender.add(rec)
+            if rec.get("settings") == shared:
+                rec["settings"] = shared
             latest[rec["input"]] = rec
-            fresh.append(rec)
+            done += 1
+            if rec["status"] == OK:
+                music_s += rec["duration_s"] or 0.0
             if on_record is not None:
-                on_record(rec, len(fresh), len(tasks))
+                on_record(rec, done, len(tasks))
         try:
             runner(tasks, emit)
         except KeyboardInterrupt:
@@ -115,5 +123,5 @@ def run_batch(sources: Sequence[Source], out: str | Path, formats: tuple[str, ..
     return Summary(
         inputs=len(sources), ok=statuses.count(OK), failed=statuses.count(FAILED),
         skipped=statuses.count(SKIPPED),
-        music_s=sum(r["duration_s"] or 0.0 for r in fresh if r["status"] == OK),
+        music_s=music_s,
         seconds=time.perf_counter() - started, manifest=manifest, interrupted=interrupted)
