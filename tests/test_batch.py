@@ -354,3 +354,20 @@ def test_settings_of_a_record_name_what_the_file_was_rendered_with(tmp_path):
     assert rec["settings"]["fps"] == 15.0 and rec["settings"]["rig"] == "child"
     assert rec["settings"]["config"] == str(config.resolve()) and rec["settings"]["config_digest"]
     assert rec["outputs"] == [SHORT[0].removesuffix(".mid") + ".bvh"]
+
+
+def test_bench_batch_writes_both_corpora_and_both_job_counts(tmp_path, capsys):
+    corpus = small_corpus(tmp_path / "in")
+    out = tmp_path / "bench.json"
+    assert cli.main(["bench", "batch", "--data", str(corpus), "--files", "20", "--rounds", "1",
+                     "--fps", FPS, "--out", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    data, synthetic = doc["results"]
+    assert (data["files"], data["failed"]) == (4, 1)
+    assert (synthetic["files"], synthetic["failed"]) == (20, 1)
+    for result in doc["results"]:
+        assert sorted(r["jobs"] for r in result["runs"]) == [1, 2]
+        assert all(r["files_per_s"] > 0 and r["music_h_per_s"] > 0 for r in result["runs"])
+        hours = doc["lakh_hours"][result["corpus"]]
+        assert hours["1"] > hours["64"] > hours["1000"] > 0
+    assert "Lakh MIDI Dataset" in capsys.readouterr().out
