@@ -112,6 +112,8 @@ def run(args: argparse.Namespace) -> int:
           f"{summary.skipped} skipped (done before); {summary.music_s / 3600:.2f} h of music "
           f"in {summary.seconds:.1f} s ({rate:.2f} files/s, {where}); {summary.manifest}")
     if summary.interrupted:
+        if progress.drawn:
+            sys.stderr.write("\n")          # the bar's line, cut short
         print(f"interrupted: {summary.left} files left; the same command goes on from here",
               file=sys.stderr)
         return 130
