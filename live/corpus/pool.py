@@ -73,12 +73,13 @@ def run_pool(tasks: Sequence[Task], emit: Emit, jobs: int) -> None:
 def _in_pool(jobs: int, queue: collections.deque[Task], emit: Emit) -> list[Task]:
     """Run the queue through a new pool of ``jobs``; the tasks it held when it
     broke, if it did (the queue then holds those it had not taken)."""
+    others = set(multiprocessing.active_children())      # the caller's, not the pool's
     with ProcessPoolExecutor(jobs, initializer=_worker_start) as pool:
         running: dict[Future[Record], Task] = {}
         try:
             return _drain(pool, queue, running, emit, jobs * PER_WORKER)
         except KeyboardInterrupt:
-            _finish_running(running, emit)
+            _finish_running(running, emit, others)
             raise
 
 
@@ -88,7 +89,10 @@ def _drain(pool: ProcessPoolExecutor, queue: collections.deque[Task],
     while queue or running:
         while queue and len(running) < window:
             task = queue.popleft()
-            running[pool.submit(render_file, task)] = task
+            try:
+                running[pool.submit(render_file, task)] = task
+            except BrokenProcessPool:      # it broke since the last wait
+                return [task, *running.values()]
         done, _ = wait(running, return_when=FIRST_COMPLETED)
         lost = []
         for future in done:
@@ -102,9 +106,10 @@ def _drain(pool: ProcessPoolExecutor, queue: collections.deque[Task],
     return []
 
 
-def _finish_running(running: dict[Future[Record], Task], emit: Emit) -> None:
+def _finish_running(running: dict[Future[Record], Task], emit: Emit,
+                    others: set[multiprocessing.process.BaseProcess]) -> None:
     """After an interrupt: drop the tasks not started, emit those that finish;
-    at a second interrupt, stop the workers."""
+    at a second interrupt, stop the pool's workers (the children not in ``others``)."""
     for future in running:
         future.cancel()
     try:
@@ -113,7 +118,7 @@ def _finish_running(running: dict[Future[Record], Task], emit: Emit) -> None:
                 with contextlib.suppress(BrokenProcessPool):
                     emit(future.result())
     except KeyboardInterrupt:
-        for child in multiprocessing.active_children():
+        for child in set(multiprocessing.active_children()) - others:
             child.terminate()
 
 
