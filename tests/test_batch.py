@@ -257,6 +257,27 @@ def test_ctrl_c_stops_a_pool_batch_cleanly_and_the_rerun_finishes(tmp_path):
         sorted(["ok"] * (len(made) - len(lines)) + ["skipped"] * len(lines))
 
 
+@pytest.mark.realtime
+def test_a_second_ctrl_c_stops_the_running_files_and_leaves_no_temporary_file(tmp_path):
+    write_corpus(tmp_path / "in", 4, seed=4, broken_every=0, min_s=150, max_s=180)
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "live", "batch", str(tmp_path / "in"),
+                             "--out", str(out), "--jobs", "2", "--fps", "240"], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not (out / "manifest.jsonl").is_file() and time.monotonic() < deadline:
+        time.sleep(0.05)              # the manifest opens as the work starts
+    time.sleep(0.3)                   # the workers are writing their first files
+    proc.send_signal(signal.SIGINT)
+    time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130 and "Traceback" not in err, err
+    assert not partial_files(out)
+    for rec in manifest_lines(out):
+        assert rec["status"] == "ok" and all((out / o).is_file() for o in rec["outputs"])
+
+
 def test_inputs_are_folders_globs_and_list_files_mirrored_under_out(tmp_path):
     corpus = small_corpus(tmp_path / "in")
     listing = tmp_path / "in" / "some.txt"

@@ -9,6 +9,7 @@ import os
 from pathlib import Path
 
 PARTIAL = ".partial-"
+_writing: list[Path] = []      # the temporary file being written in this process, if any
 
 
 def partial_path(path: Path) -> Path:
@@ -21,12 +22,22 @@ def write_atomic(path: str | Path, data: str | bytes) -> None:
     raw = data.encode("utf-8") if isinstance(data, str) else data
     path.parent.mkdir(parents=True, exist_ok=True)
     temp = partial_path(path)
+    _writing.append(temp)
     try:
         with open(temp, "wb") as fh:
             fh.write(raw)
         os.replace(temp, path)
     finally:
+        _writing.remove(temp)
         with contextlib.suppress(FileNotFoundError):
+            temp.unlink()
+
+
+def abandon() -> None:
+    """Remove the temporary file this process is writing (for a process about
+    to end at once, from a signal handler)."""
+    for temp in list(_writing):
+        with contextlib.suppress(OSError):
             temp.unlink()
 
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 import collections
 import contextlib
 import multiprocessing
+import os
 import signal
 import time
 import uuid
@@ -27,6 +28,7 @@ from concurrent.futures.process import BrokenProcessPool
 from itertools import islice
 from typing import Any, NoReturn
 
+from live.corpus.atomic import abandon
 from live.corpus.job import Task, record, render_file
 from live.corpus.manifest import FAILED, Record
 from live.errors import LiveMotionError, UsageError
@@ -41,15 +43,16 @@ class ClusterError(LiveMotionError, OSError):
     """The Dask scheduler cannot be reached."""
 
 
-def _raise_exit(signum: int, frame: object) -> NoReturn:
-    raise SystemExit(128 + signum)
+def _end_now(signum: int, frame: object) -> NoReturn:
+    abandon()
+    os._exit(128 + signum)     # not SystemExit: the pool's worker loop would catch it and go on
 
 
 def _worker_start() -> None:
     """In each pool worker: the terminal's Ctrl-C is the batch's to handle, and
-    a SIGTERM unwinds (removing a temporary file) rather than dying in place."""
+    a SIGTERM ends the worker at once, its temporary file removed."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, _raise_exit)
+    signal.signal(signal.SIGTERM, _end_now)
 
 
 def run_here(tasks: Sequence[Task], emit: Emit) -> None:
