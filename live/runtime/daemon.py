@@ -35,6 +35,7 @@ from typing import Any
 
 import mido
 
+from live.body.rig import Pose
 from live.config.loader import load_config
 from live.config.sections import LiveSection
 from live.errors import ConfigError, LiveMotionError
@@ -62,6 +63,7 @@ from live.runtime.snapshot import (
     PerformerSnapshot,
     SourceSnapshot,
 )
+from live.runtime.stop_ease import Leaving
 
 log = logging.getLogger(__name__)
 
@@ -78,6 +80,7 @@ def worker_wait_s(now: float, due: float) -> float:
     return min(WORKER_TICK_S, max(WORKER_MIN_WAIT_S, due - now))
 
 
+STOP_JOIN_S = 0.8         # what close() waits for each thread (the frame thread's stop ease: 0.4 s)
 FINISH_GRACE_S = 0.1      # after a file's last message, before its notes are flushed
 CONFIG_POLL_S = 1.0
 
@@ -172,6 +175,7 @@ class Daemon:
         self._frame_priority = 0
         self._switch_interval_s = sys.getswitchinterval()   # what the show's interval replaced
         self._finished = threading.Event()     # a file source has played out and been flushed
+        self._halt = threading.Event()         # the frame thread ends now (its stop ease cut short)
         self._cc = cc_rules(self.config)
         self._config_mtime = self._mtime()
         self._t_start = now()
@@ -285,9 +289,12 @@ class Daemon:
 
     def close(self) -> None:
         """Stop every thread, leave the avatars at rest, release the ports."""
-        self.stop_event.set()
+        self.stop_event.set()       # the worker ends; the frame thread eases to the ready pose
         for thread in self._threads:
-            thread.join(1.0)
+            thread.join(STOP_JOIN_S)
+        self._halt.set()
+        for thread in self._threads:
+            thread.join(STOP_JOIN_S)
         if self.source is not None:
             self.source.close()
         if self.control is not None:
@@ -428,16 +435,31 @@ class Daemon:
             log.info("frame thread: ordinary scheduling (the system grants no realtime priority)")
         self._t_start = clock.start()
         next_status = self.now() + self.options.status_interval_s
+        leaving: list[Leaving] | None = None      # the stop's ease, once asked (stop_ease.py)
         while True:
-            woke_for = clock.wait(stop=stop.is_set, record=False)
+            woke_for = clock.wait(stop=self._halt.is_set, record=False)
             if woke_for is None:
                 return
             deadline = woke_for + lead
             render = deadline - lookahead
+            if stop.is_set() and leaving is None:
+                if self._finished.is_set():
+                    return          # played out: the avatars are at rest already
+                leaving = [Leaving(deadline, render) for _ in self.stations]
             outgoing: list[tuple[UdpSink, list[bytes] | None]] = []
             with frame_work():
-                for station in self.stations:
-                    outgoing += self._frame(station, render, deadline)
+                if leaving is None:
+                    for station in self.stations:
+                        outgoing += self._frame(station, render, deadline)
+                else:
+                    for i, station in enumerate(self.stations):
+                        performer = station.performer
+                        ready = performer.ready_rows()
+                        rows, leaving[i] = leaving[i].step(
+                            deadline, clock.period, performer.rows_at(leaving[i].render_s), ready,
+                            performer.motion.wrist_speed_max * clock.period)
+                        outgoing += self._send(station, performer.pose_of(rows),
+                                               leaving[i].render_s, deadline)
             late = clock.sleep_until(deadline)
             clock.stats.record(late, clock.period)
             if late > clock.period:
@@ -449,6 +471,11 @@ class Daemon:
                 continue
             for sink, datagrams in outgoing:
                 sink.deliver(datagrams, deadline)
+            if leaving is not None:
+                if all(way.done(deadline, s.performer.ready_rows())
+                       for way, s in zip(leaving, self.stations, strict=True)):
+                    return
+                continue
             now = self.now()
             if now >= next_status:
                 next_status = now + self.options.status_interval_s
@@ -464,7 +491,11 @@ class Daemon:
                deadline: float) -> list[tuple[UdpSink, list[bytes] | None]]:
         """One performer's frame: handed to its sinks, and the UDP sinks'
         datagrams returned, for this thread to send on the deadline."""
-        frame = Frame(station.performer.pose_at(render), deadline - self._t_start, render)
+        return self._send(station, station.performer.pose_at(render), render, deadline)
+
+    def _send(self, station: Station, pose: Pose, render: float,
+              deadline: float) -> list[tuple[UdpSink, list[bytes] | None]]:
+        frame = Frame(pose, deadline - self._t_start, render)
         outgoing = []
         for sink in station.sinks:      # /VMC/Ext/T (frame.t): seconds since the stream started
             if isinstance(sink, UdpSink):

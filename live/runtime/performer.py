@@ -20,14 +20,14 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from live.body.ik import solve_pose, solve_pose_rows
+from live.body.ik import solve_pose_rows
 from live.body.rig import DEFAULT_RIG, Pose, Rig
 from live.config.sections import MidiSection
 from live.midi.follow import Followed, LiveLead
 from live.midi.notes import retune_tracker, tracker_from_config
 from live.motion.params import AUTO_PRESET, AutoParams, MotionParams, following
 from live.motion.planner import MotionPlan, MotionState, part_start, plan_segment
-from live.runtime.handover import Handover
+from live.runtime.handover import Handover, Rows
 from live.segmentation.dp import Segment
 from live.segmentation.objective import SegmentParams
 from live.segmentation.online import OnlineSegmenter
@@ -232,12 +232,23 @@ class Performer:
     # --- the frame thread ----------------------------------------------------
 
     def pose_at(self, render_s: float) -> Pose:
-        return solve_pose_rows(self.rig, self.handover.rows(self.plan, render_s))
+        return solve_pose_rows(self.rig, self.rows_at(render_s))
+
+    def rows_at(self, render_s: float) -> Rows:
+        """The frame's targets at render time ``render_s`` (``pose_at`` before the IK)."""
+        return self.handover.rows(self.plan, render_s)
+
+    def pose_of(self, rows: Rows) -> Pose:
+        return solve_pose_rows(self.rig, rows)
+
+    def ready_rows(self) -> Rows:
+        """The ready pose's targets (``rest_pose`` before the IK)."""
+        return MotionPlan.empty(self.rig, self.motion, math.inf).sample_rows(0.0)
 
     def rest_pose(self) -> Pose:
         """The ready pose (arms down), what a stopped show leaves on screen:
         still, not breathing (it is the last frame a receiver holds)."""
-        return solve_pose(self.rig, MotionPlan.empty(self.rig, self.motion, math.inf).sample(0.0))
+        return self.pose_of(self.ready_rows())
 
     def take_events(self) -> list[Event]:
         """The musical events of the segments planned since the last call, in
