@@ -56,6 +56,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              f"for a live player (look-ahead {LIVE_LOOKAHEAD_S:g} s unless given); "
                              "default: live.follow")
     parser.add_argument("--bpm", type=Setting("midi.tempo_bpm"), help="fix the tempo (else MIDI clock, the file, or midi.tempo_bpm)")
+    parser.add_argument("--tempo", type=Setting("midi.tempo_bpm", ("auto", "clock")), default="auto",
+                        metavar="auto|clock|BPM",
+                        help="auto: on a port, the player's own tempo from the onsets until MIDI clock "
+                             "gives one; clock: MIDI clock, else midi.tempo_bpm; BPM: fixed, as --bpm "
+                             "(a file always plays at its own tempo)")
     parser.add_argument("--melody", type=Setting("midi.melody_channel"), default="auto",
                         metavar="CH|auto")
     parser.add_argument("--rhythm", type=Setting("midi.rhythm_channel", ("clock",)), default="auto",
@@ -106,7 +111,8 @@ def options_from(args: argparse.Namespace, config: dict) -> RunOptions:
     return RunOptions(
         source=args.file, port=port, virtual=virtual,
         api=args.api or live.api, fps=fps, lookahead_s=lookahead,
-        bpm=args.bpm, loop=args.loop, speed=args.speed, config_path=args.config,
+        bpm=args.bpm if args.bpm is not None or isinstance(args.tempo, str) else args.tempo,
+        tempo=args.tempo if isinstance(args.tempo, str) else "fixed", loop=args.loop, speed=args.speed, config_path=args.config,
         midi_out=midi_out, control=control,
         status_interval_s=live.status_interval_s,
         frame_lead_s=live.frame_lead_s,

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from live.config.sections import MidiSection
+from live.midi.tempo import TempoEstimate, TempoState, estimate, heard
 
 MAX_DURATION = 64.0     # sixteenths (paper IV.A)
 MAX_INTENSITY = 120     # paper IV.A
@@ -40,6 +41,8 @@ SILENT_BEATS = 2.0
 COINCIDE_NOTES = 16
 COINCIDE_MIN_NOTES = 8
 RARELY_SHARE = 0.15
+TEMPO_HISTORY = 4096   # tempo estimates kept for the stats
+TEMPO_CHANGE = 0.005   # an estimate this much off the last recorded one is recorded
 SAME_CLOCK_S = 0.001   # a time signature this soon after a clock takes effect at that clock
 RHYTHM, METRE = "rhythm", "metre"    # where a beat came from (Note.beat_from)
 
@@ -134,7 +137,11 @@ class NoteTracker:
     max_note_s: float = _MIDI.max_note_s
     metre_beats: str = _MIDI.metre_beats
     fixed_tempo: bool = False
+    tempo_auto: bool = False     # no clock, meta or fixed tempo: the onsets' own (live/midi/tempo.py)
     stats: TrackerStats = field(default_factory=TrackerStats)
+    tempo_estimate: TempoEstimate | None = None
+    tempo_history: deque[tuple[float, float, float]] = field(
+        default_factory=lambda: deque(maxlen=TEMPO_HISTORY))   # (t, bpm, confidence) as it changed
 
     _sounding: _Sounding | None = None
     _closed: deque[Note] = field(default_factory=deque)  # Notes waiting for their beat window
@@ -152,6 +159,8 @@ class NoteTracker:
     _coincided: deque[bool] = field(default_factory=lambda: deque(maxlen=COINCIDE_NOTES))
     _decided: deque[tuple[float, str]] = field(default_factory=lambda: deque(maxlen=COINCIDE_NOTES))
     _announced_s: float = float("-inf")   # onset of the last note ``onsets`` handed over
+    _tempo_heard: TempoState = field(default_factory=TempoState)
+    _tempo_from_clock: bool = False
 
     # --- input ---------------------------------------------------------------
 
@@ -164,6 +173,32 @@ class NoteTracker:
     def sixteenth_s(self) -> float:
         return sixteenth_seconds(self.tempo_bpm)
 
+    @property
+    def tempo_source(self) -> str:
+        """Where ``tempo_bpm`` comes from: fixed, meta (a file), clock, estimate or default."""
+        if self.fixed_tempo:
+            return "fixed"
+        if self._tempo_from_meta:
+            return "meta"
+        if self._tempo_from_clock:
+            return "clock"
+        return "estimate" if self.tempo_estimate is not None else "default"
+
+    def _onset_heard(self, t: float, rhythm: bool) -> None:
+        """The player's tempo, from this onset and those before (MIDI clock,
+        a tempo meta and a fixed tempo win)."""
+        self._tempo_heard = heard(self._tempo_heard, t, rhythm)
+        if self.fixed_tempo or self._tempo_from_meta or self._tempo_from_clock:
+            return
+        found = estimate(self._tempo_heard, t)
+        if found is None:
+            return
+        self.tempo_estimate = found
+        self.tempo_bpm = found.bpm
+        history = self.tempo_history
+        if not history or abs(found.bpm / history[-1][1] - 1.0) > TEMPO_CHANGE:
+            history.append((t, found.bpm, found.confidence))
+
     def feed(self, t: float, msg: Any) -> None:
         """Take one mido message (or meta message) stamped at ``t`` seconds."""
         self.stats.messages += 1
@@ -171,6 +206,8 @@ class NoteTracker:
         if kind == "note_on" or kind == "note_off":
             channel = msg.channel
             is_on = kind == "note_on" and msg.velocity > 0
+            if self.tempo_auto and is_on and channel in (self.melody, self.rhythm):
+                self._onset_heard(t, channel == self.rhythm)
             if channel == self.melody:
                 if is_on:
                     self._melody_on(t, msg.note, msg.velocity)
@@ -229,6 +266,7 @@ class NoteTracker:
             if span > 0:
                 bpm = 60.0 * (len(times) - 1) / (CLOCKS_PER_QUARTER * span)
                 self.tempo_bpm = min(400.0, max(20.0, bpm))
+                self._tempo_from_clock = True
 
     def _grid_beat(self, t: float) -> None:
         """A beat of the metre at ``t``: with no rhythm channel, a rhythm onset."""
@@ -406,13 +444,14 @@ class NoteTracker:
 
 
 def tracker_from_config(config: Mapping[str, Any] | None, melody: int, rhythm: int | None,
-                        fixed_bpm: float | None = None) -> NoteTracker:
+                        fixed_bpm: float | None = None, tempo_auto: bool = False) -> NoteTracker:
     """The tracker the ``midi`` section of ``config`` describes, for mido
     channels ``melody`` and ``rhythm``; ``fixed_bpm`` pins the tempo (no tempo
-    meta or MIDI clock changes it)."""
+    meta or MIDI clock changes it); ``tempo_auto``: until a clock or a tempo
+    meta says otherwise, the tempo is estimated from the onsets."""
     midi = MidiSection.from_config(config)
     return NoteTracker(melody=melody, rhythm=rhythm, tempo_bpm=fixed_bpm or midi.tempo_bpm,
-                       fixed_tempo=fixed_bpm is not None,
+                       fixed_tempo=fixed_bpm is not None, tempo_auto=tempo_auto and not fixed_bpm,
                        **{key: getattr(midi, key) for key in TRACKER_KEYS})
 
 

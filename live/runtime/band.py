@@ -107,12 +107,13 @@ def setups_from_config(config: Mapping[str, Any]) -> list[tuple[str, PerformerSe
 
 def build_performers(config: Mapping[str, Any], setup: PerformerSetup,
                      midi_data: MidiData | None, lookahead_s: float,
-                     bpm: float | None) -> list[Performer]:
+                     bpm: float | None, tempo_auto: bool = False) -> list[Performer]:
+    """``tempo_auto``: with no clock (or tempo meta) the tempo is the onsets' own."""
     team = setups_from_config(config) or [("performer", setup)]
     performers = []
     for name, s in team:
         melody, rhythm = resolve_channels(s.melody, s.rhythm, midi_data)
         spec = PerformerSpec(name, melody, rhythm, s.rig, s.preset, s.vmc, s.osc)
         kind = ReactivePerformer if follows_live(config, lookahead_s) else Performer
-        performers.append(kind(spec, load_rig(s.rig), config, lookahead_s, bpm))
+        performers.append(kind(spec, load_rig(s.rig), config, lookahead_s, bpm, tempo_auto))
     return performers

@@ -99,6 +99,7 @@ class RunOptions:
     frame_lead_s: float = _LIVE.frame_lead_s
     frame_priority: int = _LIVE.frame_priority
     bpm: float | None = None
+    tempo: str = "auto"                # auto: a live port's tempo from its onsets when no clock; clock: not
     loop: bool = False
     speed: float = 1.0
     config_path: str | None = None
@@ -213,7 +214,9 @@ class Daemon:
         else:
             self.source = FileSource(o.source or "demo", self.queue, speed=o.speed, loop=o.loop)
             midi_data = self.source.data
-        performers = build_performers(self.config, o.setup, midi_data, o.lookahead_s, o.bpm)
+        # a file has its own tempo (its metas, else the SMF default) as offline; a port, the player's
+        auto = o.tempo == "auto" and o.bpm is None and midi_data is None
+        performers = build_performers(self.config, o.setup, midi_data, o.lookahead_s, o.bpm, auto)
         for performer in performers:
             station = Station(performer)
             performer.on_events = functools.partial(self._post_events, station)
@@ -569,6 +572,10 @@ def _performer_snapshot(station: Station) -> PerformerSnapshot:
         tracker=dataclasses.replace(p.tracker.stats),
         segmenter=dataclasses.replace(p.segmenter.stats),
         tempo_bpm=p.tracker.tempo_bpm,
+        tempo_source=p.tracker.tempo_source,
+        tempo_confidence=(p.tracker.tempo_estimate.confidence
+                          if p.tracker.tempo_estimate is not None else None),
+        tempo_history=tuple(p.tracker.tempo_history),
         plan=p.plan,
         sinks=tuple(sink.stats() for sink in station.sinks),
         followed=p.followed,

@@ -64,12 +64,13 @@ class PerformerSpec:
 
 class Performer:
     def __init__(self, spec: PerformerSpec, rig: Rig, config: Mapping[str, Any],
-                 lookahead_s: float, fixed_bpm: float | None = None) -> None:
+                 lookahead_s: float, fixed_bpm: float | None = None,
+                 tempo_auto: bool = False) -> None:
         self.spec = spec
         self.rig = rig
         self.lookahead_s = lookahead_s
         melody = spec.melody if spec.melody is not None else 0
-        self.tracker = tracker_from_config(config, melody, spec.rhythm, fixed_bpm)
+        self.tracker = tracker_from_config(config, melody, spec.rhythm, fixed_bpm, tempo_auto)
         # the melody's long silences led by another part (docs/MOTION.md "Never frozen")
         self.lead = LiveLead(melody, MidiSection.from_config(config).follow_gap_s)
         self._heard_s = -math.inf          # the latest input time seen

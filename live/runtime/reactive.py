@@ -73,8 +73,9 @@ def follows_live(config: Mapping[str, Any], lookahead_s: float) -> bool:
 
 class ReactivePerformer(Performer):
     def __init__(self, spec: PerformerSpec, rig: Rig, config: Mapping[str, Any],
-                 lookahead_s: float, fixed_bpm: float | None = None) -> None:
-        super().__init__(spec, rig, config, lookahead_s, fixed_bpm)
+                 lookahead_s: float, fixed_bpm: float | None = None,
+                 tempo_auto: bool = False) -> None:
+        super().__init__(spec, rig, config, lookahead_s, fixed_bpm, tempo_auto)
         self.follow_state = FollowState()
         self.speed_max = float(config["live"]["follow_speed_max"])
         self._segment_starts: collections.deque[float] = collections.deque(maxlen=SEGMENT_MEMORY)

@@ -9,7 +9,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from live.runtime.snapshot import DaemonSnapshot
+from live.runtime.snapshot import DaemonSnapshot, PerformerSnapshot
 
 # the per-performer keys of the stats document that hold a sink's counters
 # (None when the performer has no sink of that name)
@@ -40,7 +40,15 @@ def status_line(now: DaemonSnapshot, before: DaemonSnapshot | None = None) -> st
     fps = (now.clock.frames - frames) / dt
     clock = now.clock
     return (f"live-motion: {notes_rate:5.1f} notes/s  {now.segments} segments  {fps:5.1f} fps  "
-            f"{clock.late} late  worst {clock.worst_error_s * 1e3:.1f} ms")
+            f"{clock.late} late  worst {clock.worst_error_s * 1e3:.1f} ms"
+            + "".join(f"  {tempo_text(p)}" for p in now.performers))
+
+
+def tempo_text(p: PerformerSnapshot) -> str:
+    """A performer's tempo and where it comes from, for the status line and the HUD."""
+    if p.tempo_confidence is not None and p.tempo_source == "estimate":
+        return f"{p.tempo_bpm:.1f} bpm (heard, {p.tempo_confidence:.0%})"
+    return f"{p.tempo_bpm:.1f} bpm ({p.tempo_source})"
 
 
 def report(snap: DaemonSnapshot) -> dict[str, Any]:
@@ -56,6 +64,11 @@ def report(snap: DaemonSnapshot) -> dict[str, Any]:
             "tracker": asdict(p.tracker),
             "segmenter": asdict(p.segmenter),
             "tempo_bpm": round(p.tempo_bpm, 3),
+            "tempo_source": p.tempo_source,
+            "tempo_confidence": p.tempo_confidence,
+            # the estimate as it changed: [seconds since the run started, bpm, confidence]
+            "tempo_history": [[round(t - snap.started_s, 3), round(bpm, 2), conf]
+                              for t, bpm, conf in p.tempo_history],
             # where another part led while the melody rested, in seconds since the run started
             "followed": [dataclasses.replace(f, start_s=f.start_s - snap.started_s,
                                              end_s=f.end_s - snap.started_s).as_json()

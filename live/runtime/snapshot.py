@@ -60,6 +60,9 @@ class PerformerSnapshot:
     followed: tuple[Followed, ...] = ()   # where another part led (input times)
     handovers: int = 0                    # new plans taken over by the frame thread (live follow)
     handover_gap_m: float = 0.0           # the widest wrist gap one was eased in with
+    tempo_source: str = "default"        # fixed, meta, clock, estimate, default (NoteTracker.tempo_source)
+    tempo_confidence: float | None = None   # the estimate's (live/midi/tempo.py), if estimated
+    tempo_history: tuple[tuple[float, float, float], ...] = ()   # (input time, bpm, confidence)
 
     def sink(self, name: str) -> SinkStats | None:
         """The counters of this performer's sink called ``name``, if it has one."""

@@ -87,7 +87,10 @@ class ViewFeed:
             late_frames=clock.late,
             hud={"look-ahead": f"{snap.lookahead_s:g} s",
                  "source": f"{source.kind} {source.name}" if source is not None else "",
-                 "scheduling p99": f"{clock.recent['p99_ms']:.2f} ms"},
+                 "scheduling p99": f"{clock.recent['p99_ms']:.2f} ms",
+                 "tempo from": performer.tempo_source + (
+                     f" ({performer.tempo_confidence:.0%} sure)"
+                     if performer.tempo_confidence is not None else "")},
             params=gui_params(snap.config),
             presets=preset_names(snap.config),
             preset=snap.config["motion"]["preset"],
