@@ -1,0 +1,51 @@
+"""The player's tempo through the daemon itself: a real tune (Dusty Miller,
+written at 120 bpm) played 1.25x as fast (150 bpm) over a private JACK
+server into the daemon's virtual port, with no MIDI clock and no --bpm. The
+daemon's --stats-json says what it heard."""
+from __future__ import annotations
+
+import signal
+import time
+
+import mido
+import pytest
+
+from live.midi.file_player import play, schedule
+from live.midi.ports import open_output
+from live.midi.smf import read_midi
+from tests.support.daemon_proc import DaemonProcess
+from tests.support.tempo_streams import PIECES
+
+SPEED = 1.25
+TRUE_BPM = 120.0 * SPEED
+PLAY_S = 12.0
+
+
+@pytest.mark.realtime
+@pytest.mark.jack
+def test_the_daemon_hears_the_players_tempo(jack_server, tmp_path):
+    timed = [(t, m) for t, m in schedule(read_midi(PIECES["dusty"]), speed=SPEED, clock=False)
+             if t < PLAY_S]
+    timed.append((PLAY_S, mido.Message("control_change", channel=0, control=123, value=0)))
+    daemon = DaemonProcess("--virtual", "tempo", "--api", "jack", "--melody", "1",
+                           "--rhythm", "clock", "--lookahead", "0.5", "--no-vmc", "--no-control",
+                           tmp_path=tmp_path).start()
+    try:
+        port_name = daemon.wait_for_port("tempo")
+        time.sleep(0.5)
+        with open_output(port_name, api="jack", virtual=False) as out:
+            play(tuple(timed), out.send, lead_s=0.3)
+        time.sleep(0.5)
+    finally:
+        daemon.stop(signal.SIGTERM)
+    performer = daemon.stats()["performers"][0]
+    history = performer["tempo_history"]
+    print(f"\nheard {performer['tempo_bpm']:.1f} bpm ({performer['tempo_source']}, confidence "
+          f"{performer['tempo_confidence']}) of {TRUE_BPM:g}; {len(history)} changes, the first "
+          f"{history[0] if history else None}")
+    assert performer["tempo_source"] == "estimate"
+    assert performer["tempo_bpm"] == pytest.approx(TRUE_BPM, rel=0.03)
+    # from 4 beats on (1.6 s after the first note), every estimate was within 3 %
+    first = history[0][0]
+    late = [bpm for t, bpm, _ in history if t >= first + 4 * 60.0 / TRUE_BPM]
+    assert all(abs(bpm / TRUE_BPM - 1.0) < 0.03 for bpm in late), history
