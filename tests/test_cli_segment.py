@@ -127,3 +127,19 @@ def test_bad_config_gives_one_line_naming_the_key(tmp_path):
 def test_bad_channel_argument_is_refused_by_argparse():
     proc = cli("segment", "demo", "--melody", "17", check=False)
     assert proc.returncode == 2 and "1-16" in proc.stderr
+
+
+def test_online_reports_what_the_performer_plays_beside_the_dps_commits():
+    """At 0.1 s the DP is forced to commit nearly note by note, while the live
+    performer plays a sweep per phrase: both are reported, the sweeps with
+    their start times and pitches, and they tile the melody."""
+    doc = json.loads(cli("segment", "demo", "--online", "--lookahead", "0.1", "--json").stdout)
+    played = doc["online"]["performed"]
+    sweeps = played["sweeps"]
+    assert played["mode"] == "live"
+    assert 5 <= len(sweeps) < len(doc["segments"]) / 3
+    assert all(a["end"] == b["start"] for a, b in pairwise(sweeps))
+    assert all(a["start_s"] < b["start_s"] for a, b in pairwise(sweeps))
+    assert sum(len(s["pitches"]) for s in sweeps) <= len([n for n in doc["notes"] if not n["is_rest"]])
+    table = cli("segment", "demo", "--online", "--lookahead", "0.1").stdout
+    assert f"performed (live follow): {len(sweeps)} sweeps" in table

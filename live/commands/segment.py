@@ -5,10 +5,11 @@ import argparse
 import json
 import sys
 
+from live.bench.follow_replay import replay
 from live.commands import checks
 from live.commands.checks import InputFile, MidiFile, Setting
 from live.config.loader import load_config
-from live.midi.song import load_song
+from live.midi.song import load_song, resolve_path
 from live.segmentation.dp import segment_notes, total_cost
 from live.segmentation.objective import SegmentParams
 from live.segmentation.online import simulate_online
@@ -29,7 +30,8 @@ def add_song_arguments(parser: argparse.ArgumentParser) -> None:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_song_arguments(parser)
     parser.add_argument("--online", action="store_true",
-                        help="segment as the live daemon would, notes arriving in time")
+                        help="segment as the live daemon would, notes arriving in time: the DP's "
+                             "commits, and beside them the sweeps its performer plays at that look-ahead")
     parser.add_argument("--lookahead", type=Setting("live.lookahead_s"), metavar="SECONDS",
                         help="look-ahead for --online (default: live.lookahead_s)")
     parser.add_argument("--json", action="store_true", help="one JSON document on stdout")
@@ -54,6 +56,7 @@ def run(args: argparse.Namespace) -> int:
             "forced_commits": stats.forced_commits,
             "offline_total_cost": round(total_cost(offline), 9),
             "gap": round(total_cost(segments) - total_cost(offline), 9),
+            "performed": performed(args.file, song, lookahead, config),
         }
     if args.json:
         doc = segment_report(song, segments, params)
@@ -67,4 +70,26 @@ def run(args: argparse.Namespace) -> int:
             print(f"\nonline, look-ahead {online_info['lookahead_s']} s:"
                   f" {online_info['forced_commits']} forced commits,"
                   f" cost gap to offline {online_info['gap']:+.4f}")
+            played = online_info["performed"]
+            print(f"performed ({played['mode']} follow): {len(played['sweeps'])} sweeps where the DP "
+                  f"committed {len(segments)}, cost gap {played['cost_gap']:+.4f}")
+            print(f"{'sweep':>5} {'start s':>9} {'notes':>11}  pitches")
+            for k, sweep in enumerate(played["sweeps"]):
+                print(f"{k:5d} {sweep['start_s']:9.3f} {sweep['start']:5d}-{sweep['end'] - 1:<5d}  "
+                      + " ".join(str(p) for p in sweep["pitches"]))
     return 0
+
+
+def performed(file: str, song, lookahead_s: float, config) -> dict:
+    """What the daemon's performer plays at this look-ahead (the file replayed
+    into it on a simulated clock, live/bench/follow_replay.py): its sweeps,
+    each with the note it opens on, its start time and its pitches."""
+    run_ = replay(str(resolve_path(file)), lookahead_s, config)
+    notes = song.notes
+    bounds = sorted({b for b in run_.boundaries if 0 <= b < len(notes)})
+    ends = [*bounds[1:], len(notes)]
+    sweeps = [{"start": a, "end": b, "start_s": round(notes[a].onset_s, 6),
+               "pitches": [n.pitch for n in notes[a:b] if not n.is_rest]}
+              for a, b in zip(bounds, ends, strict=True) if b > a]
+    gap = run_.sweep_cost - run_.offline_cost
+    return {"mode": run_.mode, "sweeps": sweeps, "cost_gap": round(gap, 9)}
