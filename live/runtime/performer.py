@@ -36,8 +36,7 @@ log = logging.getLogger(__name__)
 
 PLAN_MARGIN_S = 0.05   # commit a segment this long before the render clock reaches it
 KEEP_PAST_S = 6.0      # plan history kept behind the render clock: the view's trail (view/feed.py TRAIL_S) and more
-FEW_NOTES = 3          # a forced segment of fewer pending notes waits ...
-LATE_LEAD_S = 0.4      # ... until this long before its first note
+LATE_LEAD_S = 0.4      # a forced commit waits until this long before its segment's first note
 MAX_EVENTS = 4096      # musical events of planned segments not yet handed to the sinks
 
 
@@ -132,17 +131,18 @@ class Performer:
                 planned.append(segment)
         pending = self.segmenter.pending
         while pending:
-            # The next segment must be planned before the hand leaves the last
-            # keyframe of the one before (its part starts there), not only
-            # before its own first note: rule (b) of docs/DESIGN.md §3.2, one step early.
-            due = part_start(pending[0].onset_s, self.state, self.motion)
+            # Rule (b) of docs/DESIGN.md §3.2: the next segment is forced when
+            # its part must set off, from the last keyframe of the one before
+            # or an ease before its first note from rest, but not before
+            # LATE_LEAD_S before that note.
+            due = max(part_start(pending[0].onset_s, self.state, self.motion),
+                      pending[0].onset_s - LATE_LEAD_S)
             if render + PLAN_MARGIN_S < due:
-                break
-            if len(pending) < FEW_NOTES and render + PLAN_MARGIN_S < pending[0].onset_s - LATE_LEAD_S:
-                # Forced now, the segment would be these few notes (after a long
-                # note, only it is final): a sweep across in a note's time.
-                # Later, the notes after them are known; the part then sets off
-                # from where the body is, LATE_LEAD_S before the first note.
+                # Forced at the part's start, the segment would be cut from what
+                # was heard by then (after a long note, only it is final): at 4 s
+                # the demo played 22 segments where offline has 17. Waiting
+                # until LATE_LEAD_S before its first note the segmenter hears
+                # more; the part then sets off from where the body is (19).
                 break
             segment = self.segmenter.commit_first(at_rest=self.tracker.idle)
             self._plan(segment, render)
@@ -160,9 +160,8 @@ class Performer:
         pending = self.segmenter.pending
         if not pending:
             return lead
-        due = part_start(pending[0].onset_s, self.state, self.motion)
-        if len(pending) < FEW_NOTES:
-            due = max(due, pending[0].onset_s - LATE_LEAD_S)
+        due = max(part_start(pending[0].onset_s, self.state, self.motion),
+                  pending[0].onset_s - LATE_LEAD_S)
         return min(lead, due - PLAN_MARGIN_S + self.lookahead_s)
 
     def finish(self, now: float) -> list[Segment]:
