@@ -20,14 +20,14 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from live.body.ik import solve_pose, solve_pose_rows
+from live.body.ik import solve_pose_rows
 from live.body.rig import DEFAULT_RIG, Pose, Rig
 from live.config.sections import MidiSection
 from live.midi.follow import Followed, LiveLead
 from live.midi.notes import retune_tracker, tracker_from_config
 from live.motion.params import AUTO_PRESET, AutoParams, MotionParams, following
 from live.motion.planner import MotionPlan, MotionState, part_start, plan_segment
-from live.runtime.handover import Handover
+from live.runtime.handover import Handover, Rows
 from live.segmentation.dp import Segment
 from live.segmentation.objective import SegmentParams
 from live.segmentation.online import OnlineSegmenter
@@ -36,8 +36,7 @@ log = logging.getLogger(__name__)
 
 PLAN_MARGIN_S = 0.05   # commit a segment this long before the render clock reaches it
 KEEP_PAST_S = 6.0      # plan history kept behind the render clock: the view's trail (view/feed.py TRAIL_S) and more
-FEW_NOTES = 3          # a forced segment of fewer pending notes waits ...
-LATE_LEAD_S = 0.4      # ... until this long before its first note
+LATE_LEAD_S = 0.4      # a forced commit waits until this long before its segment's first note
 MAX_EVENTS = 4096      # musical events of planned segments not yet handed to the sinks
 
 
@@ -64,12 +63,13 @@ class PerformerSpec:
 
 class Performer:
     def __init__(self, spec: PerformerSpec, rig: Rig, config: Mapping[str, Any],
-                 lookahead_s: float, fixed_bpm: float | None = None) -> None:
+                 lookahead_s: float, fixed_bpm: float | None = None,
+                 tempo_auto: bool = False) -> None:
         self.spec = spec
         self.rig = rig
         self.lookahead_s = lookahead_s
         melody = spec.melody if spec.melody is not None else 0
-        self.tracker = tracker_from_config(config, melody, spec.rhythm, fixed_bpm)
+        self.tracker = tracker_from_config(config, melody, spec.rhythm, fixed_bpm, tempo_auto)
         # the melody's long silences led by another part (docs/MOTION.md "Never frozen")
         self.lead = LiveLead(melody, MidiSection.from_config(config).follow_gap_s)
         self._heard_s = -math.inf          # the latest input time seen
@@ -131,17 +131,18 @@ class Performer:
                 planned.append(segment)
         pending = self.segmenter.pending
         while pending:
-            # The next segment must be planned before the hand leaves the last
-            # keyframe of the one before (its part starts there), not only
-            # before its own first note: rule (b) of docs/DESIGN.md §3.2, one step early.
-            due = part_start(pending[0].onset_s, self.state, self.motion)
+            # Rule (b) of docs/DESIGN.md §3.2: the next segment is forced when
+            # its part must set off, from the last keyframe of the one before
+            # or an ease before its first note from rest, but not before
+            # LATE_LEAD_S before that note.
+            due = max(part_start(pending[0].onset_s, self.state, self.motion),
+                      pending[0].onset_s - LATE_LEAD_S)
             if render + PLAN_MARGIN_S < due:
-                break
-            if len(pending) < FEW_NOTES and render + PLAN_MARGIN_S < pending[0].onset_s - LATE_LEAD_S:
-                # Forced now, the segment would be these few notes (after a long
-                # note, only it is final): a sweep across in a note's time.
-                # Later, the notes after them are known; the part then sets off
-                # from where the body is, LATE_LEAD_S before the first note.
+                # Forced at the part's start, the segment would be cut from what
+                # was heard by then (after a long note, only it is final): at 4 s
+                # the demo played 22 segments where offline has 17. Waiting
+                # until LATE_LEAD_S before its first note the segmenter hears
+                # more; the part then sets off from where the body is (19).
                 break
             segment = self.segmenter.commit_first(at_rest=self.tracker.idle)
             self._plan(segment, render)
@@ -159,9 +160,8 @@ class Performer:
         pending = self.segmenter.pending
         if not pending:
             return lead
-        due = part_start(pending[0].onset_s, self.state, self.motion)
-        if len(pending) < FEW_NOTES:
-            due = max(due, pending[0].onset_s - LATE_LEAD_S)
+        due = max(part_start(pending[0].onset_s, self.state, self.motion),
+                  pending[0].onset_s - LATE_LEAD_S)
         return min(lead, due - PLAN_MARGIN_S + self.lookahead_s)
 
     def finish(self, now: float) -> list[Segment]:
@@ -232,12 +232,23 @@ class Performer:
     # --- the frame thread ----------------------------------------------------
 
     def pose_at(self, render_s: float) -> Pose:
-        return solve_pose_rows(self.rig, self.handover.rows(self.plan, render_s))
+        return solve_pose_rows(self.rig, self.rows_at(render_s))
+
+    def rows_at(self, render_s: float) -> Rows:
+        """The frame's targets at render time ``render_s`` (``pose_at`` before the IK)."""
+        return self.handover.rows(self.plan, render_s)
+
+    def pose_of(self, rows: Rows) -> Pose:
+        return solve_pose_rows(self.rig, rows)
+
+    def ready_rows(self) -> Rows:
+        """The ready pose's targets (``rest_pose`` before the IK)."""
+        return MotionPlan.empty(self.rig, self.motion, math.inf).sample_rows(0.0)
 
     def rest_pose(self) -> Pose:
         """The ready pose (arms down), what a stopped show leaves on screen:
         still, not breathing (it is the last frame a receiver holds)."""
-        return solve_pose(self.rig, MotionPlan.empty(self.rig, self.motion, math.inf).sample(0.0))
+        return self.pose_of(self.ready_rows())
 
     def take_events(self) -> list[Event]:
         """The musical events of the segments planned since the last call, in
