@@ -11,7 +11,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 SCANNED = ("live", "tests", "docs")
-TOP_FILES = ("README.md", "config.yaml", "pyproject.toml")
+TOP_FILES = ("README.md", "CONTRIBUTING.md", "config.yaml", "pyproject.toml")
 TEXT_SUFFIXES = {".py", ".md", ".yaml", ".yml", ".toml", ".sh", ".txt", ".cfg"}
 SKIP_DIRS = {"data", "__pycache__", "node_modules"}   # third-party files as shipped
 DESIGN = ROOT / "docs" / "DESIGN.md"
@@ -121,7 +121,7 @@ def test_every_named_docs_path_code_path_and_markdown_file_exists():
     assert not missing, "\n".join(missing)
 
 
-@pytest.mark.parametrize("doc", [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))],
+@pytest.mark.parametrize("doc", [ROOT / "README.md", ROOT / "CONTRIBUTING.md", *sorted((ROOT / "docs").glob("*.md"))],
                          ids=lambda p: str(p.relative_to(ROOT)))
 def test_local_markdown_links_lead_to_files(doc):
     broken = []

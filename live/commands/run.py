@@ -141,9 +141,16 @@ def run(args: argparse.Namespace) -> int:
     checks.start_work()
     windowed = not args.headless and window_possible()
     daemon = Daemon(options, config)
-    daemon.start()
+    # before the start: a signal while the ports and listeners open (seconds on a
+    # loaded machine) stops the show as cleanly as one during it
     previous = {sig: signal.signal(sig, lambda *_: daemon.stop())
                 for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        daemon.start()
+    except BaseException:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        raise
     try:
         describe(daemon)
         if not (windowed and show_window(daemon, config)):
