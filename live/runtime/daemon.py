@@ -80,7 +80,7 @@ def worker_wait_s(now: float, due: float) -> float:
     return min(WORKER_TICK_S, max(WORKER_MIN_WAIT_S, due - now))
 
 
-STOP_JOIN_S = 0.8         # what close() waits for each thread (the frame thread's stop ease: 0.4 s)
+STOP_JOIN_S = 0.8         # what close() waits for each thread (the frame thread's stop ease: 0.35 s)
 FINISH_GRACE_S = 0.1      # after a file's last message, before its notes are flushed
 CONFIG_POLL_S = 1.0
 
@@ -197,6 +197,7 @@ class Daemon:
             self.close()
             raise
         self._switch_interval_s = favour_the_frame_thread()
+        # the worker first: close() ends it before the frame thread
         self._threads = [threading.Thread(target=self._guard(self._work), name="worker", daemon=True),
                          threading.Thread(target=self._guard(self._frames), name="frames", daemon=True)]
         for thread in self._threads:
@@ -293,15 +294,19 @@ class Daemon:
     def close(self) -> None:
         """Stop every thread, leave the avatars at rest, release the ports."""
         self.stop_event.set()       # the worker ends; the frame thread eases to the ready pose
-        for thread in self._threads:
+        for thread in self._threads[:1]:
             thread.join(STOP_JOIN_S)
-        self._halt.set()
-        for thread in self._threads:
-            thread.join(STOP_JOIN_S)
+        # the input and the listener close while the frame thread eases (closing a
+        # JACK client takes tens of ms, more on a loaded machine), not after it
         if self.source is not None:
             self.source.close()
         if self.control is not None:
             self.control.close()
+        for thread in self._threads[1:]:
+            thread.join(STOP_JOIN_S)
+        self._halt.set()
+        for thread in self._threads:
+            thread.join(STOP_JOIN_S)
         for station in self.stations:
             try:
                 now = self.now()

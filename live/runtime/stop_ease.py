@@ -17,8 +17,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-EASE_S = 0.4        # from the stop to the ready pose (at least 0.3 s)
-LATEST_S = 0.75     # the ease is cut off here, whatever is left (the stop takes at most 1 s)
+EASE_S = 0.35       # from the stop to the ready pose (at least 0.3 s)
+LATEST_S = 0.6      # the ease is cut off here, whatever is left (the stop takes at most 1 s)
 
 Rows = tuple[tuple[float, float, float], ...]
 
