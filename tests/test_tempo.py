@@ -31,11 +31,13 @@ def _judged(piece: str, bpm: float, drift: float) -> tuple[float, float]:
     return right, octave
 
 
-@pytest.mark.parametrize("drift", DRIFTS, ids=list(DRIFTS))
-@pytest.mark.parametrize("piece,bpm", CASES, ids=[f"{p}-{b}" for p, b in CASES])
+# every case and drift that stays within 70-180 bpm
+DRIFTED = [(piece, bpm, drift) for piece, bpm in CASES for drift, rate in DRIFTS.items()
+           if not (rate > 0 and bpm > 150) and not (rate < 0 and bpm < 90)]
+
+
+@pytest.mark.parametrize("piece,bpm,drift", DRIFTED, ids=[f"{p}-{b}-{d}" for p, b, d in DRIFTED])
 def test_the_players_tempo_is_heard(piece, bpm, drift):
-    if (DRIFTS[drift] > 0 and bpm > 150) or (DRIFTS[drift] < 0 and bpm < 90):
-        pytest.skip("the drift would leave 70-180 bpm")
     right, octave = _judged(piece, bpm, DRIFTS[drift])
     print(f"\n{piece} at {bpm} bpm {drift}: within 3 % at {right:.0%} of onsets, "
           f"octave errors at {octave:.0%}")

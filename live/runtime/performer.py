@@ -24,7 +24,7 @@ from live.body.ik import solve_pose_rows
 from live.body.rig import DEFAULT_RIG, Pose, Rig
 from live.config.sections import MidiSection
 from live.midi.follow import Followed, LiveLead
-from live.midi.notes import retune_tracker, tracker_from_config
+from live.midi.notes import Note, retune_tracker, tracker_from_config
 from live.motion.params import AUTO_PRESET, AutoParams, MotionParams, following
 from live.motion.planner import MotionPlan, MotionState, part_start, plan_segment
 from live.runtime.handover import Handover, Rows
@@ -36,7 +36,8 @@ log = logging.getLogger(__name__)
 
 PLAN_MARGIN_S = 0.05   # commit a segment this long before the render clock reaches it
 KEEP_PAST_S = 6.0      # plan history kept behind the render clock: the view's trail (view/feed.py TRAIL_S) and more
-LATE_LEAD_S = 0.4      # a forced commit waits until this long before its segment's first note
+LATE_LEAD_S = 0.4      # a forced commit waits until this long before its segment's first note ...
+SILENT_S = 2.0         # ... unless the input has been silent this long after the last note heard
 MAX_EVENTS = 4096      # musical events of planned segments not yet handed to the sinks
 
 
@@ -135,8 +136,7 @@ class Performer:
             # its part must set off, from the last keyframe of the one before
             # or an ease before its first note from rest, but not before
             # LATE_LEAD_S before that note.
-            due = max(part_start(pending[0].onset_s, self.state, self.motion),
-                      pending[0].onset_s - LATE_LEAD_S)
+            due = self._commit_due(pending)
             if render + PLAN_MARGIN_S < due:
                 # Forced at the part's start, the segment would be cut from what
                 # was heard by then (after a long note, only it is final): at 4 s
@@ -160,9 +160,19 @@ class Performer:
         pending = self.segmenter.pending
         if not pending:
             return lead
-        due = max(part_start(pending[0].onset_s, self.state, self.motion),
-                  pending[0].onset_s - LATE_LEAD_S)
-        return min(lead, due - PLAN_MARGIN_S + self.lookahead_s)
+        return min(lead, self._commit_due(pending) - PLAN_MARGIN_S + self.lookahead_s)
+
+    def _commit_due(self, pending: tuple[Note, ...]) -> float:
+        """When the next pending segment must be committed: when its part sets
+        off; but a commit forced while notes may still come waits until
+        LATE_LEAD_S before its first note. Once the input has been silent for
+        SILENT_S after the last pending note, waiting would bring nothing: the
+        segmenter's first segment is what the offline DP makes of those notes,
+        and its part sets off on time, as offline."""
+        start = part_start(pending[0].onset_s, self.state, self.motion)
+        if self.tracker.idle and self._heard_s - pending[-1].end_s >= SILENT_S:
+            return start
+        return max(start, pending[0].onset_s - LATE_LEAD_S)
 
     def finish(self, now: float) -> list[Segment]:
         """End of input: close what sounds, commit and plan everything left."""
