@@ -61,6 +61,12 @@ thru:
   offset_s: 0.0             # added to the look-ahead delay (negative when the synth itself is slow)
   min_gap_s: 0.0002         # spacing between forwarded messages (JACK drops back-to-back bursts)
 
+web:
+  enabled: false            # serve the avatar page (three-vrm) and its frames over a WebSocket (--web)
+  host: 127.0.0.1           # the address to listen on; 127.0.0.1 keeps it private, 0.0.0.0 opens it
+  port: 8765                # the page is http://HOST:PORT/
+  max_clients: 8            # pages connected at once; more are refused until one leaves
+
 motion:
   reach_factor: 0.92        # reach sphere radius around the shoulder, as a share of the arm's length
   plane_depth: 0.6          # the right hand's working plane lies this far in front of the shoulder (arm lengths)

@@ -182,10 +182,15 @@ class Size:
 
 @dataclass(frozen=True, slots=True)
 class Endpoint:
-    """``HOST:PORT``, as the config's endpoints are read."""
+    """``HOST:PORT``, as the config's endpoints are read; with ``bare_port``,
+    a PORT alone too (on 127.0.0.1)."""
+
+    bare_port: bool = False
 
     def __call__(self, text: str) -> tuple[str, int]:
         from live.runtime.band import parse_endpoint  # not imported by commands without endpoints
+        if self.bare_port and ":" not in text:
+            text = ":" + text
         try:
             return parse_endpoint(text)
         except ConfigError as err:

@@ -28,7 +28,7 @@ from live.commands.checks import (
 )
 from live.commands.outputs import save_or_print
 from live.config.loader import load_config
-from live.config.sections import LiveSection, OscSection, ThruSection, VmcSection
+from live.config.sections import LiveSection, OscSection, ThruSection, VmcSection, WebSection
 from live.midi.file_player import MAX_SPEED, MIN_SPEED
 from live.midi.smf import read_midi
 from live.midi.song import resolve_path
@@ -74,6 +74,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="send VMC as plain messages, for receivers that reject bundles")
     parser.add_argument("--osc", type=Endpoint(), metavar="HOST:PORT",
                         help="send the plain OSC scheme (joints and musical events) here")
+    parser.add_argument("--web", type=Endpoint(bare_port=True), metavar="[HOST:]PORT",
+                        help="serve the avatar page (three-vrm, transparent for OBS) on "
+                             "http://HOST:PORT/ (127.0.0.1 unless a host is given; default: web.*)")
     parser.add_argument("--midi-out", type=Name("thru.port"), metavar="NAME",
                         help="MIDI thru: forward the input to this port, delayed by the look-ahead")
     parser.add_argument("--control", type=Endpoint(), metavar="HOST:PORT",
@@ -92,6 +95,7 @@ def options_from(args: argparse.Namespace, config: dict) -> RunOptions:
     vmc = VmcSection.from_config(config)
     osc = OscSection.from_config(config)
     thru = ThruSection.from_config(config)
+    web = WebSection.from_config(config)
     port = args.port or (live.input or None if not (args.file or args.virtual) else None)
     virtual = args.virtual or (live.virtual_input or None if not (args.file or args.port) else None)
     if port and virtual:
@@ -103,6 +107,7 @@ def options_from(args: argparse.Namespace, config: dict) -> RunOptions:
     else:
         control = args.control or parse_endpoint(live.control, "live.control")
     midi_out = args.midi_out or (thru.port if thru.enabled else None)
+    web_at = args.web or ((web.host, web.port) if web.enabled else None)
     if args.lookahead is not None:
         lookahead = args.lookahead
     else:
@@ -113,7 +118,7 @@ def options_from(args: argparse.Namespace, config: dict) -> RunOptions:
         api=args.api or live.api, fps=fps, lookahead_s=lookahead,
         bpm=args.bpm if args.bpm is not None or isinstance(args.tempo, str) else args.tempo,
         tempo=args.tempo if isinstance(args.tempo, str) else "fixed", loop=args.loop, speed=args.speed, config_path=args.config,
-        midi_out=midi_out, control=control,
+        midi_out=midi_out, control=control, web=web_at, web_max_clients=web.max_clients,
         status_interval_s=live.status_interval_s,
         frame_lead_s=live.frame_lead_s,
         frame_priority=live.frame_priority,
@@ -135,6 +140,9 @@ def run(args: argparse.Namespace) -> int:
     load_rig(args.rig)
     if args.file:
         read_midi(resolve_path(args.file))
+    if options.web is not None:
+        from live.web import require
+        require()           # the [web] extra, or one line saying so
     if not args.headless:
         folder = config["view"]["screenshot_dir"]
         refuse_output("view.screenshot_dir", folder, folder_problem(Path(folder)))
@@ -217,11 +225,15 @@ def describe(daemon: Daemon) -> None:
             outs.append(f"VMC {spec.vmc[0]}:{spec.vmc[1]}")
         if spec.osc:
             outs.append(f"OSC {spec.osc[0]}:{spec.osc[1]}")
+        if daemon.web is not None:
+            outs.append("web page")
         melody = "auto" if spec.melody is None else spec.melody + 1
         lines.append(f"live-motion: {spec.name}: melody ch {melody}, rhythm {rhythm},"
                      f" rig {station.performer.rig.name} -> {', '.join(outs) or 'no network output'}")
     if daemon.control is not None:
         lines.append(f"live-motion: control on {daemon.control.host}:{daemon.control.port}")
+    if daemon.web is not None:
+        lines.append(f"live-motion: web page on {daemon.web.url} (an OBS Browser Source of that URL)")
     if daemon.thru is not None and daemon.thru_port is not None:
         lines.append(f"live-motion: MIDI thru to {daemon.thru_port.name!r}")
     print("\n".join(lines), file=sys.stderr, flush=True)

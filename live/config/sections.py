@@ -212,6 +212,20 @@ class ThruSection(Section):
 
 
 @dataclass(frozen=True, slots=True)
+class WebSection(Section):
+    """The page the daemon serves: the avatar in a browser or an OBS Browser Source."""
+
+    name: ClassVar[str] = "web"
+    enabled: bool = setting(
+        False, Bool(), "serve the avatar page (three-vrm) and its frames over a WebSocket (--web)")
+    host: str = setting(
+        "127.0.0.1", Text(253), "the address to listen on; 127.0.0.1 keeps it private, 0.0.0.0 opens it")
+    port: int = setting(8765, Int(1, 65535), "the page is http://HOST:PORT/")
+    max_clients: int = setting(
+        8, Int(1, 64), "pages connected at once; more are refused until one leaves")
+
+
+@dataclass(frozen=True, slots=True)
 class MotionSection(Section):
     """Keyframes, trajectories, speed and the other body parts. Lengths are in
     arm lengths (shoulder to wrist), so every rig size gets the same motion."""
@@ -416,7 +430,7 @@ class ViewSection(Section):
 # In config.yaml's order.
 SECTIONS: tuple[type[Section], ...] = (
     MidiSection, SegmentSection, LiveSection, VmcSection, OscSection, ThruSection,
-    MotionSection, ViewSection,
+    WebSection, MotionSection, ViewSection,
 )
 
 

@@ -111,7 +111,24 @@ class FeedStats:
     submitted: int
 
 
-SinkStats = UdpStats | ThruStats | FeedStats
+@dataclass(frozen=True, slots=True)
+class WebStats:
+    """Counters of the web server (one record for every performer's sink):
+    ``dropped`` frames were replaced before a client's turn came (slow
+    client), ``refused`` connections came beyond ``max_clients``."""
+
+    name: str
+    submitted: int
+    clients: int
+    connections: int
+    refused: int
+    sent: int
+    dropped: int
+    requests: int
+    not_found: int
+
+
+SinkStats = UdpStats | ThruStats | FeedStats | WebStats
 
 
 class Sink(Protocol):
@@ -130,4 +147,4 @@ class Sink(Protocol):
 
 
 __all__ = ["BeatCue", "Cue", "FeedStats", "Frame", "MidiCue", "NoteCue", "SegmentCue", "Sink",
-           "SinkStats", "TempoCue", "ThruStats", "UdpStats"]
+           "SinkStats", "TempoCue", "ThruStats", "UdpStats", "WebStats"]

@@ -37,7 +37,7 @@ import mido
 
 from live.body.rig import Pose
 from live.config.loader import load_config
-from live.config.sections import LiveSection
+from live.config.sections import LiveSection, WebSection
 from live.errors import ConfigError, LiveMotionError
 from live.midi.file_player import release_messages
 from live.midi.ports import MidiOutput, StampedQueue, open_output
@@ -86,6 +86,7 @@ CONFIG_POLL_S = 1.0
 
 
 _LIVE = LiveSection()       # the config's live defaults (stated there once)
+_WEB = WebSection()
 
 
 @dataclass(frozen=True, slots=True)
@@ -106,6 +107,8 @@ class RunOptions:
     midi_out: str | None = None
     control: tuple[str, int] | None = parse_endpoint(_LIVE.control, "live.control")
     status_interval_s: float = _LIVE.status_interval_s
+    web: tuple[str, int] | None = None  # serve the page here (live.web)
+    web_max_clients: int = _WEB.max_clients
     setup: PerformerSetup = field(default_factory=PerformerSetup)
 
 
@@ -170,6 +173,7 @@ class Daemon:
         self.thru: MidiThru | None = None
         self.thru_port: MidiOutput | None = None
         self.control: ControlServer | None = None
+        self.web: Any = None                    # live.web.server.WebServer with --web
         self.clock = FrameClock(options.fps, now=now)
         self._thru_delay_s = 0.0                # a message's arrival stamp -> its thru due time
         self._threads: list[threading.Thread] = []
@@ -191,6 +195,7 @@ class Daemon:
         try:
             self._open_source_and_performers()
             self._open_thru()
+            self._open_web()
             if o.control is not None:
                 self.control = ControlServer(self.requests.put, *o.control).start()
         except BaseException:
@@ -242,6 +247,25 @@ class Daemon:
         self._thru_delay_s = delay
         self.thru_port = open_output(o.midi_out, api=o.api)
         self.thru = MidiThru(self._thru_send, min_gap_s=thru_cfg["min_gap_s"], now=self.now).start()
+
+    def _open_web(self) -> None:
+        """The page's server, and a sink of it on each performer (live.web)."""
+        o = self.options
+        if o.web is None:
+            return
+        from live.web import require
+        require()
+        from live.web.files import avatar_of, avatar_url
+        from live.web.protocol import FrameEncoder, shown
+        from live.web.server import WebServer, WebSink
+        performers = [station.performer for station in self.stations]
+        encoders = [FrameEncoder(p.rig, i) for i, p in enumerate(performers)]
+        show = shown([p.spec.name for p in performers],
+                     [avatar_url(i) for i in range(len(performers))], encoders, o.fps)
+        self.web = WebServer(*o.web, show, [avatar_of(p.spec.rig) for p in performers],
+                             max_clients=o.web_max_clients).start()
+        for station, encoder in zip(self.stations, encoders, strict=True):
+            station.sinks = (*station.sinks, WebSink(self.web, encoder))
 
     def _thru_send(self, message: mido.Message) -> bool:
         port = self.thru_port              # None while the input is away (below)
@@ -313,6 +337,8 @@ class Daemon:
                 log.exception("rest pose")
             for sink in station.sinks:
                 sink.close()
+        if self.web is not None:
+            self.web.close()            # after the rest pose went to the pages
         if self.thru is not None:
             self.thru.close()           # releases every note it left sounding
         if self.thru_port is not None:

@@ -1,0 +1,33 @@
+"""The avatar in a browser: a page the daemon serves, drawn by three-vrm.
+
+``live-motion run --web [HOST:]PORT`` serves ``live/web/static`` (the page,
+three.js and @pixiv/three-vrm vendored) and each performer's avatar over
+HTTP, and the frames over a WebSocket on the same port:
+
+    live.web.protocol   the messages (pure): the show's hello, a frame's bytes
+    live.web.files      the table of what may be served (nothing else is)
+    live.web.server     WebServer (one asyncio thread), WebSink (a performer's Sink)
+
+The server needs ``websockets``, the ``[web]`` extra; :func:`require` says so
+in one line when it is missing.
+"""
+from __future__ import annotations
+
+import importlib.util
+
+from live.errors import LiveMotionError
+
+EXTRA_HINT = "--web needs the websockets package: pip install 'live-motion[web]'"
+
+
+class WebUnavailable(LiveMotionError):
+    """The [web] extra is not installed."""
+
+
+def require() -> None:
+    """Raise WebUnavailable (one line) unless the server can run here."""
+    if importlib.util.find_spec("websockets") is None:
+        raise WebUnavailable(EXTRA_HINT)
+
+
+__all__ = ["EXTRA_HINT", "WebUnavailable", "require"]
