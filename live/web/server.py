@@ -29,6 +29,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
+import socket
 import threading
 from collections.abc import Sequence
 from pathlib import Path
@@ -49,15 +50,25 @@ WS_PATH = "/ws"
 START_TIMEOUT_S = 10.0
 CLOSE_TIMEOUT_S = 2.0
 FULL_CODE = 1013        # "try again later": the page retries
+# What may wait for one client, in the kernel and in asyncio's buffer: a page
+# that falls this far behind (about 20 frames of one avatar) skips frames
+# instead of showing old ones ever later.
+SEND_BUFFER = 2 ** 14
+WRITE_LIMIT = 2 ** 14
 
 
 class _Client:
-    __slots__ = ("event", "sent", "dropped")
+    __slots__ = ("event", "sent", "dropped", "last")
 
-    def __init__(self) -> None:
+    def __init__(self, last: list[int]) -> None:
         self.event = asyncio.Event()
         self.sent = 0
         self.dropped = 0
+        self.last = last           # per performer, the sequence number last sent
+
+    def behind(self, seq: list[int]) -> int:
+        """Frames newer than the last sent that will be skipped (all but the newest)."""
+        return sum(max(0, s - last - 1) for s, last in zip(seq, self.last, strict=True))
 
 
 class WebServer:
@@ -147,8 +158,9 @@ class WebServer:
         with self._lock:
             n = dict(self._n)
             clients = list(self._clients)
+            behind = sum(c.behind(self._seq) for c in clients)   # a stalled client's, so far
         sent = n.pop("sent") + sum(c.sent for c in clients)
-        dropped = n.pop("dropped") + sum(c.dropped for c in clients)
+        dropped = n.pop("dropped") + sum(c.dropped for c in clients) + behind
         return WebStats(name=name, clients=len(clients), sent=sent, dropped=dropped, **n)
 
     # --- the loop ----------------------------------------------------------------
@@ -167,6 +179,10 @@ class WebServer:
         try:
             loop.run_forever()
         finally:
+            tasks = asyncio.all_tasks(loop)      # connections that outlived the close
+            for task in tasks:
+                task.cancel()
+            loop.run_until_complete(asyncio.gather(*tasks, return_exceptions=True))
             loop.run_until_complete(loop.shutdown_asyncgens())
             loop.close()
 
@@ -174,7 +190,8 @@ class WebServer:
         self._server = await serve(
             self._connection, self.host, self.port, process_request=self._http,
             compression=None,          # frames are floats: deflate would cost CPU for little
-            max_size=2 ** 16, max_queue=4, server_header=None)
+            max_size=2 ** 16, max_queue=4, write_limit=WRITE_LIMIT, close_timeout=CLOSE_TIMEOUT_S / 2,
+            server_header=None)
         sockets = self._server.sockets
         if sockets:
             self.port = sockets[0].getsockname()[1]
@@ -227,8 +244,8 @@ class WebServer:
         return body
 
     async def _connection(self, ws: ServerConnection) -> None:
-        client = _Client()
         with self._lock:
+            client = _Client(list(self._seq))        # a page starts at the frame after these
             full = len(self._clients) >= self.max_clients
             if full:
                 self._n["refused"] += 1
@@ -236,14 +253,16 @@ class WebServer:
                 self._n["connections"] += 1
                 self._clients.add(client)
                 self.n_clients = len(self._clients)
-                last = list(self._seq)           # a page starts at the frame after this
         if full:
             await ws.close(FULL_CODE, f"at most {self.max_clients} pages")
             return
+        sock = ws.transport.get_extra_info("socket")
+        if sock is not None:
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, SEND_BUFFER)
         reader = asyncio.get_running_loop().create_task(self._drain(ws))
         try:
             await ws.send(self._hello)
-            await self._feed(ws, client, last)
+            await self._feed(ws, client)
         except ConnectionClosed:
             pass
         finally:
@@ -254,7 +273,8 @@ class WebServer:
                 self._n["sent"] += client.sent
                 self._n["dropped"] += client.dropped
 
-    async def _feed(self, ws: ServerConnection, client: _Client, last: list[int]) -> None:
+    async def _feed(self, ws: ServerConnection, client: _Client) -> None:
+        last = client.last
         n = len(last)
         while True:
             await client.event.wait()
@@ -265,8 +285,9 @@ class WebServer:
             for i, data, seq in due:
                 if data is None:
                     continue
-                client.dropped += max(0, seq - last[i] - 1)
-                last[i] = seq
+                with self._lock:
+                    client.dropped += max(0, seq - last[i] - 1)
+                    last[i] = seq
                 await ws.send(data)       # waits while this client's buffers are full
                 client.sent += 1
 

@@ -171,8 +171,10 @@ setInterval(() => {
 
 // ---- the WebSocket, resumed after any loss ----
 let backoff = 250;
+let socket = null;
+state.reconnect = () => socket && socket.close();   // for automation: drop the link, resume
 function connect() {
-  const ws = new WebSocket(`${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws`);
+  const ws = socket = new WebSocket(`${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws`);
   ws.binaryType = 'arraybuffer';
   ws.onmessage = async (ev) => {
     if (typeof ev.data === 'string') {
