@@ -93,6 +93,7 @@ class WebServer:
         self._server: Server | None = None
         self._thread: threading.Thread | None = None
         self._started = threading.Event()
+        self._closing: asyncio.Event | None = None
         self._error: BaseException | None = None
 
     # --- lifecycle -------------------------------------------------------------
@@ -115,12 +116,14 @@ class WebServer:
     def close(self) -> None:
         """Close every connection (the pages keep the last pose and retry),
         stop the loop, join its thread."""
-        loop, thread = self._loop, self._thread
-        if thread is None or loop is None:
+        loop, thread, closing = self._loop, self._thread, self._closing
+        if thread is None or loop is None or closing is None:
             return
         with contextlib.suppress(RuntimeError):     # the loop already ended
-            asyncio.run_coroutine_threadsafe(self._shutdown(), loop).result(CLOSE_TIMEOUT_S + 1)
-        thread.join(CLOSE_TIMEOUT_S)
+            loop.call_soon_threadsafe(closing.set)
+        thread.join(2 * CLOSE_TIMEOUT_S)
+        if thread.is_alive():
+            log.warning("web: the server's thread did not stop within %g s", 2 * CLOSE_TIMEOUT_S)
         self._thread = None
 
     def __enter__(self) -> WebServer:
@@ -169,15 +172,7 @@ class WebServer:
         loop = asyncio.new_event_loop()
         self._loop = loop
         try:
-            loop.run_until_complete(self._open())
-        except (OSError, ValueError) as err:
-            self._error = err
-            self._started.set()
-            loop.close()
-            return
-        self._started.set()
-        try:
-            loop.run_forever()
+            loop.run_until_complete(self._main())
         finally:
             tasks = asyncio.all_tasks(loop)      # connections that outlived the close
             for task in tasks:
@@ -186,24 +181,28 @@ class WebServer:
             loop.run_until_complete(loop.shutdown_asyncgens())
             loop.close()
 
-    async def _open(self) -> None:
-        self._server = await serve(
-            self._connection, self.host, self.port, process_request=self._http,
-            compression=None,          # frames are floats: deflate would cost CPU for little
-            max_size=2 ** 16, max_queue=4, write_limit=WRITE_LIMIT, close_timeout=CLOSE_TIMEOUT_S / 2,
-            server_header=None)
+    async def _main(self) -> None:
+        self._closing = asyncio.Event()
+        try:
+            self._server = await serve(
+                self._connection, self.host, self.port, process_request=self._http,
+                compression=None,          # frames are floats: deflate would cost CPU for little
+                max_size=2 ** 16, max_queue=4, write_limit=WRITE_LIMIT,
+                close_timeout=CLOSE_TIMEOUT_S / 2, server_header=None)
+        except (OSError, ValueError) as err:
+            self._error = err
+            self._started.set()
+            return
         sockets = self._server.sockets
         if sockets:
             self.port = sockets[0].getsockname()[1]
-
-    async def _shutdown(self) -> None:
+        self._started.set()
+        await self._closing.wait()
         await asyncio.sleep(0.05)      # the rest pose submitted at exit goes out first
-        if self._server is not None:
-            self._server.close()
-            with contextlib.suppress(TimeoutError):
-                async with asyncio.timeout(CLOSE_TIMEOUT_S):
-                    await self._server.wait_closed()
-        asyncio.get_running_loop().stop()
+        self._server.close()
+        with contextlib.suppress(TimeoutError):
+            async with asyncio.timeout(CLOSE_TIMEOUT_S):
+                await self._server.wait_closed()
 
     def _wake(self) -> None:
         with self._lock:
