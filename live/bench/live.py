@@ -70,6 +70,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--lookahead", type=Setting("live.lookahead_s"), default=1.0,
                         metavar="SECONDS",
                         help="the daemon's look-ahead (default: %(default)s)")
+    parser.add_argument("--web-clients", type=Numbers(Bounded(0, 64, integer=True)), default=[1, 4],
+                        metavar="LIST",
+                        help="pages for the web sink's cost per client (live/bench/web.py; "
+                             "0 alone skips it; default: 1,4)")
     parser.add_argument("--logs", type=OutputFolder(), metavar="DIR", help="keep the children's logs and stats here")
 
 
@@ -325,6 +329,28 @@ def _interrupt(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
 
 
+def _web_table(args: argparse.Namespace, fpss: list[float]) -> list[dict] | None:
+    """The web sink's cost per page (live/bench/web.py), or None without pages or the extra."""
+    clients = [int(c) for c in args.web_clients if c > 0]
+    if not clients:
+        return None
+    from live.bench.web import web_cost
+    from live.web import WebUnavailable
+    try:
+        runs = [web_cost(fps, clients, min(args.seconds, 10.0)) for fps in fpss]
+    except WebUnavailable as err:
+        print(f"\nweb sink: not measured ({err})")
+        return None
+    print("\nthe web sink's cost per page (a WebServer in one process, pages as readers in another):")
+    print(table(["fps", "pages", "CPU %", "per page %", "per page us/frame", "submit us"],
+                [[f"{r['fps']:g}", c["clients"], c["cpu_share"] * 100, c["per_client_share"] * 100,
+                  c["per_client_us_per_frame"], c["submit_us"]] for r in runs for c in r["cases"]]))
+    print("(CPU % of one core, of the server's process; with no page it is "
+          + ", ".join(f"{r['cpu_share_no_client']:.1%}" for r in runs)
+          + f"; a frame of the adult rig is {runs[0]['bytes_per_frame']} bytes)")
+    return runs
+
+
 def _run(args: argparse.Namespace, data, fpss: list[float], avatars: list[int]) -> int:
     load0 = os.getloadavg()
     saved = os.environ.get("JACK_DEFAULT_SERVER")
@@ -387,6 +413,7 @@ def _run(args: argparse.Namespace, data, fpss: list[float], avatars: list[int]) 
     retried = [f"{c['fps']:g}x{c['avatars']}" for c in cases if c["daemon_attempts"] > 1]
     if retried:
         print(f"(run again after the daemon dropped its input port: {', '.join(retried)})")
+    web = _web_table(args, fpss)
     goals = _goals(cases)
     share = goals["cpu_one_avatar_60fps_share"]
     print(f"\ngoals: scheduling p99 <= {GOAL_P99_MS:g} ms: worst {goals['worst_own_p99_ms']:.3f} ms own,"
@@ -398,6 +425,6 @@ def _run(args: argparse.Namespace, data, fpss: list[float], avatars: list[int]) 
                           "lookahead_s": args.lookahead, "cpus": os.cpu_count(),
                           "load_before": load0[0], "load_after": os.getloadavg()[0],
                           "kernel_stamps": ctx.kernel_stamps, "osc_probe": OSC_CONFIG, "cases": cases,
-                          "goals": goals})
+                          "web": web, "goals": goals})
     print(f"wrote {args.out}", file=sys.stderr)
     return 0

@@ -5,6 +5,7 @@ launches it (SwiftShader WebGL, a fresh profile each time)."""
 from __future__ import annotations
 
 import base64
+import contextlib
 import json
 import os
 import shutil
@@ -92,10 +93,8 @@ class Browser:
         self.proc.wait(10)
 
     def close(self) -> None:
-        try:
+        with contextlib.suppress(Exception):     # the browser may be gone already
             self.cdp.close()
-        except Exception:  # noqa: BLE001 - the browser may be gone already
-            pass
         if self.proc.poll() is None:
             os.killpg(self.proc.pid, signal.SIGTERM)
             try:
