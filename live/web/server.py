@@ -170,6 +170,7 @@ class WebServer:
 
     def _run(self) -> None:
         loop = asyncio.new_event_loop()
+        asyncio.set_event_loop(loop)             # this thread's: gather() below looks it up
         self._loop = loop
         try:
             loop.run_until_complete(self._main())
@@ -177,7 +178,8 @@ class WebServer:
             tasks = asyncio.all_tasks(loop)      # connections that outlived the close
             for task in tasks:
                 task.cancel()
-            loop.run_until_complete(asyncio.gather(*tasks, return_exceptions=True))
+            if tasks:
+                loop.run_until_complete(asyncio.gather(*tasks, return_exceptions=True))
             loop.run_until_complete(loop.shutdown_asyncgens())
             loop.close()
 
