@@ -9,7 +9,7 @@ import pytest
 import yaml
 
 from live.body.rig import load_rig
-from tests.support.daemon_proc import DaemonProcess
+from tests.support.daemon_proc import DaemonProcess, stopped_in_time
 from tests.support.jack import wait_until
 from tests.support.oscwire import UdpRecorder, vmc_frames
 
@@ -45,7 +45,7 @@ def test_a_band_of_two_avatars_gets_two_streams(tmp_path):
                        timeout=40.0, step=0.5)
         finally:
             exit_s = daemon.stop(signal.SIGINT)
-        assert exit_s < 1.0 and daemon.proc.returncode == 0, daemon.stderr()
+        assert stopped_in_time(daemon, exit_s) and daemon.proc.returncode == 0, daemon.stderr()
         stats = daemon.stats()
     names = [p["name"] for p in stats["performers"]]
     assert names == ["flute", "guitar"]

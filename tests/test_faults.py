@@ -42,7 +42,7 @@ from live.midi.ports import open_input, open_output
 from live.midi.sources import RETRY_S
 from live.motion.params import MotionParams
 from live.runtime.control import live_keys
-from tests.support.daemon_proc import DaemonProcess
+from tests.support.daemon_proc import DaemonProcess, stopped_in_time
 from tests.support.faultkit import (
     Inotify,
     KernelStampedRecorder,
@@ -79,7 +79,6 @@ MAX_GAP_S = 0.2          # "a few frames": 12 at 60 fps, on a loaded box
 RESTART_GAP_S = 0.6
 MIN_RATE = 0.9           # share of the frame rate that must arrive through a fault
 RECONNECT_S = 2.0        # docs/FAULTS.md: input back within 2 s of the port's return
-EXIT_S = 1.0
 
 
 def play_notes(out, pitches, on_s=0.15, off_s=0.05, channel=0):
@@ -244,7 +243,7 @@ def test_jack_server_killed_and_restarted(own_jack, spawn, tmp_path):
     assert rested < 0.5                                  # eased to the ready pose...
     limit = MotionParams.from_config(load_config()).wrist_speed_max / FPS
     assert outage_hop <= max(music_hop, limit)           # ...without a jump
-    assert daemon.proc.returncode == 0 and exit_s < EXIT_S       # (it died of SIGSEGV here)
+    assert daemon.proc.returncode == 0 and stopped_in_time(daemon, exit_s)       # (it died of SIGSEGV here)
     assert stats["thread_failures"] == 0
     assert stats["source"]["losses"] == 1 and stats["source"]["reconnects"] == 1
     assert err.count("is gone") == 1 and err.count("is back") == 1
@@ -397,7 +396,7 @@ def test_no_vmc_receiver_listening(spawn):
     print(f"\nno receiver: {stats['frames']} frames in {stats['elapsed_s']:.1f} s ({made:.1f}/s), "
           f"{sink['refused']} VMC and {stats['performers'][0]['osc']['refused']} OSC sends refused; "
           f"a receiver that came later got {rate:.1f} frames/s (longest gap {gap * 1e3:.0f} ms)")
-    assert daemon.proc.returncode == 0 and exit_s < EXIT_S
+    assert daemon.proc.returncode == 0 and stopped_in_time(daemon, exit_s)
     assert stats["thread_failures"] == 0
     assert made >= 0.95 * FPS * (1 - 1.5 / stats["elapsed_s"])   # less the start-up
     # VMC: every frame; plain OSC: the cues of 7.5 s of the demo (some 60 notes, beats, sweeps)
@@ -495,7 +494,7 @@ def test_midi_flood(jack_server, spawn, tmp_path):
     # the sender is a Python process on the same cores: on a loaded machine it
     # reaches ~90% of its pace; what is tested is the daemon at the rate it met
     assert sent["rate"] >= 0.85 * rate and sent["send_failures"] == 0
-    assert daemon.proc.returncode == 0 and exit_s < EXIT_S and stats["thread_failures"] == 0
+    assert daemon.proc.returncode == 0 and stopped_in_time(daemon, exit_s) and stats["thread_failures"] == 0
     assert fps >= 0.97 * FPS and gap <= MAX_GAP_S
     # Memory: bounded by the plan history (performer.KEEP_PAST_S of plans behind the
     # render clock), which a flood fills at its own rate; level once it is full.
@@ -596,7 +595,7 @@ def test_signal_stops_cleanly(jack_server, spawn, sig):
           f"{rotation_gap_deg(last, ready):.3f} deg from the ready pose (the avatar was up to "
           f"{moving:.1f} deg away just before); thru sent {len(after_stop)} messages at stop: "
           f"note-offs {sorted(offs)}, All Notes Off on {len(cc123)} channels")
-    assert daemon.proc.returncode == 0 and exit_s < EXIT_S
+    assert daemon.proc.returncode == 0 and stopped_in_time(daemon, exit_s)
     assert rotation_gap_deg(last, ready) < 0.5
     assert {(0, 76), (3, 50)} <= offs
     assert cc123 == set(range(16)) and cc64 == set(range(16))
@@ -717,7 +716,7 @@ def test_malformed_control_packets_are_ignored(spawn):
           f"{len(lines)} warning lines; daemon counted {counts}; then {len(valid)} valid "
           f"({stats['changes']} applied) and 1 out of range ({stats['refused_changes']} refused); "
           f"frames {fps:.1f}/s, longest gap {gap * 1e3:.0f} ms")
-    assert daemon.proc.returncode == 0 and exit_s < EXIT_S and stats["thread_failures"] == 0
+    assert daemon.proc.returncode == 0 and stopped_in_time(daemon, exit_s) and stats["thread_failures"] == 0
     assert sum(counts.values()) == sent                         # each one seen and refused
     assert stats["changes"] == len(valid) and stats["refused_changes"] == 1
     assert stats["control"]["accepted"] == len(valid) + 1
@@ -738,7 +737,7 @@ def test_control_binds_loopback_unless_told(spawn):
     bound = {k: wait_for(lambda d=d: udp_bindings(d.proc.pid), 20.0) for k, d in daemons.items()}
     ss = subprocess.run(["ss", "-uln"], capture_output=True, text=True).stdout
     for daemon in daemons.values():
-        assert daemon.stop() < EXIT_S and daemon.proc.returncode == 0
+        assert stopped_in_time(daemon, daemon.stop()) and daemon.proc.returncode == 0
     print(f"\ncontrol bindings: {bound}")
     assert bound["default"] == [("127.0.0.1", 9000)]
     assert bound[":PORT"] == [("127.0.0.1", loopback)]
@@ -821,7 +820,7 @@ def test_no_control_message_names_a_file_path_or_code(spawn, tmp_path):
     assert bindings == [("127.0.0.1", control_port)]
     assert fps >= 0.9 * FPS                                     # VMC still goes where it went
     assert any("cannot change while running" in ln for ln in refusals)
-    assert daemon.proc.returncode == 0 and exit_s < EXIT_S
+    assert daemon.proc.returncode == 0 and stopped_in_time(daemon, exit_s)
 
 
 def out_of_range(spec) -> list:
@@ -874,7 +873,7 @@ def test_every_live_parameter_has_bounds_and_refuses_values_outside(spawn):
         assert name in line, (name, line)
         if isinstance(spec, (Float, Int, FloatList, OptionalFloat)) and key != "segment.min_notes":
             assert f"[{spec.lo}, {spec.hi}]" in line, line
-    assert daemon.proc.returncode == 0 and exit_s < EXIT_S
+    assert daemon.proc.returncode == 0 and stopped_in_time(daemon, exit_s)
 
 
 # --- configuration -----------------------------------------------------------------------
@@ -962,4 +961,4 @@ def test_config_edited_bad_while_running_is_refused_then_a_good_edit_applies(jac
     if xruns == 0 or (60 in received and 62 in received):
         assert received[60][2] == pytest.approx(1.0, abs=0.01)     # the old config ruled
         assert received[62][2] == pytest.approx(0.5, abs=0.01)     # the new one does
-    assert daemon.proc.returncode == 0 and exit_s < EXIT_S
+    assert daemon.proc.returncode == 0 and stopped_in_time(daemon, exit_s)

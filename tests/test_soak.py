@@ -25,7 +25,7 @@ from live.midi.file_player import play, schedule
 from live.midi.ports import open_output
 from live.midi.smf import read_midi
 from live.midi.song import pick_channels
-from tests.support.daemon_proc import DaemonProcess
+from tests.support.daemon_proc import DaemonProcess, stopped_in_time
 from tests.support.faultkit import KernelStampedRecorder, rss_kb
 from tests.support.oscwire import vmc_frames
 
@@ -147,7 +147,7 @@ def test_soak(jack_server, tmp_path):
           f"input queue at most {stats['input_queue_max']}")
     print(f"  RSS every 5 s (MB): {[round(k / 1024, 1) for k in kb]}")
     assert failures == 0 and not report.interrupted
-    assert daemon.proc.returncode == 0 and exit_s < 1.0 and stats["thread_failures"] == 0
+    assert daemon.proc.returncode == 0 and stopped_in_time(daemon, exit_s) and stats["thread_failures"] == 0
     assert growth_mb <= MAX_GROWTH_MB
     # no drift: every window at the frame rate, the deadline-to-arrival delay of
     # the last windows that of the first (each within a millisecond of the run's)

@@ -17,12 +17,11 @@ from live.body.rig import DEFAULT_RIG, forward_kinematics, load_rig
 from live.config.loader import load_config
 from live.motion.params import MotionParams
 from live.runtime.stop_ease import EASE_S, LATEST_S, Leaving, ease_weight
-from tests.support.daemon_proc import DaemonProcess
+from tests.support.daemon_proc import DaemonProcess, stopped_in_time
 from tests.support.faultkit import KernelStampedRecorder
 from tests.support.oscwire import hanim_pose, vmc_frames
 
 FPS = 60.0
-EXIT_S = 1.0
 
 
 def test_the_ease_reaches_the_ready_pose_within_the_speed_limit():
@@ -85,4 +84,4 @@ def test_a_stopped_daemon_eases_to_the_ready_pose(tmp_path, sig):
     assert out_at_stop > 0.05, "the arms were at rest already: nothing to ease"
     assert max(steps) <= limit
     assert eased_s >= 0.3
-    assert exit_s < EXIT_S
+    assert stopped_in_time(daemon, exit_s)

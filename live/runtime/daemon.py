@@ -165,6 +165,7 @@ class Daemon:
         self._status = status or (lambda line: print(line, file=sys.stderr, flush=True))
         self.now = now
         self.stop_event = threading.Event()
+        self._stop_asked_s: float | None = None     # when stop() was first called (perf_counter)
         self.queue = StampedQueue(now)
         self.requests: queue.SimpleQueue[tuple] = queue.SimpleQueue()
         self.stats = RunStats()
@@ -313,6 +314,8 @@ class Daemon:
         return self.stop_event.wait(timeout)
 
     def stop(self) -> None:
+        if self._stop_asked_s is None:
+            self._stop_asked_s = time.perf_counter()
         self.stop_event.set()
 
     def close(self) -> None:
@@ -350,6 +353,8 @@ class Daemon:
             self.thru_port.all_notes_off()
             self.thru_port.close()
         self.stats.summary = report(self.snapshot())
+        if self._stop_asked_s is not None:     # asked to stop: how long the stop took, all closed
+            self.stats.summary["stop_s"] = round(time.perf_counter() - self._stop_asked_s, 3)
         if self._threads:
             release_the_interpreter(self._switch_interval_s)
 

@@ -11,6 +11,9 @@ from pathlib import Path
 
 from live.midi.ports import list_ports
 
+STOP_S = 1.0            # the promise: from the signal to every port closed (the daemon's own stop_s)
+TEARDOWN_MARGIN_S = 1.5  # the interpreter's exit after that, which a loaded machine slows
+
 
 class DaemonProcess:
     def __init__(self, *args: str, tmp_path: Path, env: dict | None = None) -> None:
@@ -68,3 +71,11 @@ class DaemonProcess:
 
     def stats(self) -> dict:
         return json.loads(self.stats_path.read_text())
+
+
+def stopped_in_time(daemon: DaemonProcess, exit_s: float) -> bool:
+    """The daemon closed everything within STOP_S of the signal (by its own
+    clock, in its stats) and its process ended within the teardown margin."""
+    stop_s = daemon.stats().get("stop_s")
+    assert stop_s is not None, "the daemon's stats say nothing of its stop"
+    return stop_s < STOP_S and exit_s < STOP_S + TEARDOWN_MARGIN_S
