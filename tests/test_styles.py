@@ -65,19 +65,24 @@ def test_e1_travels_half_again_as_far_as_e2_and_stays_in_reach(rig):
 
 
 def _repeats(P):
-    """Pairs of segments with the same notes (pitch, duration, beat) and direction."""
-    def key(sp):
+    """Pairs of segments with the same notes (pitch, duration, beat) and
+    direction after the same segment (how the hand arrives shapes the speed fit)."""
+    def notes_of(sp):
         notes = P.song.notes[sp.note_start:sp.note_start + len(sp.keyframes)]
-        return (sp.direction, tuple((n.pitch, round(n.duration, 3), n.is_beat) for n in notes))
+        return tuple((n.pitch, round(n.duration, 3), n.is_beat) for n in notes)
+
+    def key(k):
+        sp = P.plan.plans[k]
+        return (sp.direction, notes_of(sp), notes_of(P.plan.plans[k - 1]) if k else ())
     seen: dict[tuple, int] = {}
     pairs = []
     for k, sp in enumerate(P.plan.plans):
         if len(sp.keyframes) < 3:
             continue
-        if key(sp) in seen:
-            pairs.append((seen[key(sp)], k))
+        if key(k) in seen:
+            pairs.append((seen[key(k)], k))
         else:
-            seen[key(sp)] = k
+            seen[key(k)] = k
     return pairs
 
 

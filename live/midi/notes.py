@@ -37,9 +37,15 @@ TRACKER_KEYS = ("chord_window_s", "beat_window_s", "max_note_s", "metre_beats")
 # metre_beats "auto": the metre gives a beat where the rhythm part has been
 # silent for SILENT_BEATS metre beats, or met fewer than RARELY_SHARE of the last
 # COINCIDE_NOTES melody notes (judged once COINCIDE_MIN_NOTES are in).
+# It also gives them where the rhythm part plays only off the metre's beats: it
+# met fewer than RARELY_SHARE of the last COINCIDE_NOTES melody notes on a
+# metre beat (judged once GRID_MIN_NOTES are in), however often it meets the
+# notes between (a bass on the "and"); the metre then leads, and those notes
+# between are no beats.
 SILENT_BEATS = 2.0
 COINCIDE_NOTES = 16
 COINCIDE_MIN_NOTES = 8
+GRID_MIN_NOTES = 4
 RARELY_SHARE = 0.15
 TEMPO_HISTORY = 4096   # tempo estimates kept for the stats
 TEMPO_CHANGE = 0.005   # an estimate this much off the last recorded one is recorded
@@ -157,6 +163,7 @@ class NoteTracker:
     _metre_onsets: deque[float] = field(default_factory=lambda: deque(maxlen=_MAX_RHYTHM_ONSETS))
     _last_forgotten_rhythm_s: float = float("-inf")   # the latest rhythm onset forgotten
     _coincided: deque[bool] = field(default_factory=lambda: deque(maxlen=COINCIDE_NOTES))
+    _grid_coincided: deque[bool] = field(default_factory=lambda: deque(maxlen=COINCIDE_NOTES))
     _decided: deque[tuple[float, str]] = field(default_factory=lambda: deque(maxlen=COINCIDE_NOTES))
     _announced_s: float = float("-inf")   # onset of the last note ``onsets`` handed over
     _tempo_heard: TempoState = field(default_factory=TempoState)
@@ -408,16 +415,28 @@ class NoteTracker:
                 return source
         lo, hi = onset_s - self.beat_window_s, onset_s + self.beat_window_s
         met = any(lo <= r <= hi for r in self._rhythm_onsets)
+        on_grid = any(lo <= m <= hi for m in self._metre_onsets)
+        off_metre = self._off_metre()
         source = (RHYTHM if self.rhythm is not None else METRE) if met else ""
-        if not met and self._metre_applies(onset_s, sixteenth_s) \
-                and any(lo <= m <= hi for m in self._metre_onsets):
+        if on_grid and (off_metre or not met and self._metre_applies(onset_s, sixteenth_s)):
             source = METRE
+        elif off_metre:
+            source = ""             # the rhythm part's off-beats are not the ictus
         if source == METRE:
             self.stats.metre_beats += 1
         if self.rhythm is not None:
             self._coincided.append(met)
+            if on_grid:
+                self._grid_coincided.append(met)
         self._decided.append((onset_s, source))
         return source
+
+    def _off_metre(self) -> bool:
+        """The rhythm part plays off the metre's beats: it met (almost) none of
+        the recent melody notes on them (``metre_beats`` auto)."""
+        judged = len(self._grid_coincided)
+        return (self.rhythm is not None and self.metre_beats == "auto"
+                and judged >= GRID_MIN_NOTES and sum(self._grid_coincided) < RARELY_SHARE * judged)
 
     def _metre_applies(self, onset_s: float, sixteenth_s: float) -> bool:
         if self.rhythm is None or self.metre_beats == "never":

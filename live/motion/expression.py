@@ -15,6 +15,7 @@ whatever the dynamics ask.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
@@ -26,13 +27,17 @@ from live.motion.params import MotionParams
 VEL_PP, VEL_FF = 30.0, 112.0    # MIDI velocities read as pp and ff (the level's 0 and 1)
 ACCENT_GAIN = 0.25              # a segment's accents (loudest over mean, 0-1) add this share
 TREND_GAIN = 0.3                # its crescendo (end over start, 0-1) adds this share
-PHRASE_REF_S = 2.0              # a phrase this long sweeps the width the level gives ...
-PHRASE_EXP = 0.15               # ... longer ones wider by (length / ref) ** this
+PHRASE_EXP = 0.5                # a phrase longer than the recent ones sweeps wider by
+                                # (length / their mean) ** this ...
+RANGE_EXP = 0.4                # ... one ranging wider than they do by (range / theirs) ** this
+PHRASE_SHARE = 0.25             # the running means move this share toward each phrase
 BEAT_REF_S = 0.5                # a beat this long (120 bpm) ...
 TEMPO_EXP = 0.2                 # ... faster ones narrower by (beat / ref) ** this
-SPAN_LIMITS = (0.85, 1.15)      # bounds of the phrase and tempo factor together
-SWEEP_MAX = 0.85                # a louder sweep grows to this share of the reachable width at
-                                # most (at 1 its ends at mid height touch the reach sphere)
+SPAN_LIMITS = (0.65, 1.35)      # bounds of the phrase, range and tempo factor together
+SWEEP_KNEE = 0.6                # a sweep asked for above this share of the reachable width ...
+SWEEP_MAX = 0.95                # ... is eased toward this share, never reaching it (at 1 its
+                                # ends at mid height touch the reach sphere): louder is always
+                                # a little wider, and shapes near the top still differ
 MEAN_SHARE = 0.2                # the running mean moves this share toward each segment's level
 NO_LEVEL = -1.0                 # no segment before: the first one is not smoothed
 
@@ -60,10 +65,22 @@ VARIED_SHIFT = {"inward": 0.04, "mid_height": 0.03}
 
 
 @dataclass(frozen=True, slots=True)
+class Phrases:
+    """Running (geometric) means of the phrases' lengths and pitch ranges so
+    far: a phrase is long or wide-ranging against the piece's own, so a slow
+    air's phrases differ as much as a reel's (``count`` 0: none yet)."""
+
+    log_length: float = 0.0
+    log_range: float = 0.0
+    count: int = 0
+
+
+@dataclass(frozen=True, slots=True)
 class Expression:
     level: float      # 0 pp .. 1 ff, smoothed
     span: float       # the phrase and tempo factor on the sweep's width
     mean: float       # a slow running mean of the level (what "louder than usual" is measured by)
+    phrases: Phrases = Phrases()   # the running means with this phrase in
 
     @property
     def climax(self) -> float:
@@ -98,19 +115,48 @@ def raw_level(notes: tuple[Note, ...]) -> float | None:
     return float(np.clip(base + ACCENT_GAIN * accent + TREND_GAIN * max(0.0, trend), 0.0, 1.0))
 
 
-def span_factor(notes: tuple[Note, ...], start_s: float, end_s: float) -> float:
-    """Longer phrases sweep wider, faster tempi narrower (bounded)."""
-    length = max(end_s - start_s, 1e-3)
+def phrase_measures(notes: tuple[Note, ...], start_s: float, end_s: float) -> tuple[float, float]:
+    """(log length, log pitch range) of a phrase (a range of at least a tone)."""
+    pitches = [n.pitch for n in notes if n.pitch is not None]
+    ambitus = float(max(pitches) - min(pitches)) if pitches else 0.0
+    return math.log(max(end_s - start_s, 1e-3)), math.log(max(2.0, ambitus))
+
+
+def span_factor(notes: tuple[Note, ...], start_s: float, end_s: float,
+                phrases: Phrases = Phrases()) -> tuple[float, Phrases]:
+    """A phrase longer or ranging wider than the recent ones (``phrases``)
+    sweeps wider, a fast tempo narrower (bounded); and the means with it in."""
+    length, ambitus = phrase_measures(notes, start_s, end_s)
+    if phrases.count:
+        rel = PHRASE_EXP * (length - phrases.log_length) + RANGE_EXP * (ambitus - phrases.log_range)
+        share = PHRASE_SHARE
+    else:
+        rel, share = 0.0, 1.0
     beat = 4.0 * float(np.median([n.sixteenth_s for n in notes])) if notes else BEAT_REF_S
-    f = (length / PHRASE_REF_S) ** PHRASE_EXP * (beat / BEAT_REF_S) ** TEMPO_EXP
-    return float(np.clip(f, *SPAN_LIMITS))
+    f = math.exp(rel) * (beat / BEAT_REF_S) ** TEMPO_EXP
+    after = Phrases(phrases.log_length + share * (length - phrases.log_length),
+                    phrases.log_range + share * (ambitus - phrases.log_range), phrases.count + 1)
+    return float(np.clip(f, *SPAN_LIMITS)), after
+
+
+def eased_sweep(asked: float, given: float) -> float:
+    """The sweep share for ``asked``: as asked up to the knee (or ``given``,
+    the unshaped value, if that is higher), then eased toward SWEEP_MAX
+    (tanh: its slope 1 at the knee, so no corner), so a louder or longer
+    phrase is always a little wider and the cap never flattens the shapes."""
+    knee = max(SWEEP_KNEE, min(given, SWEEP_MAX - 0.05))
+    if asked <= knee:
+        return asked
+    room = SWEEP_MAX - knee
+    return knee + room * math.tanh((asked - knee) / room)
 
 
 def expression(notes: tuple[Note, ...], start_s: float, end_s: float, before: float,
-               before_mean: float, params: MotionParams) -> Expression:
+               before_mean: float, params: MotionParams,
+               phrases: Phrases = Phrases()) -> Expression:
     """The segment's level, smoothed against ``before`` (the level the last
-    segment left, NO_LEVEL for none), its span factor and the running mean
-    (``before_mean`` the last one)."""
+    segment left, NO_LEVEL for none), its span factor against the phrases
+    before (``phrases``) and the running mean (``before_mean`` the last one)."""
     raw = raw_level(notes)
     if before < 0.0:
         level = raw if raw is not None else 0.5
@@ -119,7 +165,8 @@ def expression(notes: tuple[Note, ...], start_s: float, end_s: float, before: fl
     else:
         level = before + params.dynamics_follow * (raw - before)
     mean = level if before_mean < 0.0 else before_mean + MEAN_SHARE * (level - before_mean)
-    return Expression(level, span_factor(notes, start_s, end_s), mean)
+    span, after = span_factor(notes, start_s, end_s, phrases)
+    return Expression(level, span, mean, after)
 
 
 def _lerp(pair: tuple[float, float], level: float) -> float:
@@ -142,12 +189,11 @@ def shaped(params: MotionParams, expr: Expression) -> MotionParams:
     for name, pair in SHIFTED.items():
         changes[name] = getattr(params, name) + amount * (_lerp(pair, expr.level)
                                                           - _lerp(pair, neutral))
-    changes["sweep"] = min(changes["sweep"], max(params.sweep, SWEEP_MAX))
+    changes["sweep"] = eased_sweep(changes["sweep"], params.sweep)
     for name, value in changes.items():
         lo, hi = BOUNDS[name]
         changes[name] = float(min(hi, max(lo, value)))
     return replace(params, **changes)
-
 
 
 def varied(params: MotionParams, index: int) -> MotionParams:

@@ -15,6 +15,7 @@ import numpy as np
 
 from live.midi.notes import Note
 from live.motion.durations import longer, shorter
+from live.motion.expression import Phrases
 from live.motion.params import MotionParams
 from live.motion.reach import BodyFrame, left_dropped, left_extended
 from live.motion.speed_profiles import End, Start, profile
@@ -119,6 +120,7 @@ class RhythmState:
     sway_sign: int = 1           # side of the next sway
     level: float = -1.0          # the loudness level the last segment left (expression.NO_LEVEL: none)
     mean_level: float = -1.0     # ... and its slow running mean
+    phrases: Phrases = Phrases()  # the phrases' running length and range (expression.py)
 
 
 def amplitude(deg: float, intensity: float) -> float:

@@ -74,6 +74,11 @@ AMP_SAFETY = 0.97     # the first guess: the limit's ratio to the peak, a little
 REST_HOLD_FROM_S = 1.2  # a rest longer than this holds the hand (and breathes) ...
 REST_MOVE_S = 0.6     # ... until this long (or 30% of it) before the next note
 BREATH = 0.02         # the breath's control height over a held rest (arm lengths; ~1.5 cm rise)
+LONG_REST_S = 4.0     # a rest longer than this (every part silent: no other part leads) ...
+SETTLE_S = 1.5        # ... lowers the hand to its low rest over this (eased; the idle breathes on) ...
+PREP_BEATS = 1.0      # ... and it rises again in a preparation this many beats before the entry
+PREP_S = (0.5, 1.5)   # ... which lasts within these (seconds: a human speed at any tempo)
+PREP_LIFT = 0.12      # the preparation rises this far above the entry before it falls into it (arm lengths)
 SPEED_FPS = 240.0     # the speed limits are checked at this sampling rate
 ACCEL_WINDOW = 4      # ... the acceleration as the velocity's change over this many samples
 LIMIT_SHARE = 0.93    # ... against this share of them: other sampling phases and the sway add a little
@@ -214,10 +219,11 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
     params, style_state, style = styled(params, state.style, segment.notes, segment.start_s,
                                         segment.end_s)
     expr = expression(segment.notes, segment.start_s, segment.end_s, state.rhythm.level,
-                      state.rhythm.mean_level, params)
+                      state.rhythm.mean_level, params, state.rhythm.phrases)
     given, ready = params, body_frame(rig, params).neutral_right
     params = varied(shaped(params, expr), state.segments)
-    state = replace(state, rhythm=replace(state.rhythm, level=expr.level, mean_level=expr.mean))
+    state = replace(state, rhythm=replace(state.rhythm, level=expr.level, mean_level=expr.mean,
+                                                    phrases=expr.phrases))
     frame = replace(body_frame(rig, params), neutral_right=ready)
     direction = state.direction
     notes = segment.notes
@@ -232,6 +238,7 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
     sp = ShapeParams(params.l1 * arm, params.l2 * arm, params.bounce, params.v_max * arm)
 
     timing = _chain_timing(t0, kf, table, direction, skip_lead)
+    beat_s = np.array([4.0 * n_.sixteenth_s for n_ in notes])   # each note's beat (a quarter)
     built: dict[tuple[float, ShapeParams, float], tuple[Any, ...]] = {}
 
     def build(factor: float, shape: ShapeParams = sp, width: float = 1.0) -> tuple[Any, ...]:
@@ -288,7 +295,7 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
             ctrl = shrink_toward_chords(ctrl, bad, g)
             shrunk = True
         right = _right_pieces(ctrl, times, kf2, table, skip_lead, start_kind, state.at_beat
-                              and turn, hold_s, frame, params, q0, turn)
+                              and turn, hold_s, frame, params, q0, turn, beat_s)
         return kf2, ctrl, leaves, right, shrunk
 
     kf2, ctrl, leaves, right, shrunk = part(1.0)
@@ -363,7 +370,7 @@ def _played_smaller(part: Callable[..., tuple[Any, ...]], check: Callable[[Piece
 def _right_pieces(ctrl: np.ndarray, times: np.ndarray, kf2: Keyframes, table: Sequence[tuple[Any, ...]],
                   skip_lead: bool, start_kind: Start, held: bool, hold_s: float,
                   frame: BodyFrame, params: MotionParams, q0: np.ndarray,
-                  turn_in: bool = False) -> Pieces:
+                  turn_in: bool = False, beat_s: np.ndarray | None = None) -> Pieces:
     n = len(ctrl)
     off = 0 if skip_lead else 1
     starts = np.full(n, int(Start.FROM_REST))
@@ -408,10 +415,44 @@ def _right_pieces(ctrl: np.ndarray, times: np.ndarray, kf2: Keyframes, table: Se
     calm = profiles(np.array([Start.FROM_REST]), np.array([End.SETTLE]), 0.1, 1.0)[0]
     t_a = np.concatenate([times[:-1], times[:-1] + hold, [kf2.end_time]])
     t_b = np.concatenate([times[:-1] + hold, times[1:], [kf2.end_time + params.ease_s]])
+    pieces = np.concatenate([still, ctrl, back[None]])
+    kinds = np.vstack([np.tile(calm, (n, 1)), prof, calm[None]])
+    # A long silence: the hand settles to its low rest, stays (the idle
+    # breathes), and rises in a preparation a beat before the entry.
+    silent = np.flatnonzero(after_rest & (dur > LONG_REST_S)) if frame.low_right is not None \
+        else np.zeros(0, dtype=int)
+    if len(silent):
+        beats = np.full(n, 0.5) if beat_s is None else \
+            np.concatenate([[beat_s[0]] * off, beat_s])[:n]
+        settle, wait, prep = _long_rest(ctrl[silent], times[silent], times[silent + 1],
+                                        beats[silent], frame, params)
+        keep = np.ones(len(pieces), dtype=bool)
+        keep[silent] = keep[n + silent] = False       # the hold and the move they replace
+        t_a = np.concatenate([t_a[keep], settle[0], wait[0], prep[0]])
+        t_b = np.concatenate([t_b[keep], settle[1], wait[1], prep[1]])
+        pieces = np.concatenate([pieces[keep], settle[2], wait[2], prep[2]])
+        kinds = np.vstack([kinds[keep], np.tile(calm, (2 * len(silent), 1)), prof[silent]])
     order = np.argsort(t_a, kind="stable")
-    return make_pieces(t_a[order], t_b[order],
-                       np.concatenate([still, ctrl, back[None]])[order],
-                       np.vstack([np.tile(calm, (n, 1)), prof, calm[None]])[order], q0)
+    return make_pieces(t_a[order], t_b[order], pieces[order], kinds[order], q0)
+
+
+def _long_rest(ctrl: np.ndarray, t0: np.ndarray, t1: np.ndarray, beat_s: np.ndarray,
+               frame: BodyFrame, params: MotionParams) -> tuple[tuple[np.ndarray, ...], ...]:
+    """(t_a, t_b, controls) of the settle, the wait and the preparation that
+    replace each long silence's pieces ``ctrl`` (k, 4, 3) from ``t0`` to ``t1``:
+    down to the low rest over SETTLE_S, still there, then up from it and over
+    into the entry (the piece's end) from above, starting about a beat before."""
+    assert frame.low_right is not None
+    low = np.broadcast_to(frame.low_right, ctrl[:, 0].shape)
+    start, entry = ctrl[:, 0], ctrl[:, 3]
+    prep_s = np.clip(PREP_BEATS * beat_s, *PREP_S)
+    down_end = t0 + SETTLE_S
+    up_start = np.maximum(down_end, t1 - prep_s)
+    lift = np.array([0.0, PREP_LIFT * frame.arm, 0.0])
+    down = np.stack([start, start + (low - start) / 3.0, low - (low - start) / 3.0, low], axis=1)
+    still = np.repeat(low[:, None], 4, axis=1)
+    up = np.stack([low, low + 0.5 * (entry + lift - low), entry + lift, entry], axis=1)
+    return ((t0, down_end, down), (down_end, up_start, still), (up_start, t1, up))
 
 
 def _speed_check(kf: Keyframes, t0: float, params: MotionParams,

@@ -53,6 +53,7 @@ class BodyFrame:
     curve: float = 0.0         # forward curve: metres forward per metre inward, squared (1/m)
     torso_xz: tuple[float, float] = (0.0, 0.0)   # the torso capsule's axis, seen from above
     clear_radius: float = 0.0  # the wrist keeps this far from that axis (torso + forearm + margin)
+    low_right: np.ndarray | None = None  # (3,) the right wrist at rest in a long silence
 
     def sweep_start(self, direction: int) -> float:
         """x of a segment's first keyframe when it sweeps toward ``direction``."""
@@ -108,7 +109,7 @@ def body_frame(rig: Rig, params: MotionParams) -> BodyFrame:
     if frame is None:
         frame = _made_frame(rig, params)
         for value in (frame.shoulder, frame.shoulder_left, frame.pivot, frame.neutral_right,
-                      frame.home_left):
+                      frame.home_left, frame.low_right):
             value.flags.writeable = False
         if len(frames) >= _FRAMES_PER_RIG:
             frames.clear()
@@ -155,13 +156,16 @@ def _made_frame(rig: Rig, params: MotionParams) -> BodyFrame:
     clear = vol.torso_radius + vol.forearm_radius + WRIST_MARGIN * arm
     home = s_l + arm_l * np.asarray(LEFT_HOME)
     home = inside_sphere(home, s_l, radius_l)
+    # the right hand's rest in a long silence: the left's home, mirrored
+    low = s + arm * np.array([-toward_mid * LEFT_HOME[0], LEFT_HOME[1], LEFT_HOME[2]])
+    low = inside_sphere(low, s, radius)
     frame = BodyFrame(arm=arm, arm_left=arm_l, shoulder=s, shoulder_left=s_l,
                      pivot=rig.rest_positions[rig.index("vl5")].astype(float),
                      radius=radius, radius_left=radius_l, plane_z=plane_z, y_mid=y_mid,
                      x_centre=x_centre, x_scale=x_scale,
                      neutral_right=np.array([x_centre, y_mid, plane_z]),
                      home_left=home, plane_radius=r_plane, inward_sign=toward_mid, curve=curve,
-                     torso_xz=torso_xz, clear_radius=clear)
+                     torso_xz=torso_xz, clear_radius=clear, low_right=low)
     # the ready pose sits on the working surface too
     return replace(frame, neutral_right=np.array([x_centre, y_mid, float(frame.depth_at(x_centre))]))
 
