@@ -39,9 +39,10 @@ TRACKER_KEYS = ("chord_window_s", "beat_window_s", "max_note_s", "metre_beats")
 # COINCIDE_NOTES melody notes (judged once COINCIDE_MIN_NOTES are in).
 # It also gives them where the rhythm part plays only off the metre's beats: it
 # met fewer than RARELY_SHARE of the last COINCIDE_NOTES melody notes on a
-# metre beat (judged once GRID_MIN_NOTES are in), however often it meets the
-# notes between (a bass on the "and"); the metre then leads, and those notes
-# between are no beats.
+# metre beat while it was playing (judged once GRID_MIN_NOTES are in; notes in
+# its silences are not counted, so a drumless intro says nothing about the
+# drums), however often it meets the notes between (a bass on the "and"); the
+# metre then leads, and those notes between are no beats.
 SILENT_BEATS = 2.0
 COINCIDE_NOTES = 16
 COINCIDE_MIN_NOTES = 8
@@ -426,7 +427,7 @@ class NoteTracker:
             self.stats.metre_beats += 1
         if self.rhythm is not None:
             self._coincided.append(met)
-            if on_grid:
+            if on_grid and not self._rhythm_silent(onset_s, sixteenth_s):
                 self._grid_coincided.append(met)
         self._decided.append((onset_s, source))
         return source
@@ -446,6 +447,11 @@ class NoteTracker:
         judged = len(self._coincided)
         if judged >= COINCIDE_MIN_NOTES and sum(self._coincided) < RARELY_SHARE * judged:
             return True
+        return self._rhythm_silent(onset_s, sixteenth_s)
+
+    def _rhythm_silent(self, onset_s: float, sixteenth_s: float) -> bool:
+        """The rhythm part has played nothing for SILENT_BEATS metre beats by
+        the end of the beat window of the melody onset at ``onset_s``."""
         hi = onset_s + self.beat_window_s
         latest = max((r for r in self._rhythm_onsets if r <= hi),
                      default=self._last_forgotten_rhythm_s)
