@@ -110,7 +110,9 @@ def test_the_band_keeps_the_body_moving_while_any_part_plays():
 
 def test_a_long_rest_holds_the_hand_instead_of_drifting():
     """The folk tune with a 4 s rest put in after its 40th note (the notes
-    after it 4 s later): the hand holds in x and breathes."""
+    after it 4 s later): the hand holds in x and breathes. (4 s is no silence
+    of every part for the low rest, planner.LONG_REST_S: a melody rest up to
+    midi.follow_gap_s, 4 s, is left a rest even while the band plays on.)"""
     notes = list(song("folk")[0].notes)
     k = next(i for i in range(40, len(notes)) if not notes[i].is_rest)
     before = notes[k]

@@ -316,7 +316,11 @@ def test_the_idle_is_the_same_live_and_offline(tmp_path):
     times = np.arange(0.0, song.duration_s + 20.0, 1.0 / FPS)
     assert np.abs(offline.idle_many(times)).max() > 0.004          # it idles, in the silence too
     off, live = offline.idle_many(times), perf.plan.idle_many(times + START_S)
-    assert np.abs(off[:, :3] - live[:, :3]).max() < 1e-9          # the breath, everywhere
+    # the breath, everywhere: in the 7 s silence it starts where the hand has
+    # settled to its low rest, a moment the notes set, and the file player
+    # sends each note 0.4 ms late (min_gap_s after the clock's), so its phase
+    # there is that much later live (measured 5e-6); after the end it is exact
+    assert np.abs(off[:, :3] - live[:, :3]).max() < 2e-5
     # the weight shift once the music is over (in the music the online segmenter
     # cuts this file a little differently, so head and torso wait differently)
     after = times > song.notes[-1].end_s + 3.0

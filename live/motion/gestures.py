@@ -26,6 +26,8 @@ STACCATO_DROP_S = (0.04, 0.15)   # the drop lasts the note's sounding time, with
 STACCATO_RETURN_S = 0.35    # the longest return to the ready pose after a drop
 NOD_RISE_MAX_S = 3.0        # the slowest rise from a nod, between sparse beats
 FAR_PAST = -1e9             # the time of "no extreme yet" (finite: extremes interpolate)
+TIME_EPS = 1e-6            # s: spacings compared with this slack, so a clock origin that rounds
+                            # differently (live times run from the daemon's start) decides alike
 
 
 def inter_onset(notes: tuple[Note, ...]) -> list[float | None]:
@@ -142,8 +144,8 @@ def nods(beats: list[tuple[float, int]], state: RhythmState, params: MotionParam
     onsets = [b[0] for b in beats]
     for k, (t, intensity) in enumerate(beats):
         # the next beat the head can nod on (closer ones are skipped anyway)
-        nxt = next((b for b in onsets[k + 1:] if b >= t + h + params.min_reversal_s), until)
-        if t - up < params.min_reversal_s:
+        nxt = next((b for b in onsets[k + 1:] if b >= t + h + params.min_reversal_s - TIME_EPS), until)
+        if t - up < params.min_reversal_s - TIME_EPS:
             continue
         fall = max(up, t - h)
         if fall > up:
@@ -170,7 +172,7 @@ def sways(beats: list[tuple[float, int]], state: RhythmState, free_s: float,
     times, values = [t_last], [v_last]
     ease = params.ease_s
     for t, intensity in beats:
-        if t - t_last < params.min_reversal_s:
+        if t - t_last < params.min_reversal_s - TIME_EPS:
             continue
         settle = max(t_last, free_s)
         if v_last != 0.0 and t - settle > max(params.neutral_gap_s, 2.0 * ease):
