@@ -193,46 +193,32 @@ def test_the_metres_ictus_is_seen_and_keeps_the_motion_human(rig):
 
 
 def test_pieces_whose_rhythm_part_meets_the_melody_keep_their_beats():
-    auto = load_song("demo", config=config("auto"))
-    never = load_song("demo", config=config("never"))
-    assert auto.notes == never.notes
-    assert not any(n.beat_from == METRE for n in auto.notes)
+    for piece in ("demo", DATA / "permissive/folk_jig_banish_misfortune_cre.mid"):
+        auto = load_song(piece, config=config("auto"))
+        never = load_song(piece, config=config("never"))
+        assert auto.notes == never.notes
+        assert not any(n.beat_from == METRE for n in auto.notes)
 
 
-def _on_the_metre(song):
-    """The melody notes on the metre's beats (the dotted quarters of 6/8)."""
-    beat = 3 * 4 * song.notes[0].sixteenth_s / 2          # a dotted quarter
-    return [n for n in song.notes if not n.is_rest
-            and abs(n.onset_s / beat - round(n.onset_s / beat)) * beat < 0.02]
-
-
-def test_an_off_beat_jig_accompaniment_leaves_the_beats_to_the_metre():
-    """Banish Misfortune's rhythm part (the lowest, channel 2) plays the
-    second eighth of each dotted-quarter beat: it meets 1 of the melody's 88
-    notes on the metre's beats. The rule of issue 25 (an accompaniment that
-    never coincides with the melody on the beats gives them to the metre)
-    applies, so its beats are the metre's, no longer the off-beats it met."""
-    piece = DATA / "permissive/folk_jig_banish_misfortune_cre.mid"
-    auto = load_song(piece, config=config("auto"))
-    never = load_song(piece, config=config("never"))
-    grid = _on_the_metre(auto)
-    assert np.mean([n.is_beat for n in grid]) >= 0.7                    # measured 0.93
-    assert np.mean([n.is_beat for n in _on_the_metre(never)]) < 0.1     # measured 0.01
-    off = [n for n in auto.notes if n.is_beat and n not in grid]
-    assert len(off) <= 0.1 * len(grid)   # the off-beats are no beats: measured 7 (96 with never)
-
-
-def test_a_medley_keeps_its_rhythm_beats_where_the_accompaniment_meets_the_melody():
-    """William and Nancy: the 6/8 tunes' accompaniment plays the off-beats
-    (metre beats there, as in Banish Misfortune), the 4/4 slow air from
-    about 72 s meets the melody on its beats: it keeps the rhythm part's."""
-    piece = DATA / "permissive/folk_english_william_and_nancy_magenta.mid"
-    auto = load_song(piece, config=config("auto"))
-    never = load_song(piece, config=config("never"))
-    slow = [(a, b) for a, b in zip(auto.notes, never.notes, strict=True) if a.onset_s > 95.0]
-    assert len(slow) > 50 and all(a == b for a, b in slow)
-    jig = [n.beat_from for n in auto.notes if n.onset_s < 70.0 and n.is_beat]
-    assert len(jig) > 50 and jig.count(METRE) >= 0.9 * len(jig)       # measured 93 of 97
+def test_a_jig_whose_bar_lines_are_off_by_its_pickup_keeps_its_bass_beats():
+    """Banish Misfortune and William and Nancy (abc2midi: bass on each
+    dotted-quarter beat, a chord two eighths later) begin with a one-eighth
+    pickup written at tick 0, so the file's 6/8 bars start an eighth early:
+    the bass meets 1 of the melody's 88 (Banish) notes on the file's metre
+    beats and 61-68 % of those between. It is the melody's metre that is off,
+    not the bass: the notes the bass meets last longer (0.37-0.41 s to the
+    next onset, against 0.25-0.28 s on the file's beats), so the off-beat
+    rule (an accompaniment that never meets the melody on the beats) does not
+    fire and the beats stay on the bass, where the melody's long notes start."""
+    for name in ("folk_jig_banish_misfortune_cre", "folk_english_william_and_nancy_magenta"):
+        song = load_song(DATA / f"permissive/{name}.mid", config=config("auto"))
+        eighth = 2 * song.notes[0].sixteenth_s
+        jig = [n for n in song.notes if n.is_beat and 1.0 < n.onset_s < 70.0]
+        phase = [round(n.onset_s / eighth) % 3 for n in jig]    # 0: the file's metre beats
+        # measured: Banish 92 of 92, William and Nancy 70 of 82 (its later tunes
+        # in the medley have other pickups)
+        assert len(jig) > 60 and phase.count(1) >= 0.8 * len(jig), (name, phase.count(1), len(jig))
+        assert all(n.beat_from == RHYTHM for n in jig)
 
 
 def test_the_band_files_drumless_intro_gets_beats_from_the_metre():

@@ -42,7 +42,12 @@ TRACKER_KEYS = ("chord_window_s", "beat_window_s", "max_note_s", "metre_beats")
 # metre beat while it was playing (judged once GRID_MIN_NOTES are in; notes in
 # its silences are not counted, so a drumless intro says nothing about the
 # drums), however often it meets the notes between (a bass on the "and"); the
-# metre then leads, and those notes between are no beats.
+# metre then leads, and those notes between are no beats. Unless the melody
+# itself stresses where the rhythm part plays: its notes there last longer (to
+# the next onset, on average over the last COINCIDE_NOTES of each) than its
+# notes on the metre's beats. Then the file's bar lines are off, not the part:
+# abc2midi writes a tune's pickup at tick 0, so a jig with a one-eighth pickup
+# has its bass (on the true beats) an eighth after every metre beat.
 SILENT_BEATS = 2.0
 COINCIDE_NOTES = 16
 COINCIDE_MIN_NOTES = 8
@@ -165,6 +170,9 @@ class NoteTracker:
     _last_forgotten_rhythm_s: float = float("-inf")   # the latest rhythm onset forgotten
     _coincided: deque[bool] = field(default_factory=lambda: deque(maxlen=COINCIDE_NOTES))
     _grid_coincided: deque[bool] = field(default_factory=lambda: deque(maxlen=COINCIDE_NOTES))
+    _grid_spans: deque[float] = field(default_factory=lambda: deque(maxlen=COINCIDE_NOTES))
+    _met_spans: deque[float] = field(default_factory=lambda: deque(maxlen=COINCIDE_NOTES))
+    _last_class: tuple[float, bool, bool] | None = None   # (onset, on the metre, met off it)
     _decided: deque[tuple[float, str]] = field(default_factory=lambda: deque(maxlen=COINCIDE_NOTES))
     _announced_s: float = float("-inf")   # onset of the last note ``onsets`` handed over
     _tempo_heard: TempoState = field(default_factory=TempoState)
@@ -417,6 +425,13 @@ class NoteTracker:
         lo, hi = onset_s - self.beat_window_s, onset_s + self.beat_window_s
         met = any(lo <= r <= hi for r in self._rhythm_onsets)
         on_grid = any(lo <= m <= hi for m in self._metre_onsets)
+        last = self._last_class
+        if last is not None and onset_s > last[0]:      # the note before: now its span is known
+            if last[1]:
+                self._grid_spans.append(onset_s - last[0])
+            elif last[2]:
+                self._met_spans.append(onset_s - last[0])
+        self._last_class = (onset_s, on_grid, met and not on_grid)
         off_metre = self._off_metre()
         source = (RHYTHM if self.rhythm is not None else METRE) if met else ""
         if on_grid and (off_metre or not met and self._metre_applies(onset_s, sixteenth_s)):
@@ -436,8 +451,12 @@ class NoteTracker:
         """The rhythm part plays off the metre's beats: it met (almost) none of
         the recent melody notes on them (``metre_beats`` auto)."""
         judged = len(self._grid_coincided)
-        return (self.rhythm is not None and self.metre_beats == "auto"
-                and judged >= GRID_MIN_NOTES and sum(self._grid_coincided) < RARELY_SHARE * judged)
+        if not (self.rhythm is not None and self.metre_beats == "auto"
+                and judged >= GRID_MIN_NOTES and sum(self._grid_coincided) < RARELY_SHARE * judged):
+            return False
+        grid, met = self._grid_spans, self._met_spans
+        # the melody's stress where the rhythm part plays: the bar lines are off
+        return not (grid and met and sum(met) / len(met) > sum(grid) / len(grid))
 
     def _metre_applies(self, onset_s: float, sixteenth_s: float) -> bool:
         if self.rhythm is None or self.metre_beats == "never":
