@@ -29,15 +29,18 @@ ACCENT_GAIN = 0.25              # a segment's accents (loudest over mean, 0-1) a
 TREND_GAIN = 0.3                # its crescendo (end over start, 0-1) adds this share
 PHRASE_EXP = 0.5                # a phrase longer than the recent ones sweeps wider by
                                 # (length / their mean) ** this ...
-RANGE_EXP = 0.4                # ... one ranging wider than they do by (range / theirs) ** this
+RANGE_EXP = 0.55               # ... one ranging wider than they do by (range / theirs) ** this
 PHRASE_SHARE = 0.25             # the running means move this share toward each phrase
 BEAT_REF_S = 0.5                # a beat this long (120 bpm) ...
 TEMPO_EXP = 0.2                 # ... faster ones narrower by (beat / ref) ** this
-SPAN_LIMITS = (0.65, 1.35)      # bounds of the phrase, range and tempo factor together
+SPAN_LIMITS = (0.65, 1.15)      # bounds of the phrase, range and tempo factor together (wider
+                                # above let long phrases reach across the chest so fast that a
+                                # small rig's upper arm turned over 8 deg per 60 fps frame)
 SWEEP_KNEE = 0.6                # a sweep asked for above this share of the reachable width ...
-SWEEP_MAX = 0.95                # ... is eased toward this share, never reaching it (at 1 its
+SWEEP_MAX = 0.85                # ... is eased toward this share, never reaching it (at 1 its
                                 # ends at mid height touch the reach sphere): louder is always
-                                # a little wider, and shapes near the top still differ
+                                # a little wider, and shapes near the top still differ (0.95
+                                # turned the upper arm too fast where the inner end nears the chest)
 MEAN_SHARE = 0.2                # the running mean moves this share toward each segment's level
 NO_LEVEL = -1.0                 # no segment before: the first one is not smoothed
 

@@ -447,13 +447,18 @@ def _long_rest(ctrl: np.ndarray, t0: np.ndarray, t1: np.ndarray, beat_s: np.ndar
     assert frame.low_right is not None
     low = np.broadcast_to(frame.low_right, ctrl[:, 0].shape)
     start, entry = ctrl[:, 0], ctrl[:, 3]
-    prep_s = np.clip(PREP_BEATS * beat_s, *PREP_S)
-    down_end = t0 + SETTLE_S
-    up_start = np.maximum(down_end, t1 - prep_s)
     lift = np.array([0.0, PREP_LIFT * frame.arm, 0.0])
     down = np.stack([start, start + (low - start) / 3.0, low - (low - start) / 3.0, low], axis=1)
     still = np.repeat(low[:, None], 4, axis=1)
     up = np.stack([low, low + 0.5 * (entry + lift - low), entry + lift, entry], axis=1)
+    # A beat, but never so short that the rise must outrun the speed limit
+    # (the control polygon bounds the path; its peak is PEAK_RATIO times the
+    # mean speed): "played smaller" does not shrink it, it has no notes.
+    path = np.linalg.norm(np.diff(up, axis=1), axis=-1).sum(axis=1)
+    prep_s = np.maximum(np.clip(PREP_BEATS * beat_s, *PREP_S),
+                        PEAK_RATIO * path / (LIMIT_SHARE * params.wrist_speed_max))
+    down_end = t0 + SETTLE_S
+    up_start = np.maximum(down_end, t1 - prep_s)
     return ((t0, down_end, down), (down_end, up_start, still), (up_start, t1, up))
 
 
