@@ -1,4 +1,4 @@
-"""Issue 25 on real pieces made as a new user would make them with mido: a
+"""The performer on real pieces made as a new user would make them with mido: a
 crescendo widens the sweep and a diminuendo narrows it; segment widths vary
 with the music on every piece; a long silence in every part lowers the arms
 and the entry comes with a preparation a beat before it, live as offline; a

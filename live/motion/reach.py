@@ -110,7 +110,8 @@ def body_frame(rig: Rig, params: MotionParams) -> BodyFrame:
         frame = _made_frame(rig, params)
         for value in (frame.shoulder, frame.shoulder_left, frame.pivot, frame.neutral_right,
                       frame.home_left, frame.low_right):
-            value.flags.writeable = False
+            if value is not None:
+                value.flags.writeable = False
         if len(frames) >= _FRAMES_PER_RIG:
             frames.clear()
         frames[key] = frame
