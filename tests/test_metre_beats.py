@@ -200,6 +200,27 @@ def test_pieces_whose_rhythm_part_meets_the_melody_keep_their_beats():
         assert not any(n.beat_from == METRE for n in auto.notes)
 
 
+def test_a_jig_whose_bar_lines_are_off_by_its_pickup_keeps_its_bass_beats():
+    """Banish Misfortune and William and Nancy (abc2midi: bass on each
+    dotted-quarter beat, a chord two eighths later) begin with a one-eighth
+    pickup written at tick 0, so the file's 6/8 bars start an eighth early:
+    the bass meets 1 of the melody's 88 (Banish) notes on the file's metre
+    beats and 61-68 % of those between. It is the melody's metre that is off,
+    not the bass: the notes the bass meets last longer (0.37-0.41 s to the
+    next onset, against 0.25-0.28 s on the file's beats), so the off-beat
+    rule (an accompaniment that never meets the melody on the beats) does not
+    fire and the beats stay on the bass, where the melody's long notes start."""
+    for name in ("folk_jig_banish_misfortune_cre", "folk_english_william_and_nancy_magenta"):
+        song = load_song(DATA / f"permissive/{name}.mid", config=config("auto"))
+        eighth = 2 * song.notes[0].sixteenth_s
+        jig = [n for n in song.notes if n.is_beat and 1.0 < n.onset_s < 70.0]
+        phase = [round(n.onset_s / eighth) % 3 for n in jig]    # 0: the file's metre beats
+        # measured: Banish 92 of 92, William and Nancy 70 of 82 (its later tunes
+        # in the medley have other pickups)
+        assert len(jig) > 60 and phase.count(1) >= 0.8 * len(jig), (name, phase.count(1), len(jig))
+        assert all(n.beat_from == RHYTHM for n in jig)
+
+
 def test_the_band_files_drumless_intro_gets_beats_from_the_metre():
     song = load_song(BAND, config=config("auto"))
     metre = [n.onset_s for n in song.notes if n.beat_from == METRE]

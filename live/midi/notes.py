@@ -37,9 +37,21 @@ TRACKER_KEYS = ("chord_window_s", "beat_window_s", "max_note_s", "metre_beats")
 # metre_beats "auto": the metre gives a beat where the rhythm part has been
 # silent for SILENT_BEATS metre beats, or met fewer than RARELY_SHARE of the last
 # COINCIDE_NOTES melody notes (judged once COINCIDE_MIN_NOTES are in).
+# It also gives them where the rhythm part plays only off the metre's beats: it
+# met fewer than RARELY_SHARE of the last COINCIDE_NOTES melody notes on a
+# metre beat while it was playing (judged once GRID_MIN_NOTES are in; notes in
+# its silences are not counted, so a drumless intro says nothing about the
+# drums), however often it meets the notes between (a bass on the "and"); the
+# metre then leads, and those notes between are no beats. Unless the melody
+# itself stresses where the rhythm part plays: its notes there last longer (to
+# the next onset, on average over the last COINCIDE_NOTES of each) than its
+# notes on the metre's beats. Then the file's bar lines are off, not the part:
+# abc2midi writes a tune's pickup at tick 0, so a jig with a one-eighth pickup
+# has its bass (on the true beats) an eighth after every metre beat.
 SILENT_BEATS = 2.0
 COINCIDE_NOTES = 16
 COINCIDE_MIN_NOTES = 8
+GRID_MIN_NOTES = 4
 RARELY_SHARE = 0.15
 TEMPO_HISTORY = 4096   # tempo estimates kept for the stats
 TEMPO_CHANGE = 0.005   # an estimate this much off the last recorded one is recorded
@@ -157,6 +169,10 @@ class NoteTracker:
     _metre_onsets: deque[float] = field(default_factory=lambda: deque(maxlen=_MAX_RHYTHM_ONSETS))
     _last_forgotten_rhythm_s: float = float("-inf")   # the latest rhythm onset forgotten
     _coincided: deque[bool] = field(default_factory=lambda: deque(maxlen=COINCIDE_NOTES))
+    _grid_coincided: deque[bool] = field(default_factory=lambda: deque(maxlen=COINCIDE_NOTES))
+    _grid_spans: deque[float] = field(default_factory=lambda: deque(maxlen=COINCIDE_NOTES))
+    _met_spans: deque[float] = field(default_factory=lambda: deque(maxlen=COINCIDE_NOTES))
+    _last_class: tuple[float, bool, bool] | None = None   # (onset, on the metre, met off it)
     _decided: deque[tuple[float, str]] = field(default_factory=lambda: deque(maxlen=COINCIDE_NOTES))
     _announced_s: float = float("-inf")   # onset of the last note ``onsets`` handed over
     _tempo_heard: TempoState = field(default_factory=TempoState)
@@ -408,16 +424,39 @@ class NoteTracker:
                 return source
         lo, hi = onset_s - self.beat_window_s, onset_s + self.beat_window_s
         met = any(lo <= r <= hi for r in self._rhythm_onsets)
+        on_grid = any(lo <= m <= hi for m in self._metre_onsets)
+        last = self._last_class
+        if last is not None and onset_s > last[0]:      # the note before: now its span is known
+            if last[1]:
+                self._grid_spans.append(onset_s - last[0])
+            elif last[2]:
+                self._met_spans.append(onset_s - last[0])
+        self._last_class = (onset_s, on_grid, met and not on_grid)
+        off_metre = self._off_metre()
         source = (RHYTHM if self.rhythm is not None else METRE) if met else ""
-        if not met and self._metre_applies(onset_s, sixteenth_s) \
-                and any(lo <= m <= hi for m in self._metre_onsets):
+        if on_grid and (off_metre or not met and self._metre_applies(onset_s, sixteenth_s)):
             source = METRE
+        elif off_metre:
+            source = ""             # the rhythm part's off-beats are not the ictus
         if source == METRE:
             self.stats.metre_beats += 1
         if self.rhythm is not None:
             self._coincided.append(met)
+            if on_grid and not self._rhythm_silent(onset_s, sixteenth_s):
+                self._grid_coincided.append(met)
         self._decided.append((onset_s, source))
         return source
+
+    def _off_metre(self) -> bool:
+        """The rhythm part plays off the metre's beats: it met (almost) none of
+        the recent melody notes on them (``metre_beats`` auto)."""
+        judged = len(self._grid_coincided)
+        if not (self.rhythm is not None and self.metre_beats == "auto"
+                and judged >= GRID_MIN_NOTES and sum(self._grid_coincided) < RARELY_SHARE * judged):
+            return False
+        grid, met = self._grid_spans, self._met_spans
+        # the melody's stress where the rhythm part plays: the bar lines are off
+        return not (grid and met and sum(met) / len(met) > sum(grid) / len(grid))
 
     def _metre_applies(self, onset_s: float, sixteenth_s: float) -> bool:
         if self.rhythm is None or self.metre_beats == "never":
@@ -427,6 +466,11 @@ class NoteTracker:
         judged = len(self._coincided)
         if judged >= COINCIDE_MIN_NOTES and sum(self._coincided) < RARELY_SHARE * judged:
             return True
+        return self._rhythm_silent(onset_s, sixteenth_s)
+
+    def _rhythm_silent(self, onset_s: float, sixteenth_s: float) -> bool:
+        """The rhythm part has played nothing for SILENT_BEATS metre beats by
+        the end of the beat window of the melody onset at ``onset_s``."""
         hi = onset_s + self.beat_window_s
         latest = max((r for r in self._rhythm_onsets if r <= hi),
                      default=self._last_forgotten_rhythm_s)
