@@ -140,13 +140,22 @@ def test_a_crescendo_widens_the_sweep_and_a_diminuendo_narrows_it(src, tmp_path)
     assert ratios[1] <= 1.0 / 1.2, ratios
 
 
-@pytest.mark.parametrize("piece", ["demo"] + sorted(p.name for p in DATA.glob("*.mid")))
+# drum grooves of a few bars: 2 and 4 sweeps, too few to measure a spread of
+SHORT_GROOVES = {"drumkit_on_channel1_funk_kit_tonejs.mid", "drums_blues_shuffle_112bpm_gmd.mid"}
+PIECES = ["demo"] + sorted(p.name for p in DATA.glob("*.mid") if p.name not in SHORT_GROOVES)
+
+
+@pytest.mark.parametrize("piece", PIECES)
 def test_segment_widths_vary_with_the_music(piece):
     song, plan = _plan(DEMO_FILE if piece == "demo" else DATA / piece)
     w = _widths(plan)
-    if len(w) < 6:
-        pytest.skip(f"{len(w)} segments: too few to measure a spread")
+    assert len(w) >= 6, f"{len(w)} segments: too few to measure a spread"
     assert w.std() / w.mean() >= 0.10, w.std() / w.mean()
+
+
+@pytest.mark.parametrize("piece", sorted(SHORT_GROOVES))
+def test_the_short_grooves_are_too_short_to_measure(piece):
+    assert len(_widths(_plan(DATA / piece)[1])) < 6
 
 
 def _silence_checks(plan, cut, gap, rig):

@@ -1,20 +1,22 @@
 """The page's files as the package ships them (live/web/static): every module
 the import map and the page name is there, and each vendored library is the
-pinned file its VENDOR.md names by sha256."""
+pinned file live/web/static/vendor/VENDOR.md names by sha256."""
 from __future__ import annotations
 
 import hashlib
 import re
+from pathlib import Path
 
 from live.web.files import SAMPLE_AVATAR, STATIC, served_files
 
 VENDOR = STATIC / "vendor"
+PINS = Path(__file__).resolve().parent.parent / "live/web/static/vendor/VENDOR.md"
 PINNED = re.compile(r"^\s+([0-9a-f]{64})\s+(\S+)$", re.MULTILINE)
 IMPORTED = re.compile(r"""["'](/vendor/[^"']+)["']""")
 
 
 def test_every_vendored_file_is_the_pinned_one():
-    pins = PINNED.findall((VENDOR / "VENDOR.md").read_text(encoding="utf-8"))
+    pins = PINNED.findall(PINS.read_text(encoding="utf-8"))
     assert len(pins) >= 6
     for digest, name in pins:
         path = VENDOR / name
