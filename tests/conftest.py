@@ -8,7 +8,7 @@ deselected with a line that says so; ``-m realtime``, ``-m slow`` or ``--all``
 runs them, and so does naming test files or node ids on the command line.
 Under CI (``CI`` set) every tier runs.
 
-``jack_server``: one private JACK dummy server per test
+``jack_server``: one private JACK dummy server (real-time where allowed) per test
 session (tests/support/jack.py), with JACK_DEFAULT_SERVER set for this process while
 it runs; mark the tests that use it ``@pytest.mark.jack``.
 
@@ -104,9 +104,15 @@ def pytest_runtest_setup(item: pytest.Item) -> None:
 
 @pytest.fixture(scope="session")
 def jack_server() -> Iterator[JackServer]:
-    server = JackServer()
+    # with real-time priority where the machine grants it, as on a musician's
+    # machine: then a loaded machine makes the clients late, not JACK itself
+    # miss cycles (and drop their MIDI for every client)
+    server = JackServer(realtime=True)
     try:
-        server.start()
+        try:
+            server.start()
+        except RuntimeError:
+            server = JackServer().start()
     except JackUnavailable as err:
         _without_jack(str(err))
     saved = os.environ.get("JACK_DEFAULT_SERVER")

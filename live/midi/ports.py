@@ -37,6 +37,7 @@ import ctypes
 import logging
 import os
 import queue
+import random
 import shutil
 import subprocess
 import threading
@@ -159,26 +160,33 @@ def jack_server_lost() -> None:
     _jack_lost.set()
 
 
-def _jack_lsp(*flags: str, timeout: float = 1.0, attempts: int = 3) -> str | None:
+NOT_RUNNING = "server is not running"   # what jack_lsp says when no server answers
+LSP_RETRY_S = 0.05                      # the first retry's wait; doubled each time
+
+
+def _jack_lsp(*flags: str, timeout: float = 1.0, attempts: int = 5) -> str | None:
     """What ``jack_lsp`` prints, None when the server does not answer (or
-    jack_lsp is not installed). Tried up to three times: two ``jack_lsp`` at
-    once (the daemon's watch and a DAW's, or a test's) can collide in jackd
-    ("NotifyAddClient new_client fails name = lsp") and fail, or rarely hang,
-    and one such failure must not pass for a dead server. A dead server is
-    quick to refuse, so the retries cost a few ms; a slow answer is a live
-    server on a loaded machine, so each try waits twice as long as the last."""
+    jack_lsp is not installed). A server that is not running says so
+    (``NOT_RUNNING``): that is final at once. Any other failure is retried:
+    two ``jack_lsp`` at once (the daemon's watch and a DAW's, or a test's) can
+    collide in jackd ("NotifyAddClient new_client fails name = lsp"), or
+    rarely hang, and must not pass for a dead server; each retry waits a
+    little longer and at a random offset, so two pollers fall out of step, and
+    a slow answer (a live server on a loaded machine) gets twice the time."""
     if shutil.which("jack_lsp") is None:
         return None
     for attempt in range(attempts):
         if attempt:
-            time.sleep(0.05)
+            time.sleep(LSP_RETRY_S * 2 ** (attempt - 1) * (0.5 + random.random()))
         try:
             done = subprocess.run(["jack_lsp", *flags], capture_output=True, text=True,
-                                  timeout=timeout * 2 ** attempt)
+                                  timeout=timeout * 2 ** min(attempt, 2))
         except (OSError, subprocess.TimeoutExpired):
             continue
         if done.returncode == 0:
             return done.stdout
+        if NOT_RUNNING in done.stdout + done.stderr:
+            break
     jack_server_lost()
     return None
 
