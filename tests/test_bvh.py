@@ -11,6 +11,7 @@ from bvh import Bvh
 from live.body.ik import BodyTargets, reach_limits, solve_pose
 from live.body.rig import Pose, joint_positions, load_rig, rest_pose
 from live.render.bvh import bvh_text, depth_first, write_bvh
+from tests.support.corpus import axis_rotation
 
 MM = 1e-3
 
@@ -30,18 +31,6 @@ def _clip(rig, frames: int, seed: int = 0) -> Pose:
     return solve_pose(rig, targets, root)
 
 
-def _rot(axis: str, degrees: np.ndarray) -> np.ndarray:
-    """Elementary rotation matrices, written out here so the test does not
-    lean on scipy's Euler conventions."""
-    a = np.radians(degrees)
-    c, s = np.cos(a), np.sin(a)
-    one, nil = np.ones_like(a), np.zeros_like(a)
-    rows = {"X": [[one, nil, nil], [nil, c, -s], [nil, s, c]],
-            "Y": [[c, nil, s], [nil, one, nil], [-s, nil, c]],
-            "Z": [[c, -s, nil], [s, c, nil], [nil, nil, one]]}[axis]
-    return np.moveaxis(np.array(rows), (0, 1), (-2, -1))
-
-
 def _decode_positions(parsed: Bvh) -> tuple[list[str], np.ndarray]:
     """Joint world positions per frame from the parsed file alone: BVH channel
     semantics (R = product of the rotation channels in their listed order)."""
@@ -57,7 +46,7 @@ def _decode_positions(parsed: Bvh) -> tuple[list[str], np.ndarray]:
         local = np.broadcast_to(np.eye(3), (count, 3, 3))
         for ch in channels:
             if ch.endswith("rotation"):
-                local = local @ _rot(ch[0], values[ch])
+                local = local @ axis_rotation(ch[0], values[ch])
         parent = parsed.joint_parent(name)
         offset = np.array(parsed.joint_offset(name))
         if parent is None:

@@ -18,15 +18,14 @@ from live.commands import checks
 from live.commands.checks import (
     Bounded,
     CorpusInput,
-    InputFile,
     Name,
     OutputFolder,
     RigArg,
-    Setting,
     Words,
 )
 from live.commands.progress import Progress
 from live.commands.render import FPS
+from live.commands.segment import add_channel_arguments
 from live.config.loader import load_config
 from live.corpus import (
     FORMATS,
@@ -56,12 +55,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="adult, child, tall, or a rig YAML file (default: adult)")
     parser.add_argument("--preset", type=Name("motion.preset"), metavar="NAME",
                         help="a motion preset from the config")
-    parser.add_argument("--melody", type=Setting("midi.melody_channel"), default="auto",
-                        metavar="CH|auto")
-    parser.add_argument("--rhythm", type=Setting("midi.rhythm_channel"), default="auto",
-                        metavar="CH|auto")
-    parser.add_argument("--config", type=InputFile("config file", text=True), metavar="PATH",
-                        help="a config file over the defaults")
+    add_channel_arguments(parser)
     parser.add_argument("--jobs", type=JOBS, default=os.cpu_count() or 1, metavar="N",
                         help="worker processes (default: the machine's cores, %(default)s)")
     parser.add_argument("--dask", type=Name(), metavar="ADDRESS",

@@ -19,6 +19,11 @@ from live.segmentation.report import segment_report, segment_table
 def add_song_arguments(parser: argparse.ArgumentParser) -> None:
     """FILE, --melody, --rhythm, --config: shared by segment and render."""
     parser.add_argument("file", type=MidiFile(), metavar="FILE", help="a MIDI file, or 'demo'")
+    add_channel_arguments(parser)
+
+
+def add_channel_arguments(parser: argparse.ArgumentParser) -> None:
+    """--melody, --rhythm, --config: how a file is read (segment, render, batch)."""
     parser.add_argument("--melody", type=Setting("midi.melody_channel"), default="auto",
                         metavar="CH|auto")
     parser.add_argument("--rhythm", type=Setting("midi.rhythm_channel"), default="auto",

@@ -47,7 +47,9 @@ def partial_files(out: Path) -> list[Path]:
     return [p for p in out.rglob("*") if ".partial-" in p.name]
 
 
-def _axis_rotation(axis: str, degrees: np.ndarray) -> np.ndarray:
+def axis_rotation(axis: str, degrees: np.ndarray) -> np.ndarray:
+    """Elementary rotation matrices, written out here so the tests do not
+    lean on scipy's Euler conventions."""
     a = np.radians(degrees)
     c, s = np.cos(a), np.sin(a)
     one, nil = np.ones_like(a), np.zeros_like(a)
@@ -72,7 +74,7 @@ def bvh_world(text: str) -> tuple[Bvh, list[str], np.ndarray, np.ndarray]:
         local = np.broadcast_to(np.eye(3), (len(frames), 3, 3))
         for k, channel in enumerate(channels):
             if channel.endswith("rotation"):
-                local = local @ _axis_rotation(channel[0], frames[:, start + k])
+                local = local @ axis_rotation(channel[0], frames[:, start + k])
         parent = parsed.joint_parent(name)
         if parent is None:
             pos[name] = frames[:, start:start + 3]
