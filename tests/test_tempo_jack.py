@@ -14,6 +14,7 @@ from live.midi.file_player import play, schedule
 from live.midi.ports import open_output
 from live.midi.smf import read_midi
 from tests.support.daemon_proc import DaemonProcess
+from tests.support.machine_load import realtime_thread
 from tests.support.tempo_streams import PIECES
 
 SPEED = 1.25
@@ -33,8 +34,8 @@ def test_the_daemon_hears_the_players_tempo(jack_server, tmp_path):
     try:
         port_name = daemon.wait_for_port("tempo")
         time.sleep(0.5)
-        with open_output(port_name, api="jack", virtual=False) as out:
-            play(tuple(timed), out.send, lead_s=0.3)
+        with open_output(port_name, api="jack", virtual=False) as out, realtime_thread():
+            play(tuple(timed), out.send, lead_s=0.3)   # paced as a player, whatever the load
         time.sleep(0.5)
     finally:
         daemon.stop(signal.SIGTERM)

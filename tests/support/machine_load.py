@@ -112,3 +112,20 @@ def settled(counts, quiet_s: float = 1.0, timeout: float = 30.0) -> bool:
         elif time.monotonic() - since >= quiet_s:
             return True
     return False
+
+
+@contextlib.contextmanager
+def realtime_thread(priority: int = 1) -> Iterator[None]:
+    """The calling thread at real-time priority (below JACK's) while inside, where
+    the machine grants it: a test's player keeps its pacing on a loaded machine,
+    as a keyboard is not slowed by the computer."""
+    saved = os.sched_getscheduler(0), os.sched_getparam(0)
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except (OSError, AttributeError):
+        saved = None
+    try:
+        yield
+    finally:
+        if saved is not None:
+            os.sched_setscheduler(0, saved[0], saved[1])
