@@ -56,6 +56,8 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     if left:
         config.hook.pytest_deselected(items=left)
         config.stash[_DESELECTED] = len(left)
+        if hasattr(config, "workeroutput"):     # an xdist worker: the count goes to the controller
+            config.workeroutput["tiers_deselected"] = len(left)
         items[:] = kept
 
 
@@ -76,6 +78,13 @@ def tier_rank(item: pytest.Item) -> int:
     """Slow modules first, then realtime, then the fast tier: the long ones
     start at once on their workers instead of making the run's tail."""
     return 0 if item.get_closest_marker("slow") else 1 if item.get_closest_marker("realtime") else 2
+
+
+def pytest_testnodedown(node, error) -> None:
+    """xdist's controller collects nothing itself: it hears the count from a worker."""
+    left = getattr(node, "workeroutput", {}).get("tiers_deselected")
+    if left:
+        node.config.stash[_DESELECTED] = left
 
 
 def pytest_report_header(config: pytest.Config) -> str | None:
