@@ -10,6 +10,7 @@ import argparse
 import logging
 import signal
 import sys
+import time
 from pathlib import Path
 
 from live.body.rig import DEFAULT_RIG, load_rig
@@ -151,8 +152,8 @@ def run(args: argparse.Namespace) -> int:
     daemon = Daemon(options, config)
     # before the start: a signal while the ports and listeners open (seconds on a
     # loaded machine) stops the show as cleanly as one during it
-    previous = {sig: signal.signal(sig, lambda *_: daemon.stop())
-                for sig in (signal.SIGINT, signal.SIGTERM)}
+    signalled = Signalled()
+    previous = {sig: signal.signal(sig, signalled) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         daemon.start()
     except BaseException:
@@ -161,8 +162,8 @@ def run(args: argparse.Namespace) -> int:
         raise
     try:
         describe(daemon)
-        if not (windowed and show_window(daemon, config)):
-            while not daemon.wait(0.1):
+        if not (windowed and show_window(daemon, config, signalled)):
+            while not (signalled.act_on(daemon) or daemon.wait(0.1)):
                 pass
     finally:
         daemon.close()
@@ -171,6 +172,27 @@ def run(args: argparse.Namespace) -> int:
     if args.stats_json:
         save_or_print("--stats-json", args.stats_json, write_stats, daemon.stats.summary)
     return 1 if daemon.stats.thread_failures else 0
+
+
+class Signalled:
+    """The signal handler of a show: it only notes when the first signal came.
+    A handler runs between two steps of the main thread, which may then hold
+    the very lock ``Event.set`` takes (inside ``Event.wait``): stopping the
+    daemon from the handler deadlocked. The main thread stops it instead."""
+
+    def __init__(self) -> None:
+        self.at_s: float | None = None
+
+    def __call__(self, signum: int, frame: object) -> None:
+        if self.at_s is None:
+            self.at_s = time.perf_counter()
+
+    def act_on(self, daemon: Daemon) -> bool:
+        """Stop ``daemon`` if a signal came; whether one did."""
+        if self.at_s is None:
+            return False
+        daemon.stop(asked_s=self.at_s)
+        return True
 
 
 def window_possible() -> bool:
@@ -182,7 +204,7 @@ def window_possible() -> bool:
     return ok
 
 
-def show_window(daemon: Daemon, config: dict) -> bool:
+def show_window(daemon: Daemon, config: dict, signalled: Signalled) -> bool:
     """Run the avatar window on this (the main) thread until it closes or the
     daemon stops; False if it could not open (the run goes on headless)."""
     from live.view import ViewUnavailable, open_view
@@ -199,6 +221,7 @@ def show_window(daemon: Daemon, config: dict) -> bool:
     import pyglet
 
     def watch(_dt: float) -> None:
+        signalled.act_on(daemon)
         if daemon.stop_event.is_set():
             view.request_close()
 

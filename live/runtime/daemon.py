@@ -313,9 +313,10 @@ class Daemon:
         """Block until the run ends (stop requested, or a file played out); True if it ended."""
         return self.stop_event.wait(timeout)
 
-    def stop(self) -> None:
+    def stop(self, asked_s: float | None = None) -> None:
+        """End the show; ``asked_s``: when it was asked (a signal's perf_counter time)."""
         if self._stop_asked_s is None:
-            self._stop_asked_s = time.perf_counter()
+            self._stop_asked_s = time.perf_counter() if asked_s is None else asked_s
         self.stop_event.set()
 
     def close(self) -> None:
