@@ -1,0 +1,39 @@
+"""The one way a hot stage is compiled: numba's ``njit``, cached on disk and
+releasing the interpreter's lock (docs/DESIGN.md §7).
+
+``kernel`` is the decorator every compiled function in the package uses, so
+the options are stated once: ``cache`` (the first run after an install
+compiles and writes the machine code next to the module, or into
+``NUMBA_CACHE_DIR``; later runs load it), ``nogil`` (the frame thread and the
+planner run side by side), ``error_model="numpy"`` (a division by zero gives
+inf or nan as numpy would, without a check per division). No ``fastmath``:
+the compiled sums are the plain IEEE ones, so the motion is the same as the
+arithmetic written out in Python. ``NUMBA_DISABLE_JIT=1`` runs every kernel
+as the plain Python it is written in.
+
+Only the stages import this module; commands that need no kernel (``ports``,
+``segment``, ``--help``) never import numba (tests/test_kernels_import.py).
+"""
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+import numba
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+_OPTIONS = dict(cache=True, nogil=True, error_model="numpy")
+
+
+def kernel(fn: F) -> F:
+    """Compile ``fn`` (on first call, cached on disk)."""
+    return numba.njit(**_OPTIONS)(fn)  # type: ignore[no-any-return]
+
+
+def parallel_kernel(fn: F) -> F:
+    """``kernel`` with ``numba.prange`` loops run on threads."""
+    return numba.njit(parallel=True, **_OPTIONS)(fn)  # type: ignore[no-any-return]
+
+
+prange = numba.prange
