@@ -34,15 +34,18 @@ class Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
-    """The parser; only the command named in ``argv`` is imported (scipy, pyglet
-    and the daemon cost half a second to import, ``segment`` needs none of them)."""
+def build_parser(argv: list[str] | None = None, every: bool = True) -> argparse.ArgumentParser:
+    """The parser; only the command named in ``argv`` is imported (scipy, pyglet,
+    numba's kernels and the daemon cost a second to import, ``segment`` needs
+    none of them). With no command named, ``every`` imports them all (their
+    arguments complete); without it, only their names and help lines are there
+    (``live-motion --help``)."""
     parser = Parser(prog="live-motion", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     words = [a for a in (argv if argv is not None else sys.argv[1:]) if not a.startswith("-")]
     chosen = words[0] if words and words[0] in COMMANDS else None
     for name, help_text in COMMANDS.items():
-        if chosen is not None and name != chosen:
+        if (chosen is not None and name != chosen) or (chosen is None and not every):
             sub.add_parser(name, help=help_text)
             continue
         try:
@@ -58,7 +61,7 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser(argv)
+    parser = build_parser(argv, every=False)
     try:
         args = parser.parse_args(argv)
     except SystemExit as done:     # a refused argument (its one line is out) or --help

@@ -23,17 +23,16 @@ import numba
 
 F = TypeVar("F", bound=Callable[..., Any])
 
-_OPTIONS = dict(cache=True, nogil=True, error_model="numpy")
-
-
 def kernel(fn: F) -> F:
     """Compile ``fn`` (on first call, cached on disk)."""
-    return numba.njit(**_OPTIONS)(fn)  # type: ignore[no-any-return]
+    compiled = numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
+    return compiled  # type: ignore[return-value]  # a Dispatcher calls as fn does
 
 
 def parallel_kernel(fn: F) -> F:
     """``kernel`` with ``numba.prange`` loops run on threads."""
-    return numba.njit(parallel=True, **_OPTIONS)(fn)  # type: ignore[no-any-return]
+    compiled = numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)(fn)
+    return compiled  # type: ignore[return-value]  # a Dispatcher calls as fn does
 
 
 prange = numba.prange

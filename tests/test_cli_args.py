@@ -132,11 +132,11 @@ def parser_once(monkeypatch):
     built: dict[str, argparse.ArgumentParser] = {}
     build = cli.build_parser
 
-    def build_parser(argv=None):
+    def build_parser(argv=None, every=True):
         word = argv[0] if argv else ""
-        if word not in built:
-            built[word] = build(argv)
-        return built[word]
+        if (word, every) not in built:
+            built[word, every] = build(argv, every)
+        return built[word, every]
     monkeypatch.setattr(cli, "build_parser", build_parser)
 
 

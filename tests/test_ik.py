@@ -243,10 +243,10 @@ def test_elbow_is_smooth_along_a_conducting_path(name: str) -> None:
 
 
 @pytest.mark.parametrize("name", RIGS)
-def test_one_frame_path_equals_the_vectorised_one(name: str) -> None:
-    """A single frame is solved in plain floats (live/body/ik_frame.py): the
-    same pose as the vectorised solve, on a real piece's targets (the elbow
-    swivel at work near the chest) and on random ones in and out of reach."""
+def test_one_frame_equals_the_same_frame_solved_among_many(name: str) -> None:
+    """A single frame (the live frame thread's call) gets the pose the same
+    frame gets in a batch, on a real piece's targets (the elbow swivel at
+    work near the chest) and on random ones in and out of reach."""
     from tests.support.motion_support import planned
     P = planned("reel", name)
     t = P.plan.sample_many(np.linspace(0.0, P.song.duration_s, 400))

@@ -1,7 +1,7 @@
-"""The live frame's plain-float paths (live/body/ik_frame.py, live/body/fk_frame.py,
-``MotionPlan.sample``/``sample_rows``, ``Pieces.sample_one``) give the vectorised offline maths'
-numbers: one frame at a time, as the daemon asks for it, equals the offline
-render, on real music and every rig."""
+"""The live frame's path (``MotionPlan.sample``/``sample_rows``, the IK and FK
+kernels called for one frame) gives the offline render's numbers: one frame
+at a time, as the daemon asks for it, equals the offline render, on real
+music and every rig."""
 from __future__ import annotations
 
 import numpy as np
@@ -9,7 +9,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from live.body.ik import elbow_turns, solve_pose, solve_pose_rows
-from live.body.rig import Pose, _fk_few, _fk_many, forward_kinematics
+from live.body.rig import Pose, forward_kinematics
 from live.render.offline import render_plan
 from tests.support.motion_support import RIGS, planned
 
@@ -45,9 +45,10 @@ def test_the_live_frame_equals_the_offline_render(piece: str, rig: str) -> None:
 
 
 @pytest.mark.parametrize("rig", RIGS)
-def test_one_pose_fk_equals_the_vectorised_fk(rig: str) -> None:
-    """Solved poses (identity legs and pelvis, which fk_one passes through
-    unturned) and random ones with some identity joints."""
+def test_fk_of_one_pose_and_of_many_equal_a_joint_by_joint_reference(rig: str) -> None:
+    """Solved poses (identity legs and pelvis) and random ones with some
+    identity joints: FK of each pose alone and of all of them at once equal
+    scipy's rotations composed joint by joint."""
     P = planned("reel", rig)
     solved = P.pose(np.linspace(0.0, P.song.duration_s, 60))
     rng = np.random.default_rng(3)
@@ -55,12 +56,20 @@ def test_one_pose_fk_equals_the_vectorised_fk(rig: str) -> None:
     local[rng.random((60, 18)) < 0.4] = (0.0, 0.0, 0.0, 1.0)
     wild = Pose(rng.normal(size=(60, 3)), local)
     for poses in (solved, wild):
-        many, few = _fk_many(P.rig, poses), _fk_few(P.rig, poses)
+        many = forward_kinematics(P.rig, poses)
         for k in range(len(poses)):
             one = forward_kinematics(P.rig, poses.frame(k))
-            for got, want in ((one, many), (one, few)):
-                assert np.abs(got.positions - want.positions[k]).max() < 1e-12
-                assert np.abs(got.rotations - want.rotations[k]).max() < 1e-12
+            assert np.array_equal(one.positions, many.positions[k])
+            assert np.array_equal(one.rotations, many.rotations[k])
+            world = [Rotation.from_quat(poses.rotations[k, 0])]
+            pos = [poses.root_position[k]]
+            for j in range(1, len(P.rig)):
+                p = P.rig.parents[j]
+                world.append(world[p] * Rotation.from_quat(poses.rotations[k, j]))
+                pos.append(pos[p] + world[p].apply(P.rig.offsets[j]))
+            assert np.abs(np.array(pos) - one.positions).max() < 1e-12
+            want = np.array([r.as_quat() for r in world])
+            assert np.allclose(np.abs(np.sum(want * one.rotations, axis=-1)), 1.0, atol=1e-12)
 
 
 def test_timeline_sampling_equals_sample_one_in_any_order() -> None:

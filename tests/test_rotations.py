@@ -7,13 +7,11 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from live.body.rotations import (
-    SMALL_ARRAY,
     quat_from_rotvec,
     quat_multiply,
     quat_multiply_one,
-    quat_multiply_rows,
+    quat_rotate,
     quat_rotate_one,
-    quat_rotate_rows,
     quat_to_euler_zxy,
 )
 
@@ -28,7 +26,7 @@ def _pair(count: int, seed: int) -> tuple[Rotation, Rotation]:
     return Rotation.random(count, random_state=seed), Rotation.random(count, random_state=seed + 1)
 
 
-@pytest.mark.parametrize("count", [3, SMALL_ARRAY])   # the einsum path and the component-row path
+@pytest.mark.parametrize("count", [1, 3, 2048])
 def test_quat_multiply(count: int) -> None:
     a, b = _pair(count, 1)
     assert _same_rotation(quat_multiply(a.as_quat(), b.as_quat()), (a * b).as_quat())
@@ -46,20 +44,23 @@ def test_quat_multiply_is_not_commutative() -> None:
     assert not _same_rotation(ab, ba)   # the order matters: a * b applies b first
 
 
-def test_quat_multiply_rows() -> None:
+def test_quat_multiply_over_joints_and_frames() -> None:
     a, b = _pair(400, 5)
-    got = quat_multiply_rows(a.as_quat().T, b.as_quat().T)        # components on the first axis
-    assert got.shape == (4, 400) and _same_rotation(got.T, (a * b).as_quat())
-    # (4, joints, frames), as forward kinematics calls it
-    rows = quat_multiply_rows(a.as_quat().T.reshape(4, 20, 20), b.as_quat().T.reshape(4, 20, 20))
-    assert _same_rotation(rows.reshape(4, -1).T, (a * b).as_quat())
+    got = quat_multiply(a.as_quat().reshape(20, 20, 4), b.as_quat().reshape(20, 20, 4))
+    assert got.shape == (20, 20, 4) and _same_rotation(got.reshape(-1, 4), (a * b).as_quat())
+    # one rotation per frame (20, 1, 4) over every joint (20, 20, 4)
+    got = quat_multiply(a.as_quat()[:20, None], b.as_quat().reshape(20, 20, 4))
+    want = (Rotation.from_quat(np.repeat(a.as_quat()[:20], 20, axis=0)) * b).as_quat()
+    assert _same_rotation(got.reshape(-1, 4), want)
 
 
-def test_quat_rotate_rows() -> None:
+def test_quat_rotate() -> None:
     q = Rotation.random(300, random_state=7)
     v = np.random.default_rng(8).normal(size=(300, 3))
-    got = quat_rotate_rows(q.as_quat().T, v.T)
-    np.testing.assert_allclose(got.T, q.apply(v), atol=1e-12)
+    np.testing.assert_allclose(quat_rotate(q.as_quat(), v), q.apply(v), atol=1e-12)
+    # one vector turned by many quaternions, and many vectors by one
+    np.testing.assert_allclose(quat_rotate(q.as_quat(), v[0]), q.apply(v[0]), atol=1e-12)
+    np.testing.assert_allclose(quat_rotate(q.as_quat()[0], v), q[0].apply(v), atol=1e-12)
 
 
 def test_one_quaternion_forms() -> None:

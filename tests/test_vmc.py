@@ -20,7 +20,7 @@ from live.output.osc import osc_message, pack_bundles
 from live.output.osc_plain import PlainOscEncoder
 from live.output.sink import Frame
 from live.output.sinks import VmcSink
-from live.output.vmc import VmcEncoder, encode_frame
+from live.output.vmc import VmcEncoder, encode_frame, frame_values
 from tests.support.oscwire import decode  # the independent OSC 1.0 decoder the tests share
 
 AVATAR = Path(__file__).parent / "data" / "vrm" / "cryptovoxels.vrm"
@@ -148,11 +148,11 @@ def test_bundle_packing_respects_the_limit():
 @pytest.mark.filterwarnings("ignore:overflow:RuntimeWarning", "ignore:invalid value:RuntimeWarning")
 @pytest.mark.parametrize("name", ["adult", "child", "tall", "avatar"])
 def test_frames_packed_once_are_the_messages_packed_each_time(name):
-    """The encoders lay out a frame's packing once (FixedPacking) and write
-    its numbers in plain floats (frame_bytes); their bytes must be those of
-    building every message from frame_values and packing them (encode_frame,
-    pack_bundles), whatever the limit, the mode, and non-finite numbers, on
-    every rig and on a VRM avatar's (its spine shared, its extra bones)."""
+    """The encoders lay out a frame's packing once (FixedPacking); their bytes
+    must be those of building every message from frame_values and packing
+    them with pack_bundles, whatever the limit, the mode, and non-finite
+    numbers, on every rig and on a VRM avatar's (its spine shared, its extra
+    bones)."""
     rig = load_rig(AVATAR if name == "avatar" else name)
     layout = VmcEncoder(rig).layout
     poses = [random_pose(rig, seed) for seed in range(6)]
@@ -167,14 +167,26 @@ def test_frames_packed_once_are_the_messages_packed_each_time(name):
             for k, pose in enumerate(poses):
                 t = 0.4 * k - 1.0                      # a status frame now and then, T never negative
                 status = k in (0, 3, 6)
-                assert enc.encode(pose, t) == encode_frame(layout, pose.root_position,
-                                                           pose.rotations, t, status, bundled, limit)
+                messages = _vmc_messages(layout, pose, t, status)
+                expected = pack_bundles(messages, limit) if bundled else messages
+                assert enc.encode(pose, t) == expected
+                assert encode_frame(layout, pose.root_position, pose.rotations, t, status,
+                                    bundled, limit) == expected
             for mode in ("quat", "euler", "both"):
                 plain = PlainOscEncoder(rig.joints, rotation=mode, bundle=bundled, bundle_limit=limit)
                 for pose in poses:
                     messages = _plain_messages(plain, pose)
                     expected = pack_bundles(messages, limit) if bundled else messages
                     assert plain.encode_pose(pose) == expected
+
+
+def _vmc_messages(layout, pose, t, status):
+    """A VMC frame built message by message (the module docstring's order)."""
+    raw = frame_values(layout, pose.root_position, pose.rotations).tobytes()
+    out = [osc_message("/VMC/Ext/OK", 1), osc_message("/VMC/Ext/T", max(t, 0.0))] if status else []
+    out.append(layout.root_prefix + raw[:28])
+    out += [prefix + raw[28 * i:28 * i + 28] for i, prefix in enumerate(layout.bone_prefixes, start=1)]
+    return out + [osc_message("/VMC/Ext/Blend/Apply")]
 
 
 def _plain_messages(enc, pose):

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from live.body.rig import Rig
-from live.body.rotations import cross
+from live.body.rotations import quat_rotate
 
 _EPS = 1e-12
 HEAD_CENTRE = 0.55      # the head capsule ends this share of the way to the head top
@@ -47,13 +47,6 @@ def segment_distance(p0: np.ndarray, p1: np.ndarray, q0: np.ndarray,
     return np.linalg.norm(gap, axis=-1)
 
 
-def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Fixed vector v (3,) turned by unit quaternions q (..., 4), (x, y, z, w)."""
-    u, w = q[..., :3], q[..., 3:]
-    t = 2.0 * cross(u, v)
-    return v + w * t + cross(u, t)
-
-
 @dataclass(frozen=True, slots=True)
 class Capsules:
     """Segments (..., k, 2, 3) and radii (k,) with names."""
@@ -75,13 +68,13 @@ def body_capsules(rig: Rig, positions: np.ndarray, rotations: np.ndarray) -> Cap
     chest = 0.5 * (pos[..., j("r_shoulder"), :] + pos[..., j("l_shoulder"), :])
     head = j("skullbase")
     tip = np.asarray(rig.end_sites[head], dtype=float) * HEAD_CENTRE
-    head_c = pos[..., head, :] + _rotate(rotations[..., head, :], tip)
+    head_c = pos[..., head, :] + quat_rotate(rotations[..., head, :], tip)
     ends = [(pos[..., j("sacroiliac"), :], chest), (pos[..., head, :], head_c)]
     names = ["torso", "head"]
     radii = [v.torso_radius, v.head_radius]
     for s in ("r", "l"):
         sh, el, wr = j(f"{s}_shoulder"), j(f"{s}_elbow"), j(f"{s}_wrist")
-        hand = pos[..., wr, :] + _rotate(rotations[..., wr, :],
+        hand = pos[..., wr, :] + quat_rotate(rotations[..., wr, :],
                                                 np.asarray(rig.end_sites[wr], dtype=float))
         ends += [(pos[..., sh, :], pos[..., el, :]), (pos[..., el, :], pos[..., wr, :]),
                  (pos[..., wr, :], hand)]

@@ -21,12 +21,11 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
-from live.body.fk_frame import fk_one
-from live.body.rotations import SMALL_ARRAY, quat_multiply, quat_multiply_rows, quat_rotate_rows
+from live.body.rotations import mul, rotate
 from live.config.loader import load_yaml
 from live.errors import RigError
+from live.jit import kernel
 
 LOA1_JOINTS: tuple[str, ...] = (
     "HumanoidRoot", "sacroiliac",
@@ -131,21 +130,11 @@ class Rig:
         return tuple(i for i, p in enumerate(self.parents) if p == joint)
 
     @cached_property
-    def levels(self) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
-        """(joints, their parents) grouped by depth below the root, for vectorised FK."""
-        depth = [0] * len(self.joints)
-        for i, p in enumerate(self.parents):
-            depth[i] = 0 if p < 0 else depth[p] + 1
-        out = []
-        for d in range(1, max(depth) + 1):
-            idx = np.array([i for i in range(len(depth)) if depth[i] == d])
-            out.append((idx, np.array([self.parents[i] for i in idx])))
-        return tuple(out)
-
-    @cached_property
-    def parent_index(self) -> np.ndarray:
-        """Parents of joints 1..n-1 (every joint but the root), as an index array."""
-        return np.array(self.parents[1:])
+    def parent_array(self) -> np.ndarray:
+        """``parents`` as an index array (-1 for the root), read-only."""
+        out = np.array(self.parents, dtype=np.intp)
+        out.setflags(write=False)
+        return out
 
     @cached_property
     def rest_positions(self) -> np.ndarray:
@@ -259,51 +248,35 @@ class FK(NamedTuple):
 
 
 def forward_kinematics(rig: Rig, pose: Pose) -> FK:
-    """World joint positions (..., n, 3) and rotations (..., n, 4) of ``pose``."""
-    if pose.rotations.ndim == 2:
-        # one pose (the live path): plain floats, live/body/fk_frame.py
-        return FK(*fk_one(rig, pose.root_position, pose.rotations))
-    if pose.rotations.size < SMALL_ARRAY:
-        return _fk_few(rig, pose)
-    return _fk_many(rig, pose)
-
-
-def _fk_few(rig: Rig, pose: Pose) -> FK:
-    """One or a few frames: few, larger numpy calls, since each call costs ~1 us."""
-    local = pose.rotations
-    lead = local.shape[:-2]
-    world = np.empty_like(local)
-    world[..., 0, :] = local[..., 0, :]
-    # One step per tree depth (5 below the root in LOA1): a level's joints at once.
-    for idx, par in rig.levels:
-        world[..., idx, :] = quat_multiply(world[..., par, :], local[..., idx, :])
-    # scipy turns quaternions into matrices in C with little per-call overhead.
-    mats = Rotation.from_quat(world.reshape(-1, 4)).as_matrix().reshape(lead + (len(rig), 3, 3))
-    moved = (mats[..., rig.parent_index, :, :] @ rig.offsets[1:, :, None])[..., 0]
-    pos = np.empty(lead + (len(rig), 3))
-    pos[..., 0, :] = pose.root_position
-    for idx, par in rig.levels:
-        pos[..., idx, :] = pos[..., par, :] + moved[..., idx - 1, :]
+    """World joint positions (..., n, 3) and rotations (..., n, 4) of ``pose``:
+    one compiled loop over frames and joints (``_fk``), the same for the live
+    frame and a whole render."""
+    lead = pose.shape
+    n = len(rig)
+    pos = np.empty(lead + (n, 3))
+    world = np.empty(lead + (n, 4))
+    _fk(rig.parent_array, rig.offsets, np.ascontiguousarray(pose.root_position).reshape(-1, 3),
+        np.ascontiguousarray(pose.rotations).reshape(-1, n, 4), pos.reshape(-1, n, 3),
+        world.reshape(-1, n, 4))
     return FK(pos, world)
 
 
-def _fk_many(rig: Rig, pose: Pose) -> FK:
-    """Many frames: component-major arrays (component, joint, frame), so every
-    product runs over contiguous rows of frames instead of strided 4-vectors."""
-    lead = pose.rotations.shape[:-2]
-    n = len(rig)
-    local = np.ascontiguousarray(pose.rotations.reshape(-1, n, 4).transpose(2, 1, 0))
-    world = np.empty_like(local)
-    world[:, 0] = local[:, 0]
-    pos = np.empty((3,) + local.shape[1:])
-    pos[:, 0] = pose.root_position.reshape(-1, 3).T
-    offsets = rig.offsets.T[:, :, None]                       # (3, n, 1)
-    for idx, par in rig.levels:
-        parent = world[:, par]
-        world[:, idx] = quat_multiply_rows(parent, local[:, idx])
-        pos[:, idx] = pos[:, par] + quat_rotate_rows(parent, offsets[:, idx])
-    return FK(np.ascontiguousarray(pos.transpose(2, 1, 0)).reshape(lead + (n, 3)),
-              np.ascontiguousarray(world.transpose(2, 1, 0)).reshape(lead + (n, 4)))
+@kernel
+def _fk(parents: np.ndarray, offsets: np.ndarray, root: np.ndarray, local: np.ndarray,
+        pos: np.ndarray, world: np.ndarray) -> None:
+    """world[j] = world[parent] * local[j], pos[j] = pos[parent] + world[parent]
+    offset[j], joint by joint in the rig's order (parents before children)."""
+    for f in range(local.shape[0]):
+        world[f, 0] = local[f, 0]
+        pos[f, 0] = root[f]
+        for j in range(1, local.shape[1]):
+            p = parents[j]
+            parent = world[f, p]
+            world[f, j, 0], world[f, j, 1], world[f, j, 2], world[f, j, 3] = mul(parent, local[f, j])
+            x, y, z = rotate(parent, offsets[j])
+            pos[f, j, 0] = pos[f, p, 0] + x
+            pos[f, j, 1] = pos[f, p, 1] + y
+            pos[f, j, 2] = pos[f, p, 2] + z
 
 
 def joint_positions(rig: Rig, pose: Pose) -> np.ndarray:

@@ -1,15 +1,20 @@
 """Quaternion and Euler helpers, all (x, y, z, w) quaternions, H-Anim axes.
 
-Vectorised over leading dims, except the ``_one`` forms: plain floats for a
-single quaternion, where numpy's per-call overhead would dominate (the VMC
-encoder folds the root into one bone per frame). Checked against
-``scipy.spatial.transform.Rotation`` in tests/test_rotations.py.
+The products are written once, as compiled scalar functions (``mul``,
+``rotate``, ``from_rotvec``) that the body's kernels call per joint
+(live/body/ik.py, live/body/rig.py); the array forms run the same functions
+over every row. Checked against ``scipy.spatial.transform.Rotation`` in
+tests/test_rotations.py.
 """
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
+
+from live.jit import kernel
 
 Floats = Sequence[float] | np.ndarray   # one quaternion or vector, as floats or an array
 
@@ -28,71 +33,92 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 _NEXT, _PREV = np.array([1, 2, 0]), np.array([2, 0, 1])   # (y, z, x), (z, x, y)
 
 
-def quat_from_rotvec(v: np.ndarray) -> np.ndarray:
-    """Quaternions (..., 4) of rotation vectors (axis * angle, radians) (..., 3)."""
-    v = np.asarray(v, dtype=float)
-    angle = np.linalg.norm(v, axis=-1, keepdims=True)
-    half = 0.5 * angle
-    # sin(a/2)/a tends to 1/2 - a^2/48 at 0; the series keeps small angles exact.
-    small = angle < 1e-6
-    scale = np.where(small, 0.5 - angle * angle / 48.0,
-                     np.sin(half) / np.where(small, 1.0, angle))
-    return np.concatenate([v * scale, np.cos(half)], axis=-1)
-
-
-def quat_multiply_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a * b with the components on the first axis."""
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return np.stack([aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw,
-                     aw * bw - ax * bx - ay * by - az * bz])
-
-
-def quat_rotate_rows(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """v rotated by unit q: v + w t + u x t with t = 2 u x v (u the vector part)."""
-    ux, uy, uz, w = q
-    vx, vy, vz = v
-    tx, ty, tz = 2 * (uy * vz - uz * vy), 2 * (uz * vx - ux * vz), 2 * (ux * vy - uy * vx)
-    return np.stack([vx + w * tx + uy * tz - uz * ty,
-                     vy + w * ty + uz * tx - ux * tz,
-                     vz + w * tz + ux * ty - uy * tx])
-
-
-# C with (a * b)_i = sum_jk C[i, j, k] a_j b_k: the product is bilinear.
-_HAMILTON = quat_multiply_rows(np.eye(4)[:, :, None], np.eye(4)[:, None, :])
-SMALL_ARRAY = 2048  # below this many numbers one einsum call beats sixteen array products
-
-
-def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product a * b (apply b, then a), broadcasting over leading dims."""
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    if a.size < SMALL_ARRAY and b.size < SMALL_ARRAY:
-        return np.asarray(np.einsum("ijk,...j,...k->...i", _HAMILTON, a, b))
-    return np.moveaxis(quat_multiply_rows(np.moveaxis(a, -1, 0), np.moveaxis(b, -1, 0)), 0, -1)
-
-
-def quat_multiply_one(a: Floats, b: Floats) -> tuple[float, float, float, float]:
-    """Hamilton product ``a * b`` of (x, y, z, w) quaternions (apply b, then a).
-    Plain floats: for one quaternion this beats numpy's per-call overhead."""
-    ax, ay, az, aw = (float(v) for v in a)
-    bx, by, bz, bw = (float(v) for v in b)
+@kernel
+def mul(a: Floats, b: Floats) -> tuple[float, float, float, float]:
+    """Hamilton product ``a * b`` of (x, y, z, w) quaternions (apply b, then a)."""
+    ax, ay, az, aw = a[0], a[1], a[2], a[3]
+    bx, by, bz, bw = b[0], b[1], b[2], b[3]
     return (aw * bx + ax * bw + ay * bz - az * by,
             aw * by - ax * bz + ay * bw + az * bx,
             aw * bz + ax * by - ay * bx + az * bw,
             aw * bw - ax * bx - ay * by - az * bz)
 
 
-def quat_rotate_one(q: Floats, v: Floats) -> tuple[float, float, float]:
-    """Rotate the vector ``v`` by the unit quaternion ``q`` (x, y, z, w)."""
-    x, y, z, w = (float(c) for c in q)
-    vx, vy, vz = (float(c) for c in v)
+@kernel
+def rotate(q: Floats, v: Floats) -> tuple[float, float, float]:
+    """``v`` turned by the unit quaternion ``q``: v + w t + u x t with t = 2 u x v."""
+    x, y, z, w = q[0], q[1], q[2], q[3]
+    vx, vy, vz = v[0], v[1], v[2]
     tx, ty, tz = 2.0 * (y * vz - z * vy), 2.0 * (z * vx - x * vz), 2.0 * (x * vy - y * vx)
     return (vx + w * tx + (y * tz - z * ty),
             vy + w * ty + (z * tx - x * tz),
             vz + w * tz + (x * ty - y * tx))
+
+
+@kernel
+def from_rotvec(x: float, y: float, z: float) -> tuple[float, float, float, float]:
+    """The quaternion of a rotation vector (axis * angle, radians)."""
+    angle = math.sqrt(x * x + y * y + z * z)
+    half = 0.5 * angle
+    # sin(a/2)/a tends to 1/2 - a^2/48 at 0; the series keeps small angles exact.
+    scale = 0.5 - angle * angle / 48.0 if angle < 1e-6 else math.sin(half) / angle
+    return (x * scale, y * scale, z * scale, math.cos(half))
+
+
+@kernel
+def _mul_rows(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
+    for i in range(out.shape[0]):
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3] = mul(a[i], b[i])
+
+
+@kernel
+def _rotate_rows(q: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
+    for i in range(out.shape[0]):
+        out[i, 0], out[i, 1], out[i, 2] = rotate(q[i], v[i])
+
+
+@kernel
+def _rotvec_rows(v: np.ndarray, out: np.ndarray) -> None:
+    for i in range(out.shape[0]):
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3] = from_rotvec(v[i, 0], v[i, 1], v[i, 2])
+
+
+def _rows(fn: Any, a: np.ndarray, b: np.ndarray, width: int) -> np.ndarray:
+    """``fn`` over the rows of ``a`` and ``b``, their leading dims broadcast."""
+    lead = np.broadcast_shapes(a.shape[:-1], b.shape[:-1])
+    out = np.empty(lead + (width,))
+    fn(np.ascontiguousarray(np.broadcast_to(a, lead + a.shape[-1:])).reshape(-1, a.shape[-1]),
+       np.ascontiguousarray(np.broadcast_to(b, lead + b.shape[-1:])).reshape(-1, b.shape[-1]),
+       out.reshape(-1, width))
+    return out
+
+
+def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product a * b (apply b, then a), broadcasting over leading dims."""
+    return _rows(_mul_rows, np.asarray(a, dtype=float), np.asarray(b, dtype=float), 4)
+
+
+def quat_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Vectors v (..., 3) turned by unit quaternions q (..., 4), broadcasting."""
+    return _rows(_rotate_rows, np.asarray(q, dtype=float), np.asarray(v, dtype=float), 3)
+
+
+def quat_from_rotvec(v: np.ndarray) -> np.ndarray:
+    """Quaternions (..., 4) of rotation vectors (axis * angle, radians) (..., 3)."""
+    v = np.ascontiguousarray(v, dtype=float)
+    out = np.empty(v.shape[:-1] + (4,))
+    _rotvec_rows(v.reshape(-1, 3), out.reshape(-1, 4))
+    return out
+
+
+def quat_multiply_one(a: Floats, b: Floats) -> tuple[float, float, float, float]:
+    """``mul`` of one pair given as floats or arrays."""
+    return mul(tuple(float(v) for v in a), tuple(float(v) for v in b))
+
+
+def quat_rotate_one(q: Floats, v: Floats) -> tuple[float, float, float]:
+    """``rotate`` of one vector given as floats or arrays."""
+    return rotate(tuple(float(c) for c in q), tuple(float(c) for c in v))
 
 
 def quat_to_euler_zxy(q: np.ndarray) -> np.ndarray:

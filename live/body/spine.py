@@ -25,32 +25,37 @@ from functools import lru_cache
 import numpy as np
 
 from live.body.rig import FK, Pose, Rig, forward_kinematics
-from live.body.rotations import quat_multiply, quat_rotate_rows
+from live.body.rotations import Floats, quat_multiply, quat_rotate
+from live.jit import kernel
 
 
-def share(q: np.ndarray, n: int) -> np.ndarray:
-    """The rotations (..., 4) whose ``n``-th power is ``q`` (..., 4): the same
+@kernel
+def share_one(q: Floats, n: int) -> tuple[float, float, float, float]:
+    """The rotation whose ``n``-th power is the unit quaternion ``q``: the same
     axis, the angle over ``n`` (the shorter way round)."""
-    q = np.asarray(q, dtype=float)
-    q = np.where(q[..., 3:] < 0.0, -q, q)
-    s = np.linalg.norm(q[..., :3], axis=-1, keepdims=True)
-    half = np.arctan2(s, q[..., 3:]) / n
-    k = np.sin(half) / np.where(s > 1e-12, s, 1.0)
-    out = np.concatenate([q[..., :3] * k, np.cos(half)], axis=-1)
-    return np.where(s > 1e-12, out, np.array([0.0, 0.0, 0.0, 1.0]))
-
-
-def share_one(q: tuple[float, ...] | np.ndarray, n: int) -> tuple[float, float, float, float]:
-    """``share`` of one quaternion in plain floats (the VMC encoder's per-frame path)."""
-    x, y, z, w = (float(v) for v in q)
+    x, y, z, w = q[0], q[1], q[2], q[3]
     if w < 0.0:
         x, y, z, w = -x, -y, -z, -w
     s = math.sqrt(x * x + y * y + z * z)
-    if s < 1e-12:
+    if s <= 1e-12:
         return (0.0, 0.0, 0.0, 1.0)
     half = math.atan2(s, w) / n
     k = math.sin(half) / s
     return (x * k, y * k, z * k, math.cos(half))
+
+
+@kernel
+def _share_rows(q: np.ndarray, n: int, out: np.ndarray) -> None:
+    for i in range(q.shape[0]):
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3] = share_one(q[i], n)
+
+
+def share(q: np.ndarray, n: int) -> np.ndarray:
+    """``share_one`` of each quaternion (..., 4)."""
+    q = np.ascontiguousarray(q, dtype=float)
+    out = np.empty(q.shape)
+    _share_rows(q.reshape(-1, 4), n, out.reshape(-1, 4))
+    return out
 
 
 @lru_cache(maxsize=16)
@@ -103,12 +108,7 @@ def spread(rig: Rig, pose: Pose, fk: FK | None = None) -> tuple[np.ndarray, np.n
         world = quat_multiply(world, step)
         rots[..., i, :] = world
         if i + 1 < n:
-            pos[..., i + 1, :] = pos[..., i, :] + _rotate(world, points[i + 1] - points[i])
-    reach = _rotate(fk.rotations[..., vl5, :], points[-1] - points[0])
+            pos[..., i + 1, :] = pos[..., i, :] + quat_rotate(world, points[i + 1] - points[i])
+    reach = quat_rotate(fk.rotations[..., vl5, :], points[-1] - points[0])
     shift = pos[..., -1, :] - fk.positions[..., vl5, :] - reach
     return rots, pos, shift
-
-
-def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Fixed vector v (3,) turned by unit quaternions q (..., 4)."""
-    return np.moveaxis(quat_rotate_rows(np.moveaxis(q, -1, 0), v), 0, -1)

@@ -5,7 +5,6 @@ import argparse
 import json
 import sys
 
-from live.bench.follow_replay import replay
 from live.commands import checks
 from live.commands.checks import InputFile, MidiFile, Setting
 from live.config.loader import load_config
@@ -89,6 +88,7 @@ def performed(file: str, song, lookahead_s: float, config) -> dict:
     """What the daemon's performer plays at this look-ahead (the file replayed
     into it on a simulated clock, live/bench/follow_replay.py): its sweeps,
     each with the note it opens on, its start time and its pitches."""
+    from live.bench.follow_replay import replay  # the performer and its kernels: --online only
     run_ = replay(str(resolve_path(file)), lookahead_s, config)
     notes = song.notes
     bounds = sorted({b for b in run_.boundaries if 0 <= b < len(notes)})

@@ -28,7 +28,6 @@ every tool accepts; ``bundle=True`` packs a frame into bundles under
 from __future__ import annotations
 
 import math
-import struct
 from collections.abc import Sequence
 from typing import Any
 
@@ -83,7 +82,6 @@ class PlainOscEncoder:
             heads += self._euler_prefixes
             tails += [12] * len(self.joints)
         self._packing = FixedPacking(heads, tails, bundle, bundle_limit)
-        self._quat_struct = struct.Struct(f">{3 + 4 * len(self.joints)}f")
 
     def encode_pose(self, pose: Any, positions: dict[str, Any] | None = None) -> list[bytes]:
         """One frame: root, rotations (quat and/or Euler), optional positions by joint name."""
@@ -93,10 +91,6 @@ class PlainOscEncoder:
         if not math.isfinite(np.add.reduce(np.abs(rot), axis=None)):   # (as in live.output.vmc)
             rot = np.where(np.isfinite(rot).all(axis=1, keepdims=True), rot, (0.0, 0.0, 0.0, 1.0))
         root = np.asarray(pose.root_position, dtype=float)
-        if self.rotation == "quat" and not positions and root.size == 3:
-            quick = self._quaternions(root, rot)
-            if quick is not None:
-                return quick
         raw = [np.nan_to_num(root).astype(">f4").tobytes()]
         if self.rotation in ("quat", "both"):
             raw.append(rot.astype(">f4").tobytes())
@@ -116,19 +110,6 @@ class PlainOscEncoder:
                 prefix = self._pos_prefixes[name] = osc_string(f"{self.prefix}/pos/{name}") + osc_string(",fff")
             messages.append(prefix + np.nan_to_num(np.asarray(value, dtype=float)).astype(">f4").tobytes())
         return pack_bundles(messages, self.bundle_limit) if self.bundle else messages
-
-    def _quaternions(self, root: np.ndarray, rot: np.ndarray) -> list[bytes] | None:
-        """A quaternion frame's datagrams in plain floats and one ``struct.pack``
-        (the same bytes as the numpy rows): encoded once a frame with caches
-        cold, numpy's small calls cost more (live.output.vmc.frame_bytes).
-        None for a number beyond float32, left to numpy's inf."""
-        flat = [0.0 if v != v else v for v in root.tolist()]    # NaN -> 0, as nan_to_num
-        for row in rot.tolist():
-            flat += row
-        try:
-            return self._packing.pack(self._quat_struct.pack(*flat))
-        except OverflowError:
-            return None
 
     def encode_cue(self, cue: Cue) -> bytes | None:
         """The datagram of a musical cue; None for one the scheme has no address for."""

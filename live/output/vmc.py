@@ -38,21 +38,16 @@ from typing import Any
 
 import numpy as np
 
-from live.body.rotations import quat_multiply_one, quat_rotate_one
+from live.body.rotations import mul, rotate
 from live.body.spine import share_one
-from live.output.osc import (
-    DEFAULT_BUNDLE_LIMIT,
-    FixedPacking,
-    osc_message,
-    osc_string,
-    pack_bundles,
-)
+from live.jit import kernel
+from live.output.osc import DEFAULT_BUNDLE_LIMIT, FixedPacking, osc_message, osc_string
 
 # --- handedness ---------------------------------------------------------------
 
 POSITION_TO_UNITY = np.array([-1.0, 1.0, 1.0])
 ROTATION_TO_UNITY = np.array([1.0, -1.0, -1.0, 1.0])
-_SIGNS7 = np.concatenate([POSITION_TO_UNITY, ROTATION_TO_UNITY])
+_IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
 
 ADDR_OK = "/VMC/Ext/OK"
 ADDR_TIME = "/VMC/Ext/T"
@@ -102,12 +97,15 @@ class VmcLayout:
     root_rest: np.ndarray          # (3,) the HumanoidRoot's rest position
     root_mapped: bool              # HumanoidRoot itself is a Unity bone
     folded: tuple[int, ...]        # rows (into joint_index) whose parent is the unmapped root
-    folded_offsets: tuple[tuple[float, float, float], ...]  # their rest offsets from the root
+    folded_offsets: np.ndarray     # (k, 3) their rest offsets from the root
     extra: int = 0                 # trailing rows sent at rest with no rotation (below)
     spine: int = -1                # the rig joint whose rotation is shared (vl5), or -1
     shared_rows: tuple[int, ...] = ()   # rows (Spine's, Chest's ...) each sent its share
     blank: np.ndarray = field(init=False, repr=False, compare=False)  # a frame's rows before its pose
-    _py: tuple[Any, ...] = field(init=False, repr=False, compare=False)  # what frame_bytes reads
+    # (row, joint) of each row that takes its joint's rotation; the rows that take a share
+    own: np.ndarray = field(init=False, repr=False, compare=False)
+    shared: np.ndarray = field(init=False, repr=False, compare=False)
+    folded_at: np.ndarray = field(init=False, repr=False, compare=False)   # ``folded`` as an array
 
     def __post_init__(self) -> None:
         blank = np.empty((len(self.rest) + 1, 7))
@@ -115,12 +113,15 @@ class VmcLayout:
         blank[0, :3] = 0.0
         blank[1:, :3] = self.rest
         blank.flags.writeable = False
-        object.__setattr__(self, "blank", blank)
         shared = frozenset(self.shared_rows)
-        own = tuple((row + 1, j) for row, j in enumerate(self.joint_index.tolist()) if row not in shared)
-        object.__setattr__(self, "_py", (blank.tolist(), own, tuple(r + 1 for r in self.shared_rows),
-                                         tuple(self.root_rest.tolist()),
-                                         struct.Struct(f">{blank.size}f")))
+        own = np.array([(row + 1, j) for row, j in enumerate(self.joint_index.tolist())
+                        if row not in shared], dtype=np.intp).reshape(-1, 2)
+        # derived tables of a frozen record, set once here as its fields
+        object.__setattr__(self, "blank", blank)
+        object.__setattr__(self, "own", own)
+        object.__setattr__(self, "shared", np.array([r + 1 for r in self.shared_rows],
+                                                    dtype=np.intp))
+        object.__setattr__(self, "folded_at", np.array(self.folded, dtype=np.intp))
 
     @classmethod
     def for_rig(cls, rig: Any) -> VmcLayout:
@@ -178,103 +179,75 @@ class VmcLayout:
             root_rest=offsets[0].copy(),
             root_mapped=root_mapped,
             folded=tuple(folded),
-            folded_offsets=tuple(_point(offsets[index[row]]) for row in folded),
+            folded_offsets=offsets[index[list(folded)]].reshape(-1, 3),
             extra=len(extra),
             spine=spine,
             shared_rows=shared,
         )
 
 
-_IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
-_IDENTITY_PY = (0.0, 0.0, 0.0, 1.0)
-
-
-def _point(v: np.ndarray) -> tuple[float, float, float]:
-    return (float(v[0]), float(v[1]), float(v[2]))
-
-
 def frame_values(layout: VmcLayout, root_position: Any, rotations: Any) -> np.ndarray:
     """The (1 + m, 7) big-endian float32 rows of one frame, Root/Pos first, in
     Unity axes. Non-finite rotations become identity, a non-finite root the rest."""
-    rot = np.asarray(rotations, dtype=float)
+    rot = np.ascontiguousarray(rotations, dtype=float)
     if rot.ndim != 2 or rot.shape[1] != 4:
         raise ValueError(f"one frame's rotations must be (n, 4), got {rot.shape}")
-    root = np.asarray(root_position, dtype=float)
-    if not _finite(root):
-        root = layout.root_rest
-    m = len(layout.joint_index)
-    rows = layout.blank.copy()       # identity rotations, rest positions
-    rows[1:m + 1, 3:] = rot[layout.joint_index]
-    if layout.shared_rows:
-        rows[[r + 1 for r in layout.shared_rows], 3:] = share_one(
-            rot[layout.spine], len(layout.shared_rows))
-    if not _finite(rows[1:, 3:]):
-        bad = ~np.isfinite(rows[1:, 3:]).all(axis=1)
-        rows[1:][bad, 3:] = _IDENTITY
-    if layout.root_mapped:
-        rows[0, :3] = 0.0
-        rows[1, :3] = root  # the root joint is row 1: its position is the root's
-    else:
-        rows[0, :3] = root - layout.root_rest
-        r0 = rot[0].tolist() if _finite(rot[0]) else _IDENTITY_PY
-        rx, ry, rz = layout.root_rest.tolist()
-        for row, offset in zip(layout.folded, layout.folded_offsets, strict=True):
-            x, y, z = quat_rotate_one(r0, offset)
-            rows[row + 1] = (rx + x, ry + y, rz + z, *quat_multiply_one(r0, rows[row + 1, 3:].tolist()))
-    rows *= _SIGNS7
-    rows += 0.0  # -0.0 -> 0.0: the same value, but receivers' logs read better
+    rows = np.empty(layout.blank.shape)
+    _frame_rows(layout.blank, layout.own, layout.shared, layout.spine, layout.root_mapped,
+                layout.folded_at, layout.folded_offsets, layout.root_rest,
+                rot, np.asarray(root_position, dtype=float).reshape(3), rows)
     return rows.astype(">f4")
 
 
 def frame_bytes(layout: VmcLayout, root_position: Any, rotations: Any) -> bytes:
-    """``frame_values(...).tobytes()`` to the byte, in plain floats and one
-    ``struct.pack``: the encoder's path. The frame thread encodes each frame
-    once, with caches cold from the threads that ran since the last, where
-    numpy's dozen small calls cost 270 us against 170 us for these lists
-    (this machine; warm, both about 65 us)."""
-    rot = np.asarray(rotations, dtype=float)
-    if rot.ndim != 2 or rot.shape[1] != 4:
-        raise ValueError(f"one frame's rotations must be (n, 4), got {rot.shape}")
-    blank, own, shared, root_rest, packer = layout._py
-    isfinite = math.isfinite
-    q = rot.tolist()
-    x, y, z = np.asarray(root_position, dtype=float).reshape(3).tolist()
-    if not (isfinite(x) and isfinite(y) and isfinite(z)):
-        x, y, z = root_rest
-    rows = [row[:] for row in blank]
-    for row, j in own:
-        rows[row][3:] = q[j]
-    if shared:
-        share = share_one(q[layout.spine], len(shared))
+    """``frame_values`` as the bytes the messages carry, in order."""
+    return frame_values(layout, root_position, rotations).tobytes()
+
+
+@kernel
+def _frame_rows(blank: np.ndarray, own: np.ndarray, shared: np.ndarray, spine: int,
+                root_mapped: bool, folded: np.ndarray, folded_offsets: np.ndarray,
+                root_rest: np.ndarray, rot: np.ndarray, root: np.ndarray, out: np.ndarray) -> None:
+    """One frame's rows (position, rotation) into ``out``: each bone's own
+    rotation or its share of the spine's, non-finite rotations as identity,
+    the root folded into the bones hanging from it, then Unity's axes."""
+    out[:] = blank
+    for k in range(own.shape[0]):
+        out[own[k, 0], 3:] = rot[own[k, 1]]
+    if shared.size:
+        s = share_one(rot[spine], shared.size)
         for row in shared:
-            rows[row][3:] = share
-    for row in rows:
-        if not (isfinite(row[3]) and isfinite(row[4]) and isfinite(row[5]) and isfinite(row[6])):
-            row[3:] = _IDENTITY_PY
-    if layout.root_mapped:
-        rows[0][:3] = (0.0, 0.0, 0.0)
-        rows[1][:3] = (x, y, z)
+            out[row, 3], out[row, 4], out[row, 5], out[row, 6] = s
+    for row in range(1, out.shape[0]):
+        if not (math.isfinite(out[row, 3]) and math.isfinite(out[row, 4])
+                and math.isfinite(out[row, 5]) and math.isfinite(out[row, 6])):
+            out[row, 3], out[row, 4], out[row, 5], out[row, 6] = 0.0, 0.0, 0.0, 1.0
+    x, y, z = root[0], root[1], root[2]
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+        x, y, z = root_rest[0], root_rest[1], root_rest[2]
+    if root_mapped:
+        out[0, 0], out[0, 1], out[0, 2] = 0.0, 0.0, 0.0
+        out[1, 0], out[1, 1], out[1, 2] = x, y, z  # the root joint is row 1
     else:
-        rx, ry, rz = root_rest
-        rows[0][:3] = (x - rx, y - ry, z - rz)
-        r0 = q[0] if all(isfinite(v) for v in q[0]) else _IDENTITY_PY
-        for row, offset in zip(layout.folded, layout.folded_offsets, strict=True):
-            ox, oy, oz = quat_rotate_one(r0, offset)
-            rows[row + 1] = [rx + ox, ry + oy, rz + oz, *quat_multiply_one(r0, rows[row + 1][3:])]
-    flat: list[float] = []
-    for px, py, pz, qx, qy, qz, qw in rows:    # to Unity axes; + 0.0 makes -0.0 0.0, as frame_values
-        flat += (-px + 0.0, py + 0.0, pz + 0.0, qx + 0.0, -qy + 0.0, -qz + 0.0, qw + 0.0)
-    try:
-        return packer.pack(*flat)
-    except OverflowError:                       # beyond float32: numpy's inf, as frame_values gives
-        return frame_values(layout, root_position, rotations).tobytes()
-
-
-def _finite(a: np.ndarray) -> bool:
-    """Whether every number of ``a`` is finite: the sum of their sizes is
-    (two calls, where ``isfinite(a).all()`` costs about twice as much; a sum
-    that overflows is asked again, number by number)."""
-    return math.isfinite(np.add.reduce(np.abs(a), axis=None)) or bool(np.isfinite(a).all())
+        out[0, 0], out[0, 1], out[0, 2] = x - root_rest[0], y - root_rest[1], z - root_rest[2]
+        r0 = (rot[0, 0], rot[0, 1], rot[0, 2], rot[0, 3])
+        if not (math.isfinite(r0[0]) and math.isfinite(r0[1]) and math.isfinite(r0[2])
+                and math.isfinite(r0[3])):
+            r0 = (0.0, 0.0, 0.0, 1.0)
+        for k in range(folded.shape[0]):
+            row = folded[k] + 1
+            ox, oy, oz = rotate(r0, folded_offsets[k])
+            q = mul(r0, out[row, 3:])
+            out[row, 0], out[row, 1], out[row, 2] = root_rest[0] + ox, root_rest[1] + oy, \
+                root_rest[2] + oz
+            out[row, 3], out[row, 4], out[row, 5], out[row, 6] = q
+    for row in range(out.shape[0]):
+        # to Unity axes; + 0.0 makes -0.0 0.0 (the same value; receivers' logs read better)
+        out[row, 0] = -out[row, 0] + 0.0
+        out[row, 4] = -out[row, 4] + 0.0
+        out[row, 5] = -out[row, 5] + 0.0
+        for c in (1, 2, 3, 6):
+            out[row, c] = out[row, c] + 0.0
 
 
 def _stream_time(t: float) -> float:
@@ -292,25 +265,22 @@ def encode_frame(
     bundle_limit: int = DEFAULT_BUNDLE_LIMIT,
 ) -> list[bytes]:
     """One frame as datagrams; ``status`` adds ``/VMC/Ext/OK 1`` and ``/VMC/Ext/T t``."""
-    raw = frame_values(layout, root_position, rotations).tobytes()
-    messages: list[bytes] = []
-    if status:
-        messages.append(_MSG_OK)
-        messages.append(_TIME_PREFIX + struct.pack(">f", _stream_time(t)))
-    messages.append(layout.root_prefix + raw[:28])
-    for i, prefix in enumerate(layout.bone_prefixes, start=1):
-        messages.append(prefix + raw[28 * i:28 * i + 28])
-    messages.append(_MSG_APPLY)
-    if not bundled:
-        return messages
-    return pack_bundles(messages, bundle_limit)
+    return VmcEncoder.packing(layout, status, bundled, bundle_limit).pack(
+        _tails(layout, root_position, rotations, t, status))
+
+
+def _tails(layout: VmcLayout, root_position: Any, rotations: Any, t: float,
+           status: bool) -> bytes:
+    """Every message's numbers of one frame, in order (FixedPacking's buffer)."""
+    raw = frame_bytes(layout, root_position, rotations)
+    return struct.pack(">f", _stream_time(t)) + raw if status else raw
 
 
 class VmcEncoder:
     """Encodes Poses of one rig, sending OK/T in the first frame and then at
     least every ``status_interval_s`` of the ``t`` it is given (no clock reads).
-    The datagrams are :func:`encode_frame`'s, byte for byte; the packing of a
-    frame with and without OK/T is worked out once (live.output.osc.FixedPacking)."""
+    The packing of a frame with and without OK/T is worked out once
+    (live.output.osc.FixedPacking), and frames are :func:`encode_frame`'s."""
 
     def __init__(
         self,
@@ -326,19 +296,22 @@ class VmcEncoder:
         self.bundle_limit = bundle_limit
         self.status_interval_s = status_interval_s
         self._next_status: float | None = None
-        layout = self.layout
+        self._plain = self.packing(self.layout, False, bundled, bundle_limit)
+        self._status = self.packing(self.layout, True, bundled, bundle_limit)
+
+    @staticmethod
+    def packing(layout: VmcLayout, status: bool, bundled: bool, bundle_limit: int) -> FixedPacking:
+        """How a frame's messages are packed into datagrams, with or without OK/T."""
         heads = [layout.root_prefix, *layout.bone_prefixes, _MSG_APPLY]
         tails = [28] * (len(heads) - 1) + [0]
-        self._plain = FixedPacking(heads, tails, bundled, bundle_limit)
-        self._status = FixedPacking([_MSG_OK, _TIME_PREFIX, *heads], [0, 4, *tails], bundled,
-                                    bundle_limit)
+        if status:
+            heads, tails = [_MSG_OK, _TIME_PREFIX, *heads], [0, 4, *tails]
+        return FixedPacking(heads, tails, bundled, bundle_limit)
 
     def encode(self, pose: Any, t: float) -> list[bytes]:
         """Datagrams for one frame of ``pose`` (``root_position`` (3,), ``rotations`` (n, 4))."""
         status = self._next_status is None or t >= self._next_status or t < self._next_status - 2 * self.status_interval_s
         if status:
             self._next_status = t + self.status_interval_s
-        raw = frame_bytes(self.layout, pose.root_position, pose.rotations)
-        if not status:
-            return self._plain.pack(raw)
-        return self._status.pack(struct.pack(">f", _stream_time(t)) + raw)
+        tails = _tails(self.layout, pose.root_position, pose.rotations, t, status)
+        return (self._status if status else self._plain).pack(tails)
