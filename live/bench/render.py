@@ -1,8 +1,10 @@
 """Render benchmark: offline speed for a piece of about five minutes at 60 fps
-(the demo looped, or any file), and the per-frame cost the live path pays for
-one avatar: MotionPlan.sample, solve_pose and forward kinematics of one frame
-(each frame's wall and CPU time, and its own cost: its fastest of a few solves).
-Goals: at least 500x real time offline, per-frame p99 at most 0.5 ms."""
+(the demo looped, or any file), the planner's cost per segment, and the
+per-frame cost the live path pays for one avatar: the frame thread's work
+(``MotionPlan.sample_rows``, ``solve_pose_rows``, forward kinematics and the
+VMC frame's bytes; each frame's wall and CPU time, and its own cost: its
+fastest of a few). Goals (docs/MOTION.md, Speed): at least 2,000x real time
+offline, a live frame's p99 at most 0.06 ms, ``plan_segment`` median at most 1 ms."""
 from __future__ import annotations
 
 import argparse
@@ -15,7 +17,7 @@ from dataclasses import replace
 import numpy as np
 
 from live.bench.stats import summary, table, write_json
-from live.body.ik import solve_pose
+from live.body.ik import solve_pose_rows
 from live.body.rig import DEFAULT_RIG, forward_kinematics, load_rig
 from live.commands import checks
 from live.commands.checks import Bounded, MidiFile, Name, RigArg
@@ -23,16 +25,19 @@ from live.commands.render import FPS
 from live.config.loader import load_config
 from live.midi.notes import Note
 from live.midi.song import load_song
+from live.motion import planner
 from live.motion.params import MotionParams
 from live.motion.planner import plan_song
+from live.output.vmc import VmcEncoder
 from live.render.beat_alignment import beat_alignment
 from live.render.bvh import bvh_text
 from live.render.offline import frame_times, render_plan
 from live.segmentation.dp import segment_notes
 from live.segmentation.objective import SegmentParams
 
-GOAL_REALTIME = 500.0
-GOAL_P99_MS = 0.5
+GOAL_REALTIME = 2000.0
+GOAL_P99_MS = 0.06
+GOAL_PLAN_SEGMENT_MS = 1.0
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -69,11 +74,39 @@ def _best(fn, repeats: int) -> float:
     return best
 
 
+def _frame(plan, rig, encoder: VmcEncoder, t: float) -> None:
+    """The frame thread's work for one avatar at ``t`` (live/runtime/daemon.py)."""
+    pose = solve_pose_rows(rig, plan.sample_rows(t))
+    forward_kinematics(rig, pose)
+    encoder.encode(pose, t)
+
+
+def _plan_segments(segments, rig, params, repeats: int) -> dict:
+    """Wall ms of each ``plan_segment`` call while planning the song ``repeats`` times."""
+    took = []
+    plan_segment = planner.plan_segment
+
+    def timed(*args, **kwargs):
+        t0 = time.perf_counter()
+        try:
+            return plan_segment(*args, **kwargs)
+        finally:
+            took.append((time.perf_counter() - t0) * 1e3)
+    planner.plan_segment = timed
+    try:
+        for _ in range(max(1, repeats)):
+            plan_song(segments, rig, params)
+    finally:
+        planner.plan_segment = plan_segment
+    return summary(took)
+
+
 def _live_round(plan, rig, times: np.ndarray) -> tuple[dict, dict, dict]:
     """Per-frame wall times of the sample and of the whole frame, and the
     frame's CPU time (this thread's: what the work costs without the time
     other processes on a shared machine take from it)."""
     sample_s, frame_s, cpu_s = [], [], []
+    encoder = VmcEncoder(rig)
     gc_was = gc.isenabled()
     gc.disable()          # a collection pause is the daemon's GC policy, not this work
     clock, cpu_clock = time.perf_counter, time.thread_time
@@ -81,9 +114,11 @@ def _live_round(plan, rig, times: np.ndarray) -> tuple[dict, dict, dict]:
         for t in times:
             c0 = cpu_clock()
             t0 = clock()
-            targets = plan.sample(float(t))
+            rows = plan.sample_rows(float(t))
             t1 = clock()
-            forward_kinematics(rig, solve_pose(rig, targets))
+            pose = solve_pose_rows(rig, rows)
+            forward_kinematics(rig, pose)
+            encoder.encode(pose, float(t))
             t2 = clock()
             c1 = cpu_clock()
             sample_s.append((t1 - t0) * 1e3)
@@ -104,6 +139,7 @@ def _own_cost(plan, rig, times: np.ndarray) -> dict:
     lasts through all of them. Its p99 against the round's tells how much of
     that p99 is the music's slow frames and how much the machine's load."""
     own = []
+    encoder = VmcEncoder(rig)
     gc_was = gc.isenabled()
     gc.disable()
     clock = time.perf_counter
@@ -113,7 +149,7 @@ def _own_cost(plan, rig, times: np.ndarray) -> dict:
             best = math.inf
             for _ in range(FASTEST_OF):
                 t0 = clock()
-                forward_kinematics(rig, solve_pose(rig, plan.sample(t)))
+                _frame(plan, rig, encoder, t)
                 best = min(best, clock() - t0)
             own.append(best * 1e3)
     finally:
@@ -146,8 +182,10 @@ def run(args: argparse.Namespace) -> int:
 
     # The live path: one frame at a time, as the daemon's clock asks for it.
     live_times = times[np.linspace(0, frames - 1, min(frames, args.frames)).astype(int)]
+    encoder = VmcEncoder(rig)
     for t in live_times[:200]:                       # warm caches and code paths
-        forward_kinematics(rig, solve_pose(rig, plan.sample(float(t))))
+        _frame(plan, rig, encoder, float(t))
+    per_segment = _plan_segments(segments, rig, params, args.repeats)
     # Other work on a shared machine preempts single frames: time several
     # rounds and keep the quietest (the lowest p99), reporting every round's p99.
     rounds = [_live_round(plan, rig, live_times) for _ in range(max(1, args.repeats))]
@@ -172,20 +210,25 @@ def run(args: argparse.Namespace) -> int:
     print(f"live, one frame at a time ({len(live_times)} frames, quietest of "
           f"{len(rounds)} rounds; p99 per round: {', '.join(f'{p:.3f}' for p in all_p99)} ms):")
     print(table(["cost", "median ms", "p99 ms", "max ms"],
-                [["MotionPlan.sample", sample_ms["median"], sample_ms["p99"], sample_ms["max"]],
-                 ["sample + solve_pose + FK", frame_ms["median"], frame_ms["p99"],
+                [["MotionPlan.sample_rows", sample_ms["median"], sample_ms["p99"], sample_ms["max"]],
+                 ["sample + IK + FK + VMC bytes", frame_ms["median"], frame_ms["p99"],
                   frame_ms["max"]],
                  ["the same, CPU time", cpu_ms["median"], cpu_ms["p99"], cpu_ms["max"]],
                  [f"the same, each frame's fastest of {FASTEST_OF}", own_ms["median"],
                   own_ms["p99"], own_ms["max"]]]))
+    print(f"\nplan_segment, {per_segment['n']} calls: median {per_segment['median']:.3f} ms, "
+          f"p99 {per_segment['p99']:.3f} ms")
     x_total = duration / total
     score = "-" if alignment.score is None else f"{alignment.score:.3f}"
     print(f"\nbeat alignment (Bailando's BAS over {alignment.music_beats} beats): {score}")
     ok_offline = x_total >= GOAL_REALTIME
     ok_live = frame_ms["p99"] <= GOAL_P99_MS
+    ok_plan = per_segment["median"] <= GOAL_PLAN_SEGMENT_MS
     print(f"\ngoals: offline >= {GOAL_REALTIME:.0f}x real time: {x_total:,.0f}x "
           f"({'met' if ok_offline else 'MISSED'}); per-frame p99 <= {GOAL_P99_MS} ms: "
-          f"{frame_ms['p99']:.3f} ms ({'met' if ok_live else 'MISSED'})")
+          f"{frame_ms['p99']:.3f} ms ({'met' if ok_live else 'MISSED'}); plan_segment median "
+          f"<= {GOAL_PLAN_SEGMENT_MS} ms: {per_segment['median']:.3f} ms "
+          f"({'met' if ok_plan else 'MISSED'})")
     write_json(args.out, {
         "benchmark": "render",
         "file": song.path, "duration_s": duration, "fps": args.fps, "frames": frames,
@@ -201,9 +244,11 @@ def run(args: argparse.Namespace) -> int:
         "live_frame_cpu_ms": cpu_ms,
         "live_frame_p99_ms_rounds": all_p99,
         "live_frame_own_ms": own_ms,
+        "plan_segment_ms": per_segment,
         "beat_alignment": alignment.as_json(),
         "goals": {"x_realtime": GOAL_REALTIME, "p99_ms": GOAL_P99_MS,
-                  "offline_met": ok_offline, "live_met": ok_live},
+                  "plan_segment_median_ms": GOAL_PLAN_SEGMENT_MS,
+                  "offline_met": ok_offline, "live_met": ok_live, "plan_met": ok_plan},
     })
     print(f"wrote {args.out}", file=sys.stderr)
     return 0
