@@ -21,12 +21,12 @@ planner turns wrist targets back by the roll, as for the sway).
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from live.motion import sampling
 from live.motion.timeline import MOVE_TOL, Extremes, Pieces
 
 IN_S = 1.5            # the idle eases in over this, once everything is still
@@ -49,6 +49,12 @@ Gaps = tuple[tuple[float, ...], tuple[float, ...]]   # (starts, ends) of the sti
 class Stillness:
     body: Gaps            # nothing moves at all: the breath
     torso: Gaps           # head and torso have nothing to do: the weight shift
+    # (body starts, body ends, torso starts, torso ends) as arrays, for the kernels
+    arrays: tuple[np.ndarray, ...] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "arrays", tuple(np.array(g, dtype=float) for g in
+                                                 (*self.body, *self.torso)))
 
 
 def moving_spans(part: object, until: float) -> list[tuple[float, float]]:
@@ -92,68 +98,27 @@ def still_gaps(lines: Iterable[tuple[tuple[float, ...], tuple[object, ...]]],
     return tuple(g0s), tuple(g1s)
 
 
-def _ease(x: float) -> float:
-    x = 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)
-    return x * x * (3.0 - 2.0 * x)
-
-
-def _weight(gaps: Gaps, t: float) -> tuple[float, float] | None:
-    """(the idle's weight, the time since its stillness began) at ``t``; None
-    where it has none (the common case in music: a bisect and no more)."""
-    g0s, g1s = gaps
-    k = bisect_right(g0s, t) - 1
-    if k < 0:
-        return None
-    g0, g1 = g0s[k], g1s[k]
-    if t < g1:
-        w = _ease((t - g0) / IN_S)
-    elif t < g1 + OUT_S:
-        w = _ease((g1 - g0) / IN_S) * (1.0 - _ease((t - g1) / OUT_S))
-    else:
-        return None
-    return (w, t - g0) if w > 0.0 else None
+# what sampling.idle_point reads, in its order
+CONSTS = np.array([IN_S, OUT_S, BREATH_S, BREATH_RISE, BREATH_FORWARD, BREATH_HEAD, SHIFT_S,
+                   SHIFT_ROLL])
 
 
 def idle_at(still: Stillness, t: float, scale: float, arm: float) -> tuple[float, ...] | None:
     """(rise, forward, head, roll) at ``t``: the wrists' rise and forward
     offsets (m), the head's nod and the torso's roll (radians); None where
-    nothing idles."""
+    nothing idles. The kernel the plan's rows are sampled with
+    (sampling.idle_point): in a still stretch the weight rises by a
+    smoothstep over IN_S from its start and falls over OUT_S from its end;
+    the breath is a raised cosine of period BREATH_S, the weight shift a sine
+    of period SHIFT_S, both counted from the stretch's start."""
     if scale == 0.0:
         return None
-    body, torso = _weight(still.body, t), _weight(still.torso, t)
-    if body is None and torso is None:
-        return None
-    breath = roll = 0.0
-    if body is not None:
-        w, u = body
-        breath = w * scale * 0.5 * (1.0 - math.cos(2.0 * math.pi * u / BREATH_S))
-    if torso is not None:
-        w, u = torso
-        roll = w * scale * SHIFT_ROLL * math.sin(2.0 * math.pi * u / SHIFT_S)
-    return breath * BREATH_RISE * arm, breath * BREATH_FORWARD * arm, breath * BREATH_HEAD, roll
-
-
-def _weights(gaps: Gaps, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``_weight`` at many times at once (weight 0 where none)."""
-    g0s, g1s = np.asarray(gaps[0]), np.asarray(gaps[1])
-    k = np.searchsorted(g0s, times, side="right") - 1
-    inside = k >= 0
-    g0 = np.where(inside, g0s[np.maximum(k, 0)], 0.0)
-    g1 = np.where(inside, g1s[np.maximum(k, 0)], 0.0)
-    def ease(x: np.ndarray) -> np.ndarray:
-        x = np.clip(x, 0.0, 1.0)
-        return x * x * (3.0 - 2.0 * x)
-    fade = np.where(times < g1, 1.0, 1.0 - ease((times - g1) / OUT_S))
-    w = np.where(inside, ease((np.minimum(times, g1) - g0) / IN_S) * fade, 0.0)
-    return w, times - g0
+    *values, idles = sampling.idle_point(*still.arrays, CONSTS, scale, arm, float(t))
+    return tuple(values) if idles else None
 
 
 def idle_many(still: Stillness, times: np.ndarray, scale: float, arm: float) -> np.ndarray:
     """``idle_at`` at many times at once, (..., 4) (zeros where nothing idles)."""
     times = np.asarray(times, dtype=float)
-    w, u = _weights(still.body, times)
-    breath = w * scale * 0.5 * (1.0 - np.cos(2.0 * np.pi * u / BREATH_S))
-    w, u = _weights(still.torso, times)
-    roll = w * scale * SHIFT_ROLL * np.sin(2.0 * np.pi * u / SHIFT_S)
-    return np.stack([breath * BREATH_RISE * arm, breath * BREATH_FORWARD * arm,
-                     breath * BREATH_HEAD, roll], axis=-1)
+    flat = np.ascontiguousarray(times.reshape(-1))
+    return sampling.idle_many(*still.arrays, CONSTS, scale, arm, flat).reshape(times.shape + (4,))

@@ -25,10 +25,11 @@ import numpy as np
 
 from live.body.ik import BodyTargets
 from live.body.rig import Rig
-from live.motion import bezier
+from live.motion import bezier, sampling
 from live.motion.expression import expression, shaped, varied
 from live.motion.gestures import RhythmState, nods, settle_tail, sways
-from live.motion.idle import TORSO_GAP_S, Stillness, idle_at, idle_many, still_gaps
+from live.motion.idle import CONSTS as IDLE_CONSTS
+from live.motion.idle import TORSO_GAP_S, Stillness, idle_many, still_gaps
 from live.motion.keyframes import KIND_NAMES, Keyframes, Kind, narrowed, plan_keyframes, rescaled
 from live.motion.left_part import left_part
 from live.motion.params import MotionParams
@@ -47,8 +48,6 @@ from live.motion.timeline import (
     Pieces,
     Timeline,
     make_pieces,
-    sample_pieces,
-    sample_pieces_at,
 )
 from live.motion.trajectory import (
     Leave,
@@ -83,6 +82,7 @@ PREP_S = (0.5, 1.5)   # ... which lasts within these (seconds: a human speed at 
 PREP_LIFT = 0.12      # the preparation rises this far above the entry before it falls into it (arm lengths)
 SPEED_FPS = 240.0     # the speed limits are checked at this sampling rate
 ACCEL_WINDOW = 4      # ... the acceleration as the velocity's change over this many samples
+JOIN_TOL = 1e-4       # a left-hand gesture further than this from the hand is moved to it (m)
 LIMIT_SHARE = 0.93    # ... against this share of them: other sampling phases and the sway add a little
 
 # Per keyframe kind: (shape, how the piece into it ends, how the next one starts).
@@ -507,10 +507,8 @@ def _outside(ctrl: np.ndarray, frame: BodyFrame) -> np.ndarray:
     return np.array([not curve_in_reach(c[None], frame.shoulder, frame.radius) for c in ctrl])
 
 
-def _rotate_z(v: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    c, s = np.cos(angle), np.sin(angle)
-    x, y = v[..., 0], v[..., 1]
-    return np.stack([c * x - s * y, s * x + c * y, v[..., 2]], axis=-1)
+# a plan with no lift: an Extremes line the kernel does not read
+_NO_LIFT = Timeline((Extremes(np.zeros(1), np.zeros(1)),)).line
 
 
 @dataclass(frozen=True, slots=True)
@@ -532,10 +530,12 @@ class MotionPlan:
     idle: tuple[float, float] = (0.0, 0.0)
     _pivot_xy: tuple[float, float] = field(init=False, repr=False, compare=False)
     _gaps: Stillness | None = field(init=False, repr=False, compare=False)
+    _args: tuple[Any, ...] | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_pivot_xy", (float(self.pivot[0]), float(self.pivot[1])))
         object.__setattr__(self, "_gaps", None)
+        object.__setattr__(self, "_args", None)
 
     def still(self) -> Stillness:
         """Where the body, and where head and torso, have nothing to do
@@ -633,98 +633,44 @@ class MotionPlan:
             rhythm = replace(rhythm, sway_s=now, sway_value=self.sway.sample_one(now))
         return replace(rhythm, nod_up_s=max(rhythm.nod_up_s, now))
 
+    def kernel_args(self) -> tuple[Any, ...]:
+        """The arrays and scalars ``sampling.plan_rows_into`` reads, in its
+        order (gathered once per plan, on first use)."""
+        args = self._args
+        if args is None:
+            lift = self.lift.line if self.lift is not None else _NO_LIFT
+            gain, lag = self.follow
+            args = (*self.right.line, *self.left.line, *self.nod.line, *self.sway.line,
+                    self.lift is not None, *lift, *self.still().arrays, IDLE_CONSTS,
+                    float(self.idle[0]), float(self.idle[1]), *self._pivot_xy,
+                    float(gain), float(lag))
+            object.__setattr__(self, "_args", args)
+        return args
+
     def sample(self, t: float) -> BodyTargets:
-        """Body targets at one time (the live path: plain floats inside)."""
-        rows = np.array(self.sample_rows(t))    # one numpy call, all views
+        """Body targets at one time (the live path)."""
+        rows = self.sample_rows(t)
         return BodyTargets(rows[0], rows[1], rows[2], rows[3], rows[4:6])
 
-    def sample_rows(self, t: float) -> tuple[tuple[float, float, float], ...]:
-        """``sample`` in plain floats: the right and left wrist targets, the
+    def sample_rows(self, t: float) -> np.ndarray:
+        """One frame's targets (6, 3): the right and left wrist targets, the
         torso (0, 0, roll), the head (nod, 0, 0) and the two hands' leads
-        (live/body/ik.py solve_pose_rows takes them as they are)."""
-        here_right, here_left = self.right.sample_one(t), self.left.sample_one(t)
-        x, y, z = here_right
-        if self.lift is not None:
-            y += self.lift.sample_one(t)
-        lx, ly, lz = here_left
-        roll = self.sway.sample_one(t)
-        nod = self.nod.sample_one(t)
-        idle = idle_at(self._gaps or self.still(), t, *self.idle)
-        if idle is not None:            # nothing to play: breathe, shift the weight
-            rise, forward, head, shift = idle
-            y += rise
-            ly += rise
-            z += forward
-            lz += forward
-            nod += head
-            roll += shift
-        # Hands hold still in the world while the torso sways: the IK carries
-        # wrist targets with the spine, so turn them back by the sway first.
-        c, s = math.cos(roll), math.sin(roll)
-        px, py = self._pivot_xy
-        dx, dy, lx, ly = x - px, y - py, lx - px, ly - py
-        return (((px + c * dx + s * dy, py - s * dx + c * dy, z),
-                 (px + c * lx + s * ly, py - s * lx + c * ly, lz),
-                 (0.0, 0.0, roll), (nod, 0.0, 0.0))
-                + self._leads_one(t, here_right, here_left))
-
-    def _leads_one(self, t: float, here_right: tuple[float, float, float],
-                   here_left: tuple[float, float, float]) -> tuple[tuple[float, float, float], ...]:
-        """Each hand's follow-through (see ``_hands``), in plain floats; ``here``
-        is each hand at ``t`` (sampled once for the target and the lead)."""
-        gain, lag = self.follow
-        if gain == 0.0:
-            return ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
-        out = []
-        for line, a in ((self.right, here_right), (self.left, here_left)):
-            b, c = line.sample_one(t - lag), line.sample_one(t - 2.0 * lag)
-            out.append((gain * (2.0 * b[0] - c[0] - a[0]), gain * (2.0 * b[1] - c[1] - a[1]),
-                        gain * (2.0 * b[2] - c[2] - a[2])))
-        return tuple(out)
-
-    def _hands(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The planned right and left hands (..., 3) at ``times`` (before the
-        lift and the sway's turn-back) and their leads, the living wrists
-        (..., 2, 3): each hand leads toward where its motion of a lag ago
-        would have carried it: 2 p(t - lag) - p(t - 2 lag) - p(t), zero at
-        steady speed (relaxed in legato), onward just after a sudden stop (the
-        follow-through of an ictus), trailing as the hand speeds up. Each
-        hand's three times go through its timeline in one call (offline that
-        call's per-part overhead, not the arithmetic, is much of the cost)."""
-        gain, lag = self.follow
-        if gain == 0.0:
-            return (self.right.sample(times), self.left.sample(times),
-                    np.zeros(times.shape + (2, 3)))
-        flat = times.reshape(-1)
-        n = len(flat)
-        at = np.concatenate([flat, flat - lag, flat - 2.0 * lag])
-
-        def three(line: Timeline) -> tuple[np.ndarray, np.ndarray]:
-            p = line.sample(at).reshape(3, n, 3)
-            here = p[0].reshape(times.shape + (3,))
-            return here, (gain * (2.0 * p[1] - p[2] - p[0])).reshape(times.shape + (3,))
-        right, lead_right = three(self.right)
-        left, lead_left = three(self.left)
-        return right, left, np.stack([lead_right, lead_left], axis=-2)
+        (live/body/ik.py solve_pose_rows takes them as they are). The kernel
+        ``sample_many`` loops over (sampling.plan_rows_into)."""
+        return sampling.plan_rows_one(float(t), *(self._args or self.kernel_args()))
 
     def sample_many(self, times: np.ndarray) -> BodyTargets:
-        """Body targets (n, 3) at many times at once (offline)."""
+        """Body targets (..., 3) at many times at once (offline). Each hand
+        leads toward where its motion of a lag ago would have carried it:
+        2 p(t - lag) - p(t - 2 lag) - p(t), zero at steady speed (relaxed in
+        legato), onward just after a sudden stop (the follow-through of an
+        ictus), trailing as the hand speeds up."""
         times = np.asarray(times, dtype=float)
-        idle = self.idle_many(times)
-        roll = self.sway.sample(times) + idle[..., 3]
-        nod = self.nod.sample(times) + idle[..., 2]
-        def back(p: np.ndarray) -> np.ndarray:
-            return self.pivot + _rotate_z(p - self.pivot, -roll)
-        zeros = np.zeros_like(times)
-        right, left, leads = self._hands(times)
-        if self.lift is not None:
-            right[..., 1] += self.lift.sample(times)
-        for hand in (right, left):
-            hand[..., 1] += idle[..., 0]
-            hand[..., 2] += idle[..., 1]
-        return BodyTargets(back(right), back(left),
-                           np.stack([zeros, zeros, roll], axis=-1),
-                           np.stack([nod, zeros, zeros], axis=-1), leads)
+        flat = np.ascontiguousarray(times.reshape(-1))
+        rows = sampling.plan_rows_many(flat, *(self._args or self.kernel_args()))
+        rows = rows.reshape(times.shape + (6, 3))
+        return BodyTargets(rows[..., 0, :], rows[..., 1, :], rows[..., 2, :], rows[..., 3, :],
+                           rows[..., 4:6, :])
 
     def world_right(self, times: np.ndarray, idle: np.ndarray | None = None) -> np.ndarray:
         """The planned right wrist (character frame, before the sway turn-back),
@@ -753,27 +699,9 @@ def _joined(line: Timeline, part: Pieces) -> Pieces:
     from home, but a gesture may still be out when the next begins (a long
     note's extension, a mirrored climax over the segment's end, overlapping
     marks), and a switch must not jump."""
-    ctrl = part.ctrl.copy()
-    here = np.asarray(line.sample_one(part.start), dtype=float)
-    # where each piece as planned has the hand when the next begins, all in one
-    # call: what the loop asks for while the piece before has not moved
-    planned = sample_pieces_at(part.t0, part.dur, part.ctrl, part.prof, part.arc,
-                               np.arange(len(part) - 1), part.t0[1:])
-    moved = False                               # the piece before was moved
-    for i in range(len(part)):
-        if i and not moved:
-            here = planned[i - 1]
-        elif i:
-            before = slice(i - 1, i)
-            here = sample_pieces(part.t0[before], part.dur[before],
-                                 ctrl[before], part.prof[before], bezier.arc_table(ctrl[before])[0],
-                                 part.t0[i:i + 1])[0]
-        shift = here - ctrl[i, 0]
-        moved = float(np.linalg.norm(shift)) >= 1e-4
-        if moved:
-            ctrl[i, 0] += shift
-            ctrl[i, 1] += shift * (2.0 / 3.0)   # the piece bends over to its own end
-            ctrl[i, 2] += shift * (1.0 / 3.0)
+    here = line.sample_one(part.start)
+    ctrl = sampling.joined_controls(part.t0, part.dur, part.ctrl, part.prof, part.arc, *here,
+                                    JOIN_TOL)
     if np.array_equal(ctrl, part.ctrl):
         return part
     return Pieces(part.t0, part.dur, ctrl, part.prof, ctrl[0, 0])

@@ -16,24 +16,17 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from live.motion.planner import MotionPlan
 
 EASE_S = 0.1      # how long a late plan's gap takes to close (six frames at 60 fps)
 
-Rows = tuple[tuple[float, float, float], ...]   # MotionPlan.sample_rows: one frame's targets
+Rows = np.ndarray     # MotionPlan.sample_rows: one frame's targets (6, 3)
 
 
-def _gap(shown: Rows, new: Rows) -> Rows:
-    return tuple((a[0] - b[0], a[1] - b[1], a[2] - b[2]) for a, b in zip(shown, new, strict=True))
-
-
-def _carried(rows: Rows, gap: Rows, weight: float) -> Rows:
-    return tuple((a[0] + weight * g[0], a[1] + weight * g[1], a[2] + weight * g[2])
-                 for a, g in zip(rows, gap, strict=True))
-
-
-def _length(v: tuple[float, float, float]) -> float:
-    return math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+def _length(v: np.ndarray) -> float:
+    return math.sqrt(float(v[0]) ** 2 + float(v[1]) ** 2 + float(v[2]) ** 2)
 
 
 def eased_weight(elapsed_s: float) -> float:
@@ -59,9 +52,9 @@ class Handover:
         rows = plan.sample_rows(render_s)
         if plan is not self.plan:
             if self.plan is not None:
-                gap = _gap(self.plan.sample_rows(render_s), rows)
+                gap = self.plan.sample_rows(render_s) - rows
                 if self.gap is not None:     # a handover still easing: its rest is carried on
-                    gap = _carried(gap, self.gap, eased_weight(render_s - self.since_s))
+                    gap = gap + eased_weight(render_s - self.since_s) * self.gap
                 self.gap, self.since_s = gap, render_s
                 self.handovers += 1
                 self.widest_m = max(self.widest_m, _length(gap[0]), _length(gap[1]))
@@ -72,4 +65,4 @@ class Handover:
         if weight == 0.0:
             self.gap = None
             return rows
-        return _carried(rows, self.gap, weight)
+        return rows + weight * self.gap

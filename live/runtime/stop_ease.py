@@ -9,18 +9,22 @@ target moves further in a frame than the wrist speed limit
 (``motion.wrist_speed_max``) allows. Input loss needs none of this: the
 performers hear All Notes Off and plan their own way to rest.
 
-Pure functions on the frame's target rows (``MotionPlan.sample_rows``); the
-daemon keeps one ``Leaving`` per performer on its frame thread.
+Pure functions on the frame's target rows (``MotionPlan.sample_rows``, (6, 3),
+or any array-like of that shape); the daemon keeps one ``Leaving`` per
+performer on its frame thread.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
 
 EASE_S = 0.35       # from the stop to the ready pose (at least 0.3 s)
 LATEST_S = 0.6      # the ease is cut off here, whatever is left (the stop takes at most 1 s)
 
-Rows = tuple[tuple[float, float, float], ...]
+Rows = Any            # (6, 3) array-like: MotionPlan.sample_rows
 
 
 def ease_weight(elapsed_s: float, ease_s: float = EASE_S) -> float:
@@ -29,22 +33,21 @@ def ease_weight(elapsed_s: float, ease_s: float = EASE_S) -> float:
     return u * u * (3.0 - 2.0 * u)
 
 
-def _toward(a: tuple[float, float, float], b: tuple[float, float, float],
-            limit: float) -> tuple[float, float, float]:
-    """``b``, or the point ``limit`` from ``a`` on the way to it."""
-    dx, dy, dz = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+def _toward(a: np.ndarray, b: np.ndarray, limit: float) -> tuple[np.ndarray, bool]:
+    """``b``, or the point ``limit`` from ``a`` on the way to it; whether it is ``b``."""
+    dx, dy, dz = float(b[0] - a[0]), float(b[1] - a[1]), float(b[2] - a[2])
     d = math.sqrt(dx * dx + dy * dy + dz * dz)
     if d <= limit:
-        return b
+        return b, True
     k = limit / d
-    return (a[0] + k * dx, a[1] + k * dy, a[2] + k * dz)
+    return np.array([a[0] + k * dx, a[1] + k * dy, a[2] + k * dz]), False
 
 
 def blended(rows: Rows, ready: Rows, weight: float) -> Rows:
     if weight >= 1.0:
         return ready
-    return tuple((a[0] + weight * (r[0] - a[0]), a[1] + weight * (r[1] - a[1]),
-                  a[2] + weight * (r[2] - a[2])) for a, r in zip(rows, ready, strict=True))
+    a = np.asarray(rows, dtype=float)
+    return a + weight * (np.asarray(ready, dtype=float) - a)
 
 
 @dataclass(frozen=True, slots=True)
@@ -65,12 +68,16 @@ class Leaving:
         weight = ease_weight(deadline - self.start_s)
         want = blended(plan_rows, ready, weight)
         if self.shown is not None:
-            want = (_toward(self.shown[0], want[0], step_m),
-                    _toward(self.shown[1], want[1], step_m)) + want[2:]
+            shown, rows = np.asarray(self.shown, dtype=float), np.array(want, dtype=float)
+            rows[0], there_right = _toward(shown[0], rows[0], step_m)
+            rows[1], there_left = _toward(shown[1], rows[1], step_m)
+            # at the ready pose: its rows as given
+            want = want if weight >= 1.0 and there_right and there_left else rows
         return want, Leaving(self.start_s, self.render_s + period * (1.0 - weight), want)
 
     def done(self, deadline: float, ready: Rows) -> bool:
         """At the ready pose (or out of time)."""
         if deadline - self.start_s >= LATEST_S:
             return True
-        return self.shown is not None and deadline - self.start_s >= EASE_S and self.shown == ready
+        return self.shown is not None and deadline - self.start_s >= EASE_S \
+            and np.array_equal(self.shown, ready)
