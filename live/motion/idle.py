@@ -21,8 +21,9 @@ planner turns wrist targets back by the roll, as for the sway).
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -50,7 +51,7 @@ class Stillness:
     body: Gaps            # nothing moves at all: the breath
     torso: Gaps           # head and torso have nothing to do: the weight shift
     # (body starts, body ends, torso starts, torso ends) as arrays, for the kernels
-    arrays: tuple[np.ndarray, ...] = field(init=False, repr=False, compare=False)
+    arrays: tuple[Any, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "arrays", tuple(np.array(g, dtype=float) for g in
@@ -98,6 +99,9 @@ def still_gaps(lines: Iterable[tuple[tuple[float, ...], tuple[object, ...]]],
     return tuple(g0s), tuple(g1s)
 
 
+# the kernels, called with a Stillness's arrays spread
+_IDLE_POINT: Callable[..., Any] = sampling.idle_point
+_IDLE_MANY: Callable[..., Any] = sampling.idle_many
 # what sampling.idle_point reads, in its order
 CONSTS = np.array([IN_S, OUT_S, BREATH_S, BREATH_RISE, BREATH_FORWARD, BREATH_HEAD, SHIFT_S,
                    SHIFT_ROLL])
@@ -113,7 +117,7 @@ def idle_at(still: Stillness, t: float, scale: float, arm: float) -> tuple[float
     of period SHIFT_S, both counted from the stretch's start."""
     if scale == 0.0:
         return None
-    *values, idles = sampling.idle_point(*still.arrays, CONSTS, scale, arm, float(t))
+    *values, idles = _IDLE_POINT(*still.arrays, CONSTS, scale, arm, float(t))
     return tuple(values) if idles else None
 
 
@@ -121,4 +125,4 @@ def idle_many(still: Stillness, times: np.ndarray, scale: float, arm: float) -> 
     """``idle_at`` at many times at once, (..., 4) (zeros where nothing idles)."""
     times = np.asarray(times, dtype=float)
     flat = np.ascontiguousarray(times.reshape(-1))
-    return sampling.idle_many(*still.arrays, CONSTS, scale, arm, flat).reshape(times.shape + (4,))
+    return _IDLE_MANY(*still.arrays, CONSTS, scale, arm, flat).reshape(times.shape + (4,))

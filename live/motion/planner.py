@@ -699,8 +699,8 @@ def _joined(line: Timeline, part: Pieces) -> Pieces:
     from home, but a gesture may still be out when the next begins (a long
     note's extension, a mirrored climax over the segment's end, overlapping
     marks), and a switch must not jump."""
-    here = line.sample_one(part.start)
-    ctrl = sampling.joined_controls(part.t0, part.dur, part.ctrl, part.prof, part.arc, *here,
+    hx, hy, hz = line.sample_one(part.start)
+    ctrl = sampling.joined_controls(part.t0, part.dur, part.ctrl, part.prof, part.arc, hx, hy, hz,
                                     JOIN_TOL)
     if np.array_equal(ctrl, part.ctrl):
         return part

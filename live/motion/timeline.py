@@ -13,7 +13,7 @@ ends and until the next begins, it holds that piece's end.
 from __future__ import annotations
 
 from bisect import bisect_right
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -178,7 +178,7 @@ class Timeline:
 
     parts: tuple[TimedPart, ...]
     starts: tuple[float, ...] = field(init=False, repr=False)
-    line: tuple[np.ndarray, ...] = field(init=False, repr=False, compare=False)
+    line: tuple[Any, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not self.parts:
@@ -199,7 +199,7 @@ class Timeline:
 
     @staticmethod
     def _made(parts: tuple[TimedPart, ...], starts: tuple[float, ...],
-              line: tuple[np.ndarray, ...]) -> Timeline:
+              line: tuple[Any, ...]) -> Timeline:
         """A Timeline whose starts and line are known (appending to a long
         live one must not lay out every part again)."""
         out = object.__new__(Timeline)
@@ -225,21 +225,25 @@ class Timeline:
 
     def sample_one(self, t: float) -> Any:
         if self.hand:
-            return sampling.pieces_line_point(*self.line, float(t))
-        return sampling.extremes_line_value(*self.line, float(t))
+            return _LINE_KERNELS["pieces_line_point"](*self.line, float(t))
+        return _LINE_KERNELS["extremes_line_value"](*self.line, float(t))
 
     def sample(self, times: np.ndarray) -> np.ndarray:
         times = np.asarray(times, dtype=float)
         flat = np.ascontiguousarray(times.reshape(-1))
         if self.hand:
-            return sampling.pieces_line_many(*self.line, flat).reshape(times.shape + (3,))
-        return sampling.extremes_line_many(*self.line, flat).reshape(times.shape)
+            return _LINE_KERNELS["pieces_line_many"](*self.line, flat).reshape(times.shape + (3,))
+        return _LINE_KERNELS["extremes_line_many"](*self.line, flat).reshape(times.shape)
 
 
+# the line kernels, called with a line's arrays spread (their arity is the line's)
+_LINE_KERNELS: dict[str, Callable[..., Any]] = {
+    name: getattr(sampling, name) for name in
+    ("pieces_line_point", "extremes_line_value", "pieces_line_many", "extremes_line_many")}
 _PIECES_LINE = ("starts", "offsets", "holds", "t0", "dur", "ctrl", "prof", "arc")
 
 
-def _laid(parts: Sequence[TimedPart]) -> tuple[np.ndarray, ...]:
+def _laid(parts: Sequence[TimedPart]) -> tuple[Any, ...]:
     """The parts' arrays laid end to end (see Timeline)."""
     starts = np.array([p.start for p in parts], dtype=float)
     if all(isinstance(p, Pieces) for p in parts):
@@ -258,7 +262,7 @@ def _laid(parts: Sequence[TimedPart]) -> tuple[np.ndarray, ...]:
     raise ValueError("a timeline's parts are all Pieces or all Extremes")
 
 
-def _joined_lines(a: tuple[np.ndarray, ...], b: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
+def _joined_lines(a: tuple[Any, ...], b: tuple[Any, ...]) -> tuple[Any, ...]:
     """Line ``b`` laid after line ``a``."""
     starts = np.concatenate([a[0], b[0]])
     offsets = np.concatenate([a[1], b[1][1:] + a[1][-1]])

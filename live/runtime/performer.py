@@ -242,14 +242,14 @@ class Performer:
     # --- the frame thread ----------------------------------------------------
 
     def pose_at(self, render_s: float) -> Pose:
-        return solve_pose_rows(self.rig, self.rows_at(render_s))
+        return self.pose_of(self.rows_at(render_s))
 
     def rows_at(self, render_s: float) -> Rows:
         """The frame's targets at render time ``render_s`` (``pose_at`` before the IK)."""
         return self.handover.rows(self.plan, render_s)
 
     def pose_of(self, rows: Rows) -> Pose:
-        return solve_pose_rows(self.rig, rows)
+        return solve_pose_rows(self.rig, rows)  # type: ignore[arg-type]  # (6, 3), read by rows
 
     def ready_rows(self) -> Rows:
         """The ready pose's targets (``rest_pose`` before the IK)."""
