@@ -249,7 +249,7 @@ class Performer:
         return self.handover.rows(self.plan, render_s)
 
     def pose_of(self, rows: Rows) -> Pose:
-        return solve_pose_rows(self.rig, rows)  # type: ignore[arg-type]  # (6, 3), read by rows
+        return solve_pose_rows(self.rig, rows)
 
     def ready_rows(self) -> Rows:
         """The ready pose's targets (``rest_pose`` before the IK)."""
