@@ -45,6 +45,8 @@ vmc:
   bundle: true              # pack each frame into OSC bundles; false: plain messages, for receivers that reject bundles
   bundle_limit: 1200        # bytes per bundle datagram; a frame is split over several
   status_interval_s: 1.0    # send /VMC/Ext/OK and /VMC/Ext/T this often (and in the first frame)
+  blendshapes: vrm0         # the face over /VMC/Ext/Blend/Val: VRM 0.x preset names (Blink, Joy, Sorrow...; what the protocol asks), VRM 1.0 names (blink, happy, sad...), or off (eye bones still sent)
+  look_blendshapes: false   # also send the gaze as LookUp/LookDown/LookLeft/LookRight (avatars whose eyes are blendshapes, not bones)
 
 osc:
   enabled: false            # stream the plain OSC scheme for VJ tools (TouchDesigner, Resolume, Max)
@@ -92,6 +94,10 @@ motion:
   ease_s: 0.6               # time to ease into or out of the neutral ready pose
   neutral_gap_s: 2.5        # a silence between segments longer than this returns the body to the ready pose
   idle: 1.0                 # with nothing to play: a quiet breath (wrists ~8 mm) and weight shift (torso 1.2 deg), this many times that size, eased in and out (0: stand still)
+  blinks: 1.0               # blinks: the share of a person's blinks made (about 13 a minute, fewer when intense, one at each phrase's end; 0: none)
+  gaze: 1.0                 # the eyes' saccades around the camera and glance at the leading hand at phrase starts, this many times their size (0: eyes still on the camera)
+  expressions: 1.0          # expressions from the music (Joy/Fun loud and bright, Sorrow soft and minor), this many times their low default (0: a neutral face)
+  breath: 1.0               # a continuous breath in the chest and shoulders, 12-20 a minute (slower, deeper when calm), this many times its size (0: none)
   long_note: 4.0            # a note longer than this (sixteenths) extends the left hand outward
   staccato_ratio: 0.5       # a note sounding under this share of its inter-onset interval is staccato
   left_extend: 0.35         # how far the left hand reaches outward on a long note (arm lengths)
@@ -120,9 +126,9 @@ presets:
   e2: {l1: 0.08}                       # the paper's Figure 10, E2: small L1, flatter curves
   large_l1: {l1: 0.6, v_max: 10.0}     # long approaches into beats, big rebounds
   small_l1: {l1: 0.04}                 # short approaches: tight, small loops at beats
-  classical: {sweep: 0.9, l1: 0.35, l2: 0.06, bounce: 0.15, stop_fraction: 0.3, accel: 0.9, nod_deg: 2.0, sway_deg: 1.5, min_reversal_s: 0.5}  # smooth and broad: wide sweeps, gentle braking into beats, calm head and body
-  country: {y_scale: 0.035, l1: 0.2, l2: 0.3, bounce: 0.8, stop_fraction: 0.04, accel: 0.4, nod_deg: 11.0, sway_deg: 2.5, nod_s: 0.2, min_reversal_s: 0.22}  # bouncy: sharp drops from above, hard stops, strong rebound, a big nod on every beat it can
-  jazz: {l1: 0.3, l2: 0.18, bounce: 0.85, stop_fraction: 0.14, accel: 0.7, rest_dip: 0.08, nod_deg: 5.0, sway_deg: 7.0, nod_s: 0.35, min_reversal_s: 0.3, swing: 0.67}  # loose: swung head (back up on the off-beat), big body sway, big rebound, soft landings, dips on rests
+  classical: {sweep: 0.9, l1: 0.35, l2: 0.06, bounce: 0.15, stop_fraction: 0.3, accel: 0.9, nod_deg: 2.0, sway_deg: 1.5, min_reversal_s: 0.5, blinks: 1.0, gaze: 0.8, expressions: 0.8, breath: 1.2}  # smooth and broad: wide sweeps, gentle braking into beats, calm head and body
+  country: {y_scale: 0.035, l1: 0.2, l2: 0.3, bounce: 0.8, stop_fraction: 0.04, accel: 0.4, nod_deg: 11.0, sway_deg: 2.5, nod_s: 0.2, min_reversal_s: 0.22, blinks: 0.8, gaze: 1.2, expressions: 1.3, breath: 0.8}  # bouncy: sharp drops from above, hard stops, strong rebound, a big nod on every beat it can
+  jazz: {l1: 0.3, l2: 0.18, bounce: 0.85, stop_fraction: 0.14, accel: 0.7, rest_dip: 0.08, nod_deg: 5.0, sway_deg: 7.0, nod_s: 0.35, min_reversal_s: 0.3, swing: 0.67, blinks: 0.9, gaze: 1.3, expressions: 1.2, breath: 1.0}  # loose: swung head (back up on the off-beat), big body sway, big rebound, soft landings, dips on rests
 
 view:
   width: 1280               # window width in pixels

@@ -170,6 +170,13 @@ class VmcSection(Section):
         1200, Int(256, 65000), "bytes per bundle datagram; a frame is split over several")
     status_interval_s: float = setting(
         1.0, Float(0.1, 60.0), "send /VMC/Ext/OK and /VMC/Ext/T this often (and in the first frame)")
+    blendshapes: str = setting(
+        "vrm0", Choice(("vrm0", "vrm1", "off")),
+        "the face over /VMC/Ext/Blend/Val: VRM 0.x preset names (Blink, Joy, Sorrow...; what the "
+        "protocol asks), VRM 1.0 names (blink, happy, sad...), or off (eye bones still sent)")
+    look_blendshapes: bool = setting(
+        False, Bool(), "also send the gaze as LookUp/LookDown/LookLeft/LookRight (avatars whose "
+        "eyes are blendshapes, not bones)")
 
 
 @dataclass(frozen=True, slots=True)
@@ -308,6 +315,23 @@ class MotionSection(Section):
         1.0, Float(0.0, 3.0),
         "with nothing to play: a quiet breath (wrists ~8 mm) and weight shift (torso 1.2 deg), "
         "this many times that size, eased in and out (0: stand still)")
+    # the face and the breath (live/motion/face.py)
+    blinks: float = setting(
+        1.0, Float(0.0, 1.0),
+        "blinks: the share of a person's blinks made (about 13 a minute, fewer when intense, one "
+        "at each phrase's end; 0: none)")
+    gaze: float = setting(
+        1.0, Float(0.0, 2.0),
+        "the eyes' saccades around the camera and glance at the leading hand at phrase starts, "
+        "this many times their size (0: eyes still on the camera)")
+    expressions: float = setting(
+        1.0, Float(0.0, 2.0),
+        "expressions from the music (Joy/Fun loud and bright, Sorrow soft and minor), this many "
+        "times their low default (0: a neutral face)")
+    breath: float = setting(
+        1.0, Float(0.0, 3.0),
+        "a continuous breath in the chest and shoulders, 12-20 a minute (slower, deeper when calm), "
+        "this many times its size (0: none)")
     # left hand
     long_note: float = setting(
         4.0, Float(1.0, 64.0), "a note longer than this (sixteenths) extends the left hand outward")

@@ -114,6 +114,13 @@ def _weight(gaps: Gaps, t: float) -> tuple[float, float] | None:
     return (w, t - g0) if w > 0.0 else None
 
 
+def body_breath(still: Stillness, t: float) -> tuple[float, float] | None:
+    """(the breath's weight, the time since its stillness began) at ``t``,
+    None where the body does not idle: the face's breath (live/motion/face.py)
+    takes the idle's phase from it, so chest and wrists breathe as one."""
+    return _weight(still.body, t)
+
+
 def idle_at(still: Stillness, t: float, scale: float, arm: float) -> tuple[float, ...] | None:
     """(rise, forward, head, roll) at ``t``: the wrists' rise and forward
     offsets (m), the head's nod and the torso's roll (radians); None where

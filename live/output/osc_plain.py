@@ -9,6 +9,11 @@ rig's H-Anim names (``r_elbow``), axes the character frame (H-Anim: +Y up,
     /live/euler/NAME x y z                 (f x3)    the same in degrees, BVH order:   rotation: euler|both
                                                      R = Rz(z) Rx(x) Ry(y), each in [-180, 180]
     /live/pos/NAME x y z                   (f x3)    joint position, when given (e.g. the wrists)
+    /live/face blink joy fun sorrow yaw pitch breath   (f x7)  the face (live/motion/face.py), after
+                                                     the joints, its own datagram: eyelids 0 open
+                                                     .. 1 shut, expressions 0..1, the eyes' yaw
+                                                     (+ the avatar's left) and pitch (+ up) in
+                                                     degrees, the chest's breath 0 out .. ~1 in
 
 Musical events, sent when they happen (the daemon sends them delayed by the
 look-ahead, in step with the avatar)::
@@ -45,6 +50,7 @@ from live.output.osc import (
 from live.output.sink import BeatCue, Cue, NoteCue, SegmentCue, TempoCue
 
 ROTATION_MODES = ("quat", "euler", "both")
+_FACE = struct.Struct(">7f")
 
 
 class PlainOscEncoder:
@@ -71,6 +77,7 @@ class PlainOscEncoder:
         self._quat_prefixes = [osc_string(f"{prefix}/joint/{j}") + osc_string(",ffff") for j in self.joints]
         self._euler_prefixes = [osc_string(f"{prefix}/euler/{j}") + osc_string(",fff") for j in self.joints]
         self._root_prefix = osc_string(f"{prefix}/root") + osc_string(",fff")
+        self._face_prefix = osc_string(f"{prefix}/face") + osc_string(",fffffff")
         self._pos_prefixes: dict[str, bytes] = {}
         self._addr = {kind: f"{prefix}/{kind}" for kind in ("note", "beat", "segment", "tempo")}
         # a frame with no positions: its packing worked out once (the same bytes)
@@ -84,6 +91,12 @@ class PlainOscEncoder:
             tails += [12] * len(self.joints)
         self._packing = FixedPacking(heads, tails, bundle, bundle_limit)
         self._quat_struct = struct.Struct(f">{3 + 4 * len(self.joints)}f")
+
+    def encode_face(self, face: Any) -> bytes:
+        """The face's one message (``/live/face``, seven floats)."""
+        values = [float(face.blink), float(face.joy), float(face.fun), float(face.sorrow),
+                  math.degrees(face.yaw), math.degrees(face.pitch), float(face.breath)]
+        return self._face_prefix + _FACE.pack(*(v if math.isfinite(v) else 0.0 for v in values))
 
     def encode_pose(self, pose: Any, positions: dict[str, Any] | None = None) -> list[bytes]:
         """One frame: root, rotations (quat and/or Euler), optional positions by joint name."""

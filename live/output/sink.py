@@ -20,6 +20,7 @@ from typing import Protocol
 import mido
 
 from live.body.rig import Pose
+from live.motion.face import Face
 
 
 @dataclass(frozen=True, slots=True)
@@ -29,6 +30,7 @@ class Frame:
     pose: Pose
     t: float            # seconds since the stream started (/VMC/Ext/T), never negative
     render_s: float     # the render clock's time of the pose (what the window shows)
+    face: Face | None = None   # eyes, blendshapes and breath (live/motion/face.py); None: none sent
 
 
 # --- musical cues ---------------------------------------------------------------

@@ -52,6 +52,7 @@ import numpy as np
 
 from live.errors import PortError
 from live.midi.file_player import DEFAULT_MIN_GAP_S, release_messages
+from live.output.blend import FaceLayout, face_messages, with_face
 from live.output.osc import DEFAULT_BUNDLE_LIMIT
 from live.output.osc_plain import PlainOscEncoder
 from live.output.sink import Cue, Frame, MidiCue, ThruStats, UdpStats
@@ -308,15 +309,23 @@ class UdpSink:
 
 class VmcSink(UdpSink):
     """VMC frames of one rig to a Marionette (default 127.0.0.1:39539); ``t``
-    of each frame is its /VMC/Ext/T. VMC has no cues: posted ones are ignored."""
+    of each frame is its /VMC/Ext/T. A frame's face (eyes, breath,
+    blendshapes: live.output.blend) goes before its Blend/Apply, names as
+    ``blendshapes`` says. VMC has no cues: posted ones are ignored."""
 
     def __init__(self, rig: Any, host: str = "127.0.0.1", port: int = 39539, bundled: bool = True,
-                 bundle_limit: int = DEFAULT_BUNDLE_LIMIT, status_interval_s: float = 1.0) -> None:
+                 bundle_limit: int = DEFAULT_BUNDLE_LIMIT, status_interval_s: float = 1.0,
+                 blendshapes: str = "vrm0", look_blendshapes: bool = False) -> None:
         self.encoder = VmcEncoder(rig, bundled, bundle_limit, status_interval_s)
+        self.face = FaceLayout.for_rig(rig, blendshapes, look_blendshapes)
         super().__init__(host, port, self._encode_item, name="vmc")
 
     def _encode_item(self, frame: Frame) -> list[bytes]:
-        return self.encoder.encode(frame.pose, frame.t)
+        datagrams = self.encoder.encode(frame.pose, frame.t)
+        if frame.face is None:
+            return datagrams
+        return with_face(datagrams, face_messages(self.face, frame.face, frame.pose.rotations),
+                         self.encoder.bundled, self.encoder.bundle_limit)
 
 
 class OscSink(UdpSink):
@@ -329,7 +338,10 @@ class OscSink(UdpSink):
         super().__init__(host, port, self._encode_item, self.encoder.encode_cue, name="osc")
 
     def _encode_item(self, frame: Frame) -> list[bytes]:
-        return self.encoder.encode_pose(frame.pose)
+        datagrams = self.encoder.encode_pose(frame.pose)
+        if frame.face is not None:
+            datagrams.append(self.encoder.encode_face(frame.face))
+        return datagrams
 
 
 # --- MIDI thru ----------------------------------------------------------------

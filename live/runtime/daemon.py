@@ -42,6 +42,7 @@ from live.errors import ConfigError, LiveMotionError
 from live.midi.file_player import release_messages
 from live.midi.ports import MidiOutput, StampedQueue, open_output
 from live.midi.sources import FileSource, PortSource
+from live.motion.face import NEUTRAL
 from live.output.sink import BeatCue, Cue, Frame, MidiCue, NoteCue, SegmentCue, Sink
 from live.output.sinks import MidiThru, OscSink, UdpSink, VmcSink
 from live.runtime.band import PerformerSetup, build_performers, parse_endpoint
@@ -126,7 +127,9 @@ def _vmc_sink(performer: Performer, endpoint: tuple[str, int], config: Mapping[s
               options: RunOptions) -> Sink:
     vmc = config["vmc"]
     return VmcSink(performer.rig, *endpoint, bundled=options.setup.vmc_bundled,
-                   bundle_limit=vmc["bundle_limit"], status_interval_s=vmc["status_interval_s"]).start()
+                   bundle_limit=vmc["bundle_limit"], status_interval_s=vmc["status_interval_s"],
+                   blendshapes=vmc.get("blendshapes", "vrm0"),
+                   look_blendshapes=vmc.get("look_blendshapes", False)).start()
 
 
 def _osc_sink(performer: Performer, endpoint: tuple[str, int], config: Mapping[str, Any],
@@ -339,7 +342,7 @@ class Daemon:
             try:
                 now = self.now()
                 rest = Frame(station.performer.rest_pose(), now - self._t_start,
-                             now - self.options.lookahead_s)
+                             now - self.options.lookahead_s, NEUTRAL)
                 for sink in station.sinks:
                     sink.submit(rest)
             except Exception:  # noqa: BLE001 - closing must finish
@@ -535,7 +538,7 @@ class Daemon:
 
     def _send(self, station: Station, pose: Pose, render: float,
               deadline: float) -> list[tuple[UdpSink, list[bytes] | None]]:
-        frame = Frame(pose, deadline - self._t_start, render)
+        frame = Frame(pose, deadline - self._t_start, render, station.performer.face_at(render))
         outgoing = []
         for sink in station.sinks:      # /VMC/Ext/T (frame.t): seconds since the stream started
             if isinstance(sink, UdpSink):

@@ -25,6 +25,7 @@ from live.body.rig import DEFAULT_RIG, Pose, Rig
 from live.config.sections import MidiSection
 from live.midi.follow import Followed, LiveLead
 from live.midi.notes import Note, retune_tracker, tracker_from_config
+from live.motion.face import Face, FaceTrack, eye_point, face_at
 from live.motion.params import AUTO_PRESET, AutoParams, MotionParams, following
 from live.motion.planner import MotionPlan, MotionState, part_start, plan_segment
 from live.runtime.handover import Handover, Rows
@@ -80,6 +81,9 @@ class Performer:
         self.state = MotionState()
         # still until the show starts (the first advance), then idle whenever nothing plays
         self.plan = MotionPlan.empty(rig, self.motion, idle_from=math.inf)
+        # the face (live/motion/face.py): one phrase per planned segment, seeded as the variation
+        self.face = FaceTrack(seed=self.motion.variation_seed)
+        self._eye = eye_point(rig)
         self.events: collections.deque[Event] = collections.deque(maxlen=MAX_EVENTS)
         self.handover = Handover()   # the frame thread's: a plan that came late, eased in
         self.notes_seen = 0
@@ -102,6 +106,7 @@ class Performer:
         then on) and what the live lead releases."""
         if self.plan.idle_from == math.inf:
             self.plan = self.plan.idling_from(now)
+            self.face = dataclasses.replace(self.face, origin=now)   # its cells count from here too
         self._heard_s = max(self._heard_s, now)
         for stamp, message in self.lead.advance(now):
             self.tracker.feed(stamp, message)
@@ -206,6 +211,9 @@ class Performer:
         if plan.plans and render - KEEP_PAST_S > plan.plans[0].end_s:
             plan = plan.since(render - KEEP_PAST_S)
         self.plan = plan.appended(segment_plan)
+        self.face = self.face.since(render - KEEP_PAST_S).appended(
+            segment.notes, segment_plan.start_s, segment_plan.end_s, segment_plan.level,
+            segment_plan.params)
         self.segments_planned += 1
         self.last_segment = segment
 
@@ -248,6 +256,13 @@ class Performer:
         """The frame's targets at render time ``render_s`` (``pose_at`` before the IK)."""
         return self.handover.rows(self.plan, render_s)
 
+    def face_at(self, render_s: float) -> Face:
+        """The face at render time ``render_s``: what ``face_at`` gives of the
+        track and plan as planned so far (an offline render's, by construction)."""
+        plan = self.plan
+        return face_at(self.face, render_s, _right_hand(plan), self._eye, plan.still(),
+                       plan.idle[0])
+
     def pose_of(self, rows: Rows) -> Pose:
         return solve_pose_rows(self.rig, rows)
 
@@ -274,3 +289,8 @@ class Performer:
             return float("-inf")
         last = self.plan.plans[-1]
         return last.end_s + self.motion.ease_s
+
+
+def _right_hand(plan: MotionPlan) -> Callable[[float], tuple[float, float, float]]:
+    """The leading hand's target at a time (what the eyes glance at)."""
+    return lambda t: plan.sample_rows(t)[0]

@@ -13,6 +13,9 @@ then one binary message a frame and performer, as the frame thread computes it::
             4  u32   sequence number of this performer's frames (gaps: frames dropped)
             8  f64   t, seconds since the stream started (the VMC stream's /VMC/Ext/T)
            16  rows x 7 f32: px py pz qx qy qz qw
+     then, when the frame has a face (live/motion/face.py), 6 f32:
+                 blink joy fun sorrow (0..1), the eyes' yaw (+ the avatar's left) and
+                 pitch (+ up) in degrees (the page sets three-vrm's lookAt by them)
 
 all big-endian. The rows are the VMC stream's to the float
 (``live.output.vmc.frame_bytes``): row 0 is Root/Pos (the root's displacement
@@ -24,10 +27,12 @@ test peer (tests/support/three_vrm) see one stream.
     Show.of(performers, fps).hello() -> str
     FrameEncoder(rig, index).encode(pose, t) -> bytes
     decode_frame(data) -> (index, seq, t, rows)        what the page does, for tests
+    decode_face(data) -> (6,) array or None
 """
 from __future__ import annotations
 
 import json
+import math
 import struct
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -36,11 +41,13 @@ from typing import Any
 import numpy as np
 
 from live.body.rig import Pose
+from live.motion.face import Face
 from live.output.vmc import VmcLayout, frame_bytes
 
 VERSION = 1
 KIND_FRAME = 1
 HEADER = struct.Struct(">BBHId")
+FACE = struct.Struct(">6f")
 MAX_PERFORMERS = 255
 
 
@@ -80,19 +87,32 @@ class FrameEncoder:
     def bones(self) -> tuple[str, ...]:
         return self.layout.bone_names
 
-    def encode(self, pose: Pose, t: float) -> bytes:
+    def encode(self, pose: Pose, t: float, face: Face | None = None) -> bytes:
         self.seq = (self.seq + 1) & 0xFFFFFFFF
         head = HEADER.pack(KIND_FRAME, self.index, self.rows, self.seq, float(t))
-        return head + frame_bytes(self.layout, pose.root_position, pose.rotations)
+        body = head + frame_bytes(self.layout, pose.root_position, pose.rotations)
+        if face is None:
+            return body
+        values = [face.blink, face.joy, face.fun, face.sorrow,
+                  math.degrees(face.yaw), math.degrees(face.pitch)]
+        return body + FACE.pack(*(v if math.isfinite(v) else 0.0 for v in values))
 
 
 def decode_frame(data: bytes) -> tuple[int, int, float, np.ndarray]:
     """(performer, sequence number, t, (rows, 7) float array) of a frame message."""
     kind, index, rows, seq, t = HEADER.unpack_from(data)
-    if kind != KIND_FRAME or len(data) != HEADER.size + rows * 28:
+    if kind != KIND_FRAME or len(data) not in (HEADER.size + rows * 28,
+                                               HEADER.size + rows * 28 + FACE.size):
         raise ValueError(f"not a frame message ({len(data)} bytes, kind {kind})")
-    values = np.frombuffer(data, dtype=">f4", offset=HEADER.size).reshape(rows, 7)
+    values = np.frombuffer(data, dtype=">f4", offset=HEADER.size, count=rows * 7).reshape(rows, 7)
     return index, seq, t, values.astype(float)
+
+
+def decode_face(data: bytes) -> np.ndarray | None:
+    """A frame message's face (blink, joy, fun, sorrow, eyes' yaw and pitch), None if it has none."""
+    rows = HEADER.unpack_from(data)[2]
+    at = HEADER.size + rows * 28
+    return np.array(FACE.unpack_from(data, at)) if len(data) == at + FACE.size else None
 
 
 def shown(names: Sequence[str], vrms: Sequence[str], encoders: Sequence[FrameEncoder],

@@ -317,7 +317,7 @@ class WebSink:
             server.count_submitted()
             return
         try:
-            data = self.encoder.encode(frame.pose, frame.t)
+            data = self.encoder.encode(frame.pose, frame.t, frame.face)
         except Exception as err:  # noqa: BLE001 - a bad frame must not stop the frame thread
             self._errors += 1
             if self._errors == 1:

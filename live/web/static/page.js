@@ -118,10 +118,24 @@ Object.defineProperty(state, 'bones', {
 
 function blink(p, now) {
   const em = p.vrm.expressionManager;
-  if (!em) return;
+  if (!em || p.face) return;                       // the stream's face blinks instead
   const k = (now - p.blinkAt) / 150;               // 150 ms a blink
   em.setValue('blink', k >= 0 && k <= 1 ? Math.sin(Math.PI * k) : 0);
   if (k > 1) p.blinkAt = now + 2000 + 4000 * Math.random();
+}
+
+// the frame's face (live/web/protocol.py): blink joy fun sorrow, then the eyes' yaw and pitch
+const FACE_NAMES = ['blink', 'happy', 'relaxed', 'sad'];   // VRM 1.0 names; three-vrm maps VRM 0's
+function face(p, view, at) {
+  p.face = true;
+  const em = p.vrm.expressionManager;
+  if (em) FACE_NAMES.forEach((n, i) => em.setValue(n, view.getFloat32(at + 4 * i)));
+  if (p.vrm.lookAt) {                              // bone or expression eyes alike
+    p.vrm.lookAt.target = null;
+    p.vrm.lookAt.yaw = view.getFloat32(at + 16);
+    p.vrm.lookAt.pitch = view.getFloat32(at + 20);
+  }
+  state.face = Object.fromEntries(FACE_NAMES.map((n) => [n, em ? em.getValue(n) : null]));
 }
 
 function apply(data) {
@@ -147,6 +161,8 @@ function apply(data) {
                           Q[2] * view.getFloat32(at + 20), view.getFloat32(at + 24));
     }
   }
+  at += 28;
+  if (view.byteLength >= at + 24) face(p, view, at);
   const now = performance.now();
   blink(p, now);
   p.vrm.update(Math.min(0.1, (now - p.last) / 1000));   // copies to the raw bones; springs
