@@ -128,8 +128,8 @@ def _vmc_sink(performer: Performer, endpoint: tuple[str, int], config: Mapping[s
     vmc = config["vmc"]
     return VmcSink(performer.rig, *endpoint, bundled=options.setup.vmc_bundled,
                    bundle_limit=vmc["bundle_limit"], status_interval_s=vmc["status_interval_s"],
-                   blendshapes=vmc.get("blendshapes", "vrm0"),
-                   look_blendshapes=vmc.get("look_blendshapes", False)).start()
+                   blendshapes=vmc["blendshapes"],
+                   look_blendshapes=vmc["look_blendshapes"]).start()
 
 
 def _osc_sink(performer: Performer, endpoint: tuple[str, int], config: Mapping[str, Any],
