@@ -136,7 +136,8 @@ class FaceLayout:
             (val + osc_string(str(row[col - 1])), str(row[2]), float(row[3])) for row in LOOK_NAMES)
         return cls((prefix + osc_string("LeftEye"), prefix + osc_string("RightEye")),
                    ((ex, ey, ez), (-ex, ey, ez)),
-                   tuple(prefix + osc_string(b) for b in ("Chest", "LeftShoulder", "RightShoulder")),  # type: ignore[arg-type]
+                   (prefix + osc_string("Chest"), prefix + osc_string("LeftShoulder"),
+                    prefix + osc_string("RightShoulder")),
                    (tuple(chest), tuple(left), tuple(right)), chest_share, blend, looks)
 
 
