@@ -111,7 +111,8 @@ def body_breath(still: Stillness, t: float) -> tuple[float, float] | None:
     """(the breath's weight, the time since its stillness began) at ``t``,
     None where the body does not idle: the face's breath (live/motion/face.py)
     takes the idle's phase from it, so chest and wrists breathe as one."""
-    return _weight(still.body, t)
+    w, since = sampling.gap_weight(still.arrays[0], still.arrays[1], IN_S, OUT_S, float(t))
+    return (w, since) if w > 0.0 else None
 
 
 def idle_at(still: Stillness, t: float, scale: float, arm: float) -> tuple[float, ...] | None:

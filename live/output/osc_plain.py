@@ -33,6 +33,7 @@ every tool accepts; ``bundle=True`` packs a frame into bundles under
 from __future__ import annotations
 
 import math
+import struct
 from collections.abc import Sequence
 from typing import Any
 
