@@ -132,3 +132,21 @@ def test_local_markdown_links_lead_to_files(doc):
             if not (doc.parent / target.split("#", 1)[0]).exists():
                 broken.append(f"{where}: {target}")
     assert not broken, "\n".join(broken)
+
+
+def test_every_picture_in_motion_md_has_a_recipe_in_docs_figures_py():
+    """docs/figures.py remakes each PNG docs/MOTION.md shows (its KEPT ones
+    aside), and has no recipe for a picture the page does not show."""
+    import importlib.util
+    import sys
+    spec = importlib.util.spec_from_file_location("docs_figures", ROOT / "docs" / "figures.py")
+    figures = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = figures       # its dataclasses look their module up
+    try:
+        spec.loader.exec_module(figures)
+    finally:
+        del sys.modules[spec.name]
+    shown = set(re.findall(r"!\[[^\]]*\]\(([\w.-]+)\.png\)",
+                           (ROOT / "docs" / "MOTION.md").read_text(encoding="utf-8")))
+    assert shown == set(figures.FIGURES) | set(figures.KEPT)
+    assert not set(figures.FIGURES) & set(figures.KEPT)

@@ -14,6 +14,7 @@ import pytest
 
 from live.body.rig import load_rig
 from live.config.loader import load_config
+from live.midi.edits import revoiced, silenced, timed_events, track_from
 from live.midi.file_player import schedule
 from live.midi.notes import METRE
 from live.midi.smf import read_midi
@@ -43,66 +44,6 @@ def _widths(plan):
                      for sp in plan.plans])
 
 
-def _events(track):
-    t = 0
-    for msg in track:
-        t += msg.time
-        yield t, msg
-
-
-def _track(events):
-    out, last = mido.MidiTrack(), 0
-    for t, msg in sorted(events, key=lambda e: e[0]):
-        out.append(msg.copy(time=t - last))
-        last = t
-    return out
-
-
-def revoiced(src, dst, lo, hi):
-    """Every note_on's velocity from ``lo`` at the start to ``hi`` at the end (by time)."""
-    mid = mido.MidiFile(src)
-    ticks = max(t for tr in mid.tracks for t, _ in _events(tr))
-    out = mido.MidiFile(type=mid.type, ticks_per_beat=mid.ticks_per_beat)
-    for tr in mid.tracks:
-        out.tracks.append(_track([(t, m.copy(velocity=round(lo + (hi - lo) * t / ticks))
-                                   if m.type == "note_on" and m.velocity else m)
-                                  for t, m in _events(tr)]))
-    out.save(dst)
-    return dst
-
-
-def silenced(src, dst, at_s, gap_s):
-    """``gap_s`` of silence in every part from the first bar line after
-    ``at_s`` (notes sounding there end at it); returns the cut's time."""
-    mid = mido.MidiFile(src)
-    tpb = mid.ticks_per_beat
-    tempo = next(m.tempo for tr in mid.tracks for m in tr if m.type == "set_tempo")
-    bar = 4 * tpb
-    cut = int(np.ceil(mido.second2tick(at_s, tpb, tempo) / bar) * bar)
-    gap = int(round(mido.second2tick(gap_s, tpb, tempo)))
-    out = mido.MidiFile(type=mid.type, ticks_per_beat=tpb)
-    for tr in mid.tracks:
-        events, sounding = [], set()
-        for t, m in _events(tr):
-            on = m.type == "note_on" and m.velocity > 0
-            off = m.type == "note_off" or (m.type == "note_on" and m.velocity == 0)
-            key = (getattr(m, "channel", None), getattr(m, "note", None))
-            if t < cut or (t == cut and off):
-                if on:
-                    sounding.add(key)
-                elif off:
-                    sounding.discard(key)
-                events.append((t, m))
-            elif off and key in sounding:
-                sounding.discard(key)            # ended at the cut
-            else:
-                events.append((t + gap, m))
-        events += [(cut, mido.Message("note_off", channel=c, note=n)) for c, n in sorted(sounding)]
-        out.tracks.append(_track(events))
-    out.save(dst)
-    return mido.tick2second(cut, tpb, tempo)
-
-
 def off_beat_bass(src, dst, melody_channel=0):
     """The melody of ``src`` alone over a bass that plays only halfway between its beats."""
     mid = mido.MidiFile(src)
@@ -110,18 +51,18 @@ def off_beat_bass(src, dst, melody_channel=0):
     out = mido.MidiFile(type=1, ticks_per_beat=tpb)
     end = 0
     for tr in mid.tracks:
-        kept = [(t, m) for t, m in _events(tr)
+        kept = [(t, m) for t, m in timed_events(tr)
                 if not hasattr(m, "channel") or m.channel == melody_channel]
         end = max([end] + [t for t, _ in kept])
-        out.tracks.append(_track(kept))
+        out.tracks.append(track_from(kept))
     bass = []
     for k in range(end // tpb):
         t = k * tpb + tpb // 2
         bass += [(t, mido.Message("note_on", channel=2, note=40, velocity=70)),
                  (t + tpb // 4, mido.Message("note_off", channel=2, note=40))]
-    out.tracks.append(_track(bass))
+    out.tracks.append(track_from(bass))
     out.save(dst)
-    on_beat = sorted({t for t, m in _events(mid.tracks[1]) if m.type == "note_on"
+    on_beat = sorted({t for t, m in timed_events(mid.tracks[1]) if m.type == "note_on"
                       and m.velocity and m.channel == melody_channel and t % tpb == 0})
     tempo = next(m.tempo for tr in mid.tracks for m in tr if m.type == "set_tempo")
     return [mido.tick2second(t, tpb, tempo) for t in on_beat]
