@@ -381,7 +381,7 @@ def test_bench_batch_writes_both_corpora_and_both_job_counts(tmp_path, capsys):
     corpus = small_corpus(tmp_path / "in")
     out = tmp_path / "bench.json"
     assert cli.main(["bench", "batch", "--data", str(corpus), "--files", "20", "--rounds", "1",
-                     "--fps", FPS, "--out", str(out)]) == 0
+                     "--fps", FPS, "--loop-steps", "100000", "--out", str(out)]) == 0
     doc = json.loads(out.read_text())
     data, synthetic = doc["results"]
     assert (data["files"], data["failed"]) == (4, 1)
@@ -389,6 +389,8 @@ def test_bench_batch_writes_both_corpora_and_both_job_counts(tmp_path, capsys):
     for result in doc["results"]:
         assert sorted(r["jobs"] for r in result["runs"]) == [1, 2]
         assert all(r["files_per_s"] > 0 and r["music_h_per_s"] > 0 for r in result["runs"])
+        assert all(r["loop_per_s"] > 0 for r in result["runs"])
+        assert result["relative"] == pytest.approx(result["speedup"] / result["loop_speedup"])
         hours = doc["lakh_hours"][result["corpus"]]
         assert hours["1"] > hours["64"] > hours["1000"] > 0
     assert "Lakh MIDI Dataset" in capsys.readouterr().out

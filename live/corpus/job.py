@@ -8,6 +8,7 @@ reason in one line; it never raises, except for an interrupt.
 """
 from __future__ import annotations
 
+import contextlib
 import functools
 import time
 from collections.abc import Callable
@@ -19,6 +20,7 @@ from live import __version__
 from live.body.rig import Rig, load_rig
 from live.config.loader import load_config
 from live.corpus.atomic import write_atomic
+from live.corpus.heap import keep_freed_memory
 from live.corpus.manifest import FAILED, OK, Record
 from live.errors import LiveMotionError, MidiFileError
 from live.midi.song import load_song
@@ -69,10 +71,20 @@ class Task:
 
 @functools.lru_cache(maxsize=4)
 def _setup(settings: Settings) -> tuple[dict[str, Any], MotionParams, Rig, SegmentParams]:
-    """The config, params and rig, read once per process (a YAML costs ~50 ms)."""
+    """The config, params and rig, read once per process (a YAML costs ~50 ms);
+    the allocator set for many files in a row (live.corpus.heap)."""
+    keep_freed_memory()
     config = load_config(settings.config)
     return (config, MotionParams.from_config(config, settings.preset), load_rig(settings.rig),
             SegmentParams.from_config(config))
+
+
+def prepare(settings: Settings) -> None:
+    """Read what every file of ``settings`` needs now, in this process, so that
+    workers forked from it start with it (a fault in it is each file's to
+    report, as ``render_file`` does)."""
+    with contextlib.suppress(Exception):
+        _setup(settings)
 
 
 def one_line(err: BaseException) -> str:

@@ -4,7 +4,13 @@ runner calls ``emit(record)`` in this process as each task finishes, in the
 order they finish.
 
 A task is handed out only when a worker is near free (a window of a few per
-worker), so a corpus of any size costs a few tasks of memory. A worker that
+worker), so a corpus of any size costs a few tasks of memory. The largest
+inputs go first (``largest_first``): a long file handed out last would leave
+the other workers idle while it runs. The workers are forked once for the
+batch from a parent that has read the batch's config and rig and frozen its
+heap (live.corpus.heap); each writes its own outputs and sends back only the
+file's manifest record, so the parent does nothing but the manifest and the
+progress bar (about 1 ms of CPU a file). A worker that
 dies (killed, out of memory) breaks the pool: the tasks it held run again one
 by one, and the one that kills its worker alone is failed.
 On a cluster, Dask itself runs a dead worker's tasks elsewhere.
@@ -29,7 +35,8 @@ from itertools import islice
 from typing import Any, NoReturn
 
 from live.corpus.atomic import abandon
-from live.corpus.job import Task, record, render_file
+from live.corpus.heap import frozen
+from live.corpus.job import Task, prepare, record, render_file
 from live.corpus.manifest import FAILED, Record
 from live.errors import LiveMotionError, UsageError
 
@@ -55,16 +62,40 @@ def _worker_start() -> None:
     signal.signal(signal.SIGTERM, _end_now)
 
 
+def largest_first(tasks: Sequence[Task]) -> list[Task]:
+    """``tasks`` by their input's size, the largest first (a file's render time
+    grows with its length; a missing file counts as empty)."""
+    def size(task: Task) -> int:
+        try:
+            return os.stat(task.input).st_size
+        except OSError:
+            return 0
+    return sorted(tasks, key=size, reverse=True)
+
+
+def _prepare(tasks: Sequence[Task]) -> None:
+    for settings in {task.settings for task in tasks}:
+        prepare(settings)
+
+
 def run_here(tasks: Sequence[Task], emit: Emit) -> None:
-    for task in tasks:
-        emit(render_file(task))
+    _prepare(tasks)
+    with frozen():
+        for task in tasks:
+            emit(render_file(task))
 
 
 def run_pool(tasks: Sequence[Task], emit: Emit, jobs: int) -> None:
-    """``tasks`` over ``jobs`` worker processes. When a worker dies, the tasks
-    the pool held are suspects: each runs again alone, and one that kills its
-    worker alone is failed; the others go on as usual."""
-    queue = collections.deque(tasks)
+    """``tasks`` over ``jobs`` worker processes, forked from this one once it is
+    prepared. When a worker dies, the tasks the pool held are suspects: each
+    runs again alone, and one that kills its worker alone is failed; the others
+    go on as usual."""
+    _prepare(tasks)
+    with frozen():
+        _run_pool(collections.deque(largest_first(tasks)), emit, jobs)
+
+
+def _run_pool(queue: collections.deque[Task], emit: Emit, jobs: int) -> None:
     while queue:
         suspects = _in_pool(jobs, queue, emit)
         for task in suspects:
@@ -152,7 +183,7 @@ def run_dask(tasks: Sequence[Task], emit: Emit, client: Any) -> None:
     from distributed import as_completed
     batch = uuid.uuid4().hex[:8]
     threads = max(1, sum(client.nthreads().values()))
-    pending: Iterator[tuple[int, Task]] = enumerate(tasks)
+    pending: Iterator[tuple[int, Task]] = enumerate(largest_first(tasks))
     futures: dict[Any, Task] = {}
     finished = as_completed()
 
