@@ -22,12 +22,9 @@ from live.config.sections import (
     MidiSection,
     ThruSection,
     defaults,
-    render_config,
-    section_text,
-    top_level_keys,
-    yaml_value,
 )
-from live.config.sections import main as sections_main
+from live.config.writer import main as sections_main
+from live.config.writer import render_config, section_text, top_level_keys, yaml_value
 from live.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -104,7 +101,7 @@ def test_live_change_is_checked_and_leaves_the_original_alone():
 
 def test_committed_config_yaml_is_what_the_sections_write():
     text = (ROOT / "config.yaml").read_text(encoding="utf-8")
-    assert render_config(text) == text, "run: python -m live.config.sections --write"
+    assert render_config(text) == text, "run: python -m live.config.writer --write"
     assert sections_main(["--check"]) == 0
 
 
@@ -165,11 +162,8 @@ def test_yaml_values_read_back_or_are_refused():
         yaml_value(1e-05)      # YAML 1.1 reads 1e-05 as a string
 
 
-def test_the_schema_module_hands_out_the_same_table():
-    assert schema.SCHEMA is SCHEMA
+def test_the_schema_table_holds_the_sections_checkers():
     assert SCHEMA["motion.l1"] == schema.Float(0.0, 1.0)
-    with pytest.raises(AttributeError):
-        _ = schema.NOT_A_NAME
 
 
 def test_the_writer_rewrites_a_file_that_drifted(tmp_path, capsys):

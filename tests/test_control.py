@@ -10,7 +10,7 @@ from pythonosc.osc_bundle_builder import IMMEDIATELY, OscBundleBuilder
 from pythonosc.osc_message_builder import OscMessageBuilder
 
 from live.config.loader import load_config
-from live.config.schema import SCHEMA
+from live.config.sections import SCHEMA
 from live.errors import ConfigError
 from live.runtime.control import apply_param, apply_preset, cc_changes, cc_rules, current, resolve
 from live.runtime.control_server import MAX_PACKET, ControlServer, RateLimitedLog, parse_request

@@ -37,7 +37,8 @@ from pythonosc.osc_message_builder import OscMessageBuilder
 
 from live.body.rig import DEFAULT_RIG, forward_kinematics, load_rig
 from live.config.loader import load_config
-from live.config.schema import SCHEMA, Bool, Choice, Float, FloatList, Int, OptionalFloat
+from live.config.schema import Bool, Choice, Float, FloatList, Int, OptionalFloat
+from live.config.sections import SCHEMA
 from live.midi.ports import open_input, open_output
 from live.midi.sources import RETRY_S
 from live.motion.params import MotionParams

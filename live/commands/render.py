@@ -35,7 +35,7 @@ from live.motion.params import MotionParams
 from live.render.offline import frame_count
 from live.render.piece import piece_bvh, piece_json, render_piece
 from live.render.plot import require_matplotlib
-from live.render.video import (
+from live.view.video import (
     VideoError,
     add_video_arguments,
     check_video,

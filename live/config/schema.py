@@ -126,13 +126,3 @@ class Text:
         if not isinstance(value, str) or len(value) > self.max_len:
             raise TypeError(f"a string of at most {self.max_len} characters")
         return value
-
-
-def __getattr__(name: str) -> Any:
-    # SCHEMA is derived from the section records, which are built from the
-    # checkers above: it is looked up there on first use, not imported at the
-    # top (that would be a cycle).
-    if name == "SCHEMA":
-        from live.config.sections import SCHEMA
-        return SCHEMA
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
