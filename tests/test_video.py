@@ -14,8 +14,8 @@ import pytest
 
 from live.body.rig import load_rig
 from live.config.loader import load_config
-from live.view.video import VideoError, add_video_arguments, export_video, wants_video
 from live.view.demo import swing_poses
+from live.view.video import VideoError, add_video_arguments, export_video, wants_video
 
 FPS = 30.0
 FRAMES = 60

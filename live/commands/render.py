@@ -35,6 +35,8 @@ from live.motion.params import MotionParams
 from live.render.offline import frame_count
 from live.render.piece import piece_bvh, piece_json, render_piece
 from live.render.plot import require_matplotlib
+from live.segmentation.objective import SegmentParams
+from live.segmentation.report import beat_counts
 from live.view.video import (
     VideoError,
     add_video_arguments,
@@ -42,8 +44,6 @@ from live.view.video import (
     export_video,
     wants_video,
 )
-from live.segmentation.objective import SegmentParams
-from live.segmentation.report import beat_counts
 
 PROGRESS_MIN_FRAMES = 3000     # shorter renders finish before a bar is worth drawing
 FPS = Bounded(1.0, 1000.0)     # an offline frame rate (the live one is live.fps)
