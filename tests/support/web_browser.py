@@ -50,7 +50,10 @@ class Browser:
             if target is None:
                 assert time.monotonic() < deadline, "chromium opened no page"
                 time.sleep(0.1)
-        self.cdp = connect(target, max_size=None, open_timeout=30)
+        # entered as a context manager, as websockets (17.1 on) asks of its sync
+        # connect(): called bare it warns (DeprecationWarning); closed in close()
+        self._cdp_stack = contextlib.ExitStack()
+        self.cdp = self._cdp_stack.enter_context(connect(target, max_size=None, open_timeout=30))
         self._id = 0
 
     def call(self, method: str, **params: Any) -> dict:
@@ -94,7 +97,7 @@ class Browser:
 
     def close(self) -> None:
         with contextlib.suppress(Exception):     # the browser may be gone already
-            self.cdp.close()
+            self._cdp_stack.close()
         if self.proc.poll() is None:
             os.killpg(self.proc.pid, signal.SIGTERM)
             try:
