@@ -56,6 +56,7 @@ def live_run(jack_server, tmp_path_factory):
         try:
             port_name = daemon.wait_for_port("e2e")
             time.sleep(0.5)
+            assert daemon.proc.poll() is None, daemon.stderr()
             events = schedule(read_midi(piece))
             with open_output(port_name, api="jack", virtual=False) as out:
                 report = play(events, out.send, lead_s=0.3)
@@ -223,6 +224,8 @@ def test_thru_and_live_parameter_changes_through_the_running_daemon(jack_server,
         try:
             port_name = daemon.wait_for_port(":ctl")
             time.sleep(0.5)
+            # a daemon that quit its start-up after its input opened took the port with it
+            assert daemon.proc.poll() is None, daemon.stderr()
             events = schedule(read_midi(piece))
             changed_at = []
 

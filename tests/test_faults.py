@@ -21,6 +21,7 @@ import math
 import os
 import random
 import re
+import shutil
 import signal
 import socket
 import struct
@@ -306,6 +307,45 @@ def test_ports_of_a_dead_jack_server_are_let_go_of(own_jack):
     assert code == 0                                  # -11 before
     assert report["orphaned"] == [True, True, False] and report["closed"] == [True, True]
     assert report["took_s"] < 0.5                     # 1.0 s for the output alone before
+
+
+@pytest.mark.jack
+def test_jack_probes_that_get_no_answer_leave_the_daemon_up(jack_server, spawn, tmp_path):
+    """The daemon's jack_lsp answers until its virtual input is open, then never
+    again, as jackd answers on a loaded machine ("NotifyAddClient new_client
+    fails name = lsp"): it still opens its MIDI thru and runs on, its input
+    listed, and stops cleanly. It took that for "no JACK server", quit its
+    start-up and closed the input a test had just seen listed."""
+    answered = 5        # until the virtual input is listed (live.midi.ports.open_input)
+    calls = tmp_path / "lsp-calls"
+    tool = tmp_path / "bin" / "jack_lsp"
+    tool.parent.mkdir()
+    real = shutil.which("jack_lsp")
+    tool.write_text(f"""#!/bin/bash
+echo x >> {calls}
+if [ "$(wc -l < {calls})" -gt {answered} ]; then
+  echo "Cannot open lsp client" >&2
+  echo "Error: cannot connect to JACK, jack_client_open() failed, status = 0x21" >&2
+  exit 1
+fi
+exec {real} "$@"
+""")
+    tool.chmod(0o755)
+    with open_input(virtual_name=f"probe-sink-{os.getpid()}", api="jack") as sink:
+        daemon = spawn("--virtual", "probe", *LIVE, "--no-control", "--midi-out", sink.name,
+                       env={"PATH": f"{tool.parent}{os.pathsep}{os.environ['PATH']}"})
+        port = daemon.wait_for_port(":probe")
+        assert wait_for(lambda: "MIDI thru to" in daemon.stderr() or daemon.proc.poll() is not None,
+                        30.0), daemon.stderr()
+        assert daemon.proc.poll() is None, daemon.stderr()
+        assert len(calls.read_text().split()) > answered      # its probes did fail
+        assert port in jack_ports(), daemon.stderr()
+        with open_output(port, api="jack", virtual=False) as out:
+            play_notes(out, [60, 64, 67])
+        assert wait_for(lambda: len(sink.queue) >= 6, LOOKAHEAD + 3.0), daemon.stderr()   # thru
+        exit_s = daemon.stop(signal.SIGTERM)
+    assert daemon.proc.returncode == 0, daemon.stderr()
+    assert stopped_in_time(daemon, exit_s), exit_s
 
 
 @pytest.mark.jack

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import time
+from pathlib import Path
 
 import mido
 import pytest
@@ -57,6 +58,61 @@ def test_jack_requested_without_server(monkeypatch, capfd):
         ports.open_output("x", api="jack")
     assert "no JACK server 'lm-no-such-server'" in one_line(info.value)
     assert capfd.readouterr() == ("", "")
+
+
+# jack_lsp's failures as jackd gives them (a server that is there but too busy,
+# and one that is not there at all), from a jack_lsp of the test's own on PATH
+BUSY = ("Cannot open lsp client\nError: cannot connect to JACK, "
+        "jack_client_open() failed, status = 0x21\n")
+NOT_THERE = ("Cannot connect to server socket err = No such file or directory\n"
+             "jack server is not running or cannot be started\n"
+             "Error: cannot connect to JACK, server is not running.\n")
+
+
+def fake_jack_lsp(monkeypatch, tmp_path, script: str) -> Path:
+    """Put a ``jack_lsp`` running ``script`` (bash) first on PATH; each call is
+    counted in the file returned."""
+    calls = tmp_path / "calls"
+    tool = tmp_path / "bin" / "jack_lsp"
+    tool.parent.mkdir()
+    tool.write_text(f"#!/bin/bash\necho x >> {calls}\n{script}\n")
+    tool.chmod(0o755)
+    monkeypatch.setenv("PATH", f"{tool.parent}{os.pathsep}{os.environ['PATH']}")
+    monkeypatch.setattr(ports, "LSP_RETRY_S", 0.001)
+    return calls
+
+
+def test_a_busy_server_is_not_a_missing_one(monkeypatch, tmp_path):
+    """Every probe failing without "not running" (jackd gave up on a jack_lsp too
+    slow to answer, as under load) leaves the server available: the daemon
+    quit its start-up for that, its virtual input already open."""
+    calls = fake_jack_lsp(monkeypatch, tmp_path, f"printf '{BUSY}' >&2; exit 1")
+    assert ports.jack_available()
+    assert ports.resolve_api("jack") == "jack"
+    assert len(calls.read_text().split()) == 2 * ports.LSP_ATTEMPTS   # each retried in full
+    assert ports.jack_midi_ports() is None     # no listing: rtmidi's is the fallback
+
+
+def test_a_probe_that_hangs_is_not_a_missing_server(monkeypatch, tmp_path):
+    calls = fake_jack_lsp(monkeypatch, tmp_path, "sleep 5")
+    monkeypatch.setattr(ports, "LSP_TIMEOUT_S", 0.05)
+    assert ports.jack_available()
+    assert len(calls.read_text().split()) == ports.LSP_ATTEMPTS
+
+
+def test_a_probe_that_fails_once_answers_the_next_time(monkeypatch, tmp_path):
+    calls = fake_jack_lsp(monkeypatch, tmp_path, f"""[ "$(wc -l < {tmp_path / 'calls'})" -gt 1 ] || {{ printf '{BUSY}' >&2; exit 1; }}
+printf 'live-motion:in\\n\\tproperties: input,\\n\\t8 bit raw midi\\n'""")
+    assert ports.jack_midi_ports() == ((), ("live-motion:in",))
+    assert len(calls.read_text().split()) == 2
+
+
+def test_not_running_is_final_at_once(monkeypatch, tmp_path):
+    calls = fake_jack_lsp(monkeypatch, tmp_path, f"printf '{NOT_THERE}' >&2; exit 1")
+    assert not ports.jack_available()
+    assert len(calls.read_text().split()) == 1
+    with pytest.raises(PortError, match="JACK MIDI is unavailable"):
+        ports.resolve_api("jack")
 
 
 def test_unknown_api():

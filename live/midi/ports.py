@@ -134,13 +134,21 @@ def jack_server_token() -> tuple[int, int] | None:
 
 
 def jack_available() -> bool:
-    """True when a JACK server answers. Asked of ``jack_lsp`` in a child process
-    when it is installed (retried: one collision in jackd must not pass for a
-    dead server, and under load an rtmidi probe times out); else probed with a
-    client that never starts a server (RtMidi opens with JackNoStartServer),
-    with fd 2 silenced. No socket-path guess, so PipeWire's JACK counts too."""
+    """True when a JACK server runs. Asked of ``jack_lsp`` in a child process
+    when it is installed: only its "server is not running" (``NOT_RUNNING``,
+    which it says at once when nothing listens on the server's socket) means
+    no server. A probe that got no answer at all (retried, and still timed out
+    or collided in jackd) was answered by a live server too busy to finish:
+    a daemon on a loaded machine that took that for "no server" quit its
+    start-up with its virtual input already open, and a test connecting to
+    that input found it gone (tests/test_ports.py, tests/test_faults.py). The open that follows
+    tells for certain, in one line, if the server is not usable. Without
+    jack_lsp, probed with a client that never starts a server (RtMidi opens
+    with JackNoStartServer), with fd 2 silenced. No socket-path guess, so
+    PipeWire's JACK counts too."""
     if shutil.which("jack_lsp") is not None:
-        return _jack_lsp() is not None
+        out, said_not_running = _jack_lsp_answer()
+        return out is not None or not said_not_running
     try:
         with _quiet_native_stderr():
             probe = rtmidi.MidiIn(rtapi=rtmidi.API_UNIX_JACK)
@@ -162,19 +170,31 @@ def jack_server_lost() -> None:
 
 NOT_RUNNING = "server is not running"   # what jack_lsp says when no server answers
 LSP_RETRY_S = 0.05                      # the first retry's wait; doubled each time
+LSP_TIMEOUT_S = 1.0                     # the first attempt's time to answer; doubled twice
+LSP_ATTEMPTS = 5
 
 
-def _jack_lsp(*flags: str, timeout: float = 1.0, attempts: int = 5) -> str | None:
+def _jack_lsp(*flags: str, timeout: float | None = None, attempts: int = LSP_ATTEMPTS) -> str | None:
     """What ``jack_lsp`` prints, None when the server does not answer (or
-    jack_lsp is not installed). A server that is not running says so
-    (``NOT_RUNNING``): that is final at once. Any other failure is retried:
-    two ``jack_lsp`` at once (the daemon's watch and a DAW's, or a test's) can
-    collide in jackd ("NotifyAddClient new_client fails name = lsp"), or
-    rarely hang, and must not pass for a dead server; each retry waits a
-    little longer and at a random offset, so two pollers fall out of step, and
-    a slow answer (a live server on a loaded machine) gets twice the time."""
+    jack_lsp is not installed); see ``_jack_lsp_answer``."""
+    return _jack_lsp_answer(*flags, timeout=timeout, attempts=attempts)[0]
+
+
+def _jack_lsp_answer(*flags: str, timeout: float | None = None,
+                     attempts: int = LSP_ATTEMPTS) -> tuple[str | None, bool]:
+    """What ``jack_lsp`` prints (None if nothing), and whether it said the
+    server is not running. That (``NOT_RUNNING``) is final at once. Any other
+    failure is retried: two ``jack_lsp`` at once (the daemon's watch and a
+    DAW's, or a test's) can collide in jackd, and on a loaded machine jackd
+    gives up on a ``jack_lsp`` too slow to answer its notification
+    ("NotifyAddClient new_client fails name = lsp") or one hangs; none of
+    that is a dead server. Each retry waits a little longer and at a random
+    offset, so two pollers fall out of step, and a slow answer gets twice the
+    time (``LSP_TIMEOUT_S`` the first)."""
     if shutil.which("jack_lsp") is None:
-        return None
+        return None, False
+    timeout = LSP_TIMEOUT_S if timeout is None else timeout
+    said_not_running = False
     for attempt in range(attempts):
         if attempt:
             time.sleep(LSP_RETRY_S * 2 ** (attempt - 1) * (0.5 + random.random()))
@@ -184,14 +204,15 @@ def _jack_lsp(*flags: str, timeout: float = 1.0, attempts: int = 5) -> str | Non
         except (OSError, subprocess.TimeoutExpired):
             continue
         if done.returncode == 0:
-            return done.stdout
+            return done.stdout, False
         if NOT_RUNNING in done.stdout + done.stderr:
+            said_not_running = True
             break
     jack_server_lost()
-    return None
+    return None, said_not_running
 
 
-def jack_port_names(timeout: float = 1.0) -> set[str] | None:
+def jack_port_names(timeout: float | None = None) -> set[str] | None:
     """The JACK server's port names (every port, audio ones too), asked of
     ``jack_lsp`` in a child process: rtmidi's own listing creates a JACK client
     while holding the GIL (tens of ms), which would stall the daemon's frame
@@ -252,7 +273,7 @@ def list_ports(api: str = "auto") -> tuple[tuple[str, ...], tuple[str, ...]]:
     return tuple(inputs), tuple(outputs)
 
 
-def jack_midi_ports(timeout: float = 1.0) -> tuple[tuple[str, ...], tuple[str, ...]] | None:
+def jack_midi_ports(timeout: float | None = None) -> tuple[tuple[str, ...], tuple[str, ...]] | None:
     """JACK's MIDI ports as rtmidi lists them (inputs: ports we can read, i.e.
     JACK outputs; outputs: ports we can write to), asked of ``jack_lsp -p -t``
     in a child process. Through mido and rtmidi a listing creates four JACK
