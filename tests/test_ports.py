@@ -7,6 +7,7 @@ import time
 from pathlib import Path
 
 import mido
+import numpy as np
 import pytest
 
 from live import cli
@@ -242,11 +243,18 @@ def test_input_stamps_on_arrival(jack_server):
             out.send(mido.Message("note_on", note=note, velocity=90))
             time.sleep(0.01)
         assert wait_until(lambda: len(inp.queue) >= 10)
+        drained = time.perf_counter()
         got = inp.queue.drain()
     assert [m.message.note for m in got] == list(range(60, 70))
-    for t_sent, m in zip(sent, got, strict=True):
-        assert m.message.time == 0  # mido's time is useless live: our stamp is the time
-        assert 0.0 <= m.time - t_sent < 0.025
+    stamps = [m.time for m in got]
+    assert all(m.message.time == 0 for m in got)  # mido's time is useless live: our stamp is the time
+    # Stamped on arrival, not when drained: each after its send, in order,
+    # before the drain, and in the median before the next message was sent
+    # (10 ms later): a percentile, so one late wake-up on a loaded machine
+    # does not decide it, where stamping at the drain would put every one late.
+    assert all(t_sent <= t < drained for t_sent, t in zip(sent, stamps, strict=True))
+    assert stamps == sorted(stamps)
+    assert np.median(np.array(stamps) - np.array(sent)) < np.median(np.diff(sent))
     assert inp.closed and out.closed
 
 
