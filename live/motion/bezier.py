@@ -48,6 +48,19 @@ def _uniform(n: int) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
     return u, columns
 
 
+def uniform_basis(n: int) -> np.ndarray:
+    """The four Bernstein weights at ``n + 1`` uniform parameters (n + 1, 4),
+    read-only: ``sample_uniform``'s weights, for the kernels that sample so."""
+    return _basis(n)
+
+
+@lru_cache(maxsize=8)
+def _basis(n: int) -> np.ndarray:
+    basis = np.ascontiguousarray(np.hstack(_uniform(n)[1]))
+    basis.flags.writeable = False
+    return basis
+
+
 def sample_uniform(ctrl: np.ndarray, n: int) -> np.ndarray:
     """Points at ``n + 1`` uniform parameters for every curve: (..., n + 1, D).
 

@@ -25,7 +25,7 @@ import numpy as np
 
 from live.body.ik import BodyTargets
 from live.body.rig import Rig
-from live.motion import bezier, sampling
+from live.motion import bezier, fits, sampling
 from live.motion.expression import expression, shaped, varied
 from live.motion.gestures import RhythmState, nods, settle_tail, sways
 from live.motion.idle import CONSTS as IDLE_CONSTS
@@ -34,11 +34,12 @@ from live.motion.keyframes import KIND_NAMES, Keyframes, Kind, narrowed, plan_ke
 from live.motion.left_part import left_part
 from live.motion.params import MotionParams
 from live.motion.reach import (
+    CHECK_BASIS,
+    FIT_STEPS,
+    MARGIN,
     BodyFrame,
-    bisected,
     body_frame,
     curve_in_reach,
-    curves_in_reach,
     fit_factor,
 )
 from live.motion.speed_profiles import End, Start, profiles
@@ -54,7 +55,6 @@ from live.motion.trajectory import (
     Shape,
     ShapeParams,
     chain_controls,
-    chains_controls,
     shrink_toward_chords,
 )
 from live.segmentation.dp import Segment
@@ -84,6 +84,9 @@ SPEED_FPS = 240.0     # the speed limits are checked at this sampling rate
 ACCEL_WINDOW = 4      # ... the acceleration as the velocity's change over this many samples
 JOIN_TOL = 1e-4       # a left-hand gesture further than this from the hand is moved to it (m)
 LIMIT_SHARE = 0.93    # ... against this share of them: other sampling phases and the sway add a little
+
+# A right-hand part before it is made Pieces: starts, ends, controls, profiles.
+Rows = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 # Per keyframe kind: (shape, how the piece into it ends, how the next one starts).
 KIND_MOTION = {
@@ -197,7 +200,8 @@ def _chain_timing(t0: float, kf: Keyframes, motion: Sequence[tuple[Any, ...]], d
     for k in range(m):
         shapes[off + k] = motion[k][0]
         intensity[off + k] = kf.intensity[k]
-    return _ChainTiming(times, np.array(shapes), intensity, np.full(len(times), direction))
+    return _ChainTiming(times, np.array(shapes, dtype=np.int64), intensity,
+                        np.full(len(times), float(direction)))
 
 
 def _controls(q0: np.ndarray, kf: Keyframes, timing: _ChainTiming, first: Leave,
@@ -256,26 +260,14 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
                           curve_in_reach(ctrl, frame.shoulder, frame.radius))
         return built[key]
 
-    def reach_of(factors: Sequence[float]) -> list[bool]:
-        """Whether the chain at full amplitude with each y factor is in reach:
-        ``build(f)``'s answer for many ``f`` in one call (the same arithmetic)."""
-        f = np.asarray(factors, dtype=float)[:, None]
-        y, y_end, y_mid = kf.points[:, 1], kf.end_point[1], frame.y_mid
-        points = np.empty((len(f), len(kf) + 2, 3))
-        points[:, 0] = q0
-        points[:, 1:-1] = kf.points
-        points[:, 1:-1, 1] = np.where(f == 1.0, y, y_mid + f * (y - y_mid))
-        points[:, -1] = kf.end_point
-        points[:, -1, 1] = np.where(f[:, 0] == 1.0, y_end, y_mid + f[:, 0] * (y_end - y_mid))
-        if skip_lead:
-            points[:, 1] = q0        # as _controls: the first keyframe is the hand
-            points = points[:, 1:]
-        ctrl = chains_controls(points, timing.times, timing.shapes, timing.intensity,
-                               timing.directions, first, sp)
-        return curves_in_reach(ctrl, frame.shoulder, frame.radius).tolist()
-
-    # Figure 8, lines 12-14: a trajectory out of reach rescales the segment's y.
-    factor = 1.0 if build(1.0)[4] else bisected(reach_of, lo=MIN_FACTOR)
+    # Figure 8, lines 12-14: a trajectory out of reach rescales the segment's y
+    # (the bisection in one kernel: each try's chain rebuilt and checked).
+    factor = 1.0 if build(1.0)[4] else fits.reach_bisected(
+        np.vstack([q0[None], kf.points, kf.end_point[None]]), frame.y_mid, skip_lead,
+        timing.times, timing.shapes, timing.intensity, timing.directions,
+        np.ascontiguousarray(first.tangent, dtype=float),
+        np.ascontiguousarray(first.offset, dtype=float), sp.l1, sp.l2, sp.bounce, sp.v_max,
+        CHECK_BASIS, frame.shoulder, frame.radius, MARGIN, MIN_FACTOR, FIT_STEPS)
     hold_s = params.beat_hold_s
 
     def part(amp: float, width: float | None = None) -> tuple[Any, ...]:
@@ -296,17 +288,18 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
                                                     frame.shoulder, frame.radius))
             ctrl = shrink_toward_chords(ctrl, bad, g)
             shrunk = True
-        right = _right_pieces(ctrl, times, kf2, table, skip_lead, start_kind, state.at_beat
-                              and turn, hold_s, frame, params, q0, turn, beat_s)
-        return kf2, ctrl, leaves, right, shrunk
+        rows = _right_rows(ctrl, times, kf2, table, skip_lead, start_kind, state.at_beat
+                           and turn, hold_s, frame, params, turn, beat_s)
+        return kf2, ctrl, leaves, rows, shrunk
 
-    kf2, ctrl, leaves, right, shrunk = part(1.0)
+    kf2, ctrl, leaves, rows, shrunk = part(1.0)
     # Human speeds: a segment whose wrist would move faster than the limits
     # (bursts of short notes with leaps) is played smaller, never faster or shifted.
-    check = _speed_check(kf2, t0, params, hold_s)
-    room = check(right)
+    check = _speed_check(kf2, t0, params, hold_s, q0)
+    room = check(rows)
     if room < 1.0:
-        kf2, ctrl, leaves, right, shrunk = _played_smaller(part, check, room)
+        kf2, ctrl, leaves, rows, shrunk = _played_smaller(part, check, room)
+    right = make_pieces(rows[0], rows[1], rows[2], rows[3], q0)
     off = 0 if skip_lead else 1
 
     beats = [(n_.onset_s, n_.intensity) for n_ in notes if n_.is_beat]
@@ -332,7 +325,7 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
     return plan, new_state
 
 
-def _played_smaller(part: Callable[..., tuple[Any, ...]], check: Callable[[Pieces], float],
+def _played_smaller(part: Callable[..., tuple[Any, ...]], check: Callable[[Rows], float],
                     room: float) -> tuple[Any, ...]:
     """Pieces at the largest amplitude that keeps the limits, about.
 
@@ -369,10 +362,13 @@ def _played_smaller(part: Callable[..., tuple[Any, ...]], check: Callable[[Piece
     return cand
 
 
-def _right_pieces(ctrl: np.ndarray, times: np.ndarray, kf2: Keyframes, table: Sequence[tuple[Any, ...]],
-                  skip_lead: bool, start_kind: Start, held: bool, hold_s: float,
-                  frame: BodyFrame, params: MotionParams, q0: np.ndarray,
-                  turn_in: bool = False, beat_s: np.ndarray | None = None) -> Pieces:
+def _right_rows(ctrl: np.ndarray, times: np.ndarray, kf2: Keyframes,
+                table: Sequence[tuple[Any, ...]], skip_lead: bool, start_kind: Start, held: bool,
+                hold_s: float, frame: BodyFrame, params: MotionParams, turn_in: bool = False,
+                beat_s: np.ndarray | None = None) -> Rows:
+    """The right hand's pieces as rows (starts, ends, controls, profiles) in
+    time order, what ``make_pieces`` makes Pieces of (the speed check reads
+    them as they are)."""
     n = len(ctrl)
     off = 0 if skip_lead else 1
     starts = np.full(n, int(Start.FROM_REST))
@@ -435,7 +431,7 @@ def _right_pieces(ctrl: np.ndarray, times: np.ndarray, kf2: Keyframes, table: Se
         pieces = np.concatenate([pieces[keep], settle[2], wait[2], prep[2]])
         kinds = np.vstack([kinds[keep], np.tile(calm, (2 * len(silent), 1)), prof[silent]])
     order = np.argsort(t_a, kind="stable")
-    return make_pieces(t_a[order], t_b[order], pieces[order], kinds[order], q0)
+    return t_a[order], t_b[order], pieces[order], kinds[order]
 
 
 def _long_rest(ctrl: np.ndarray, t0: np.ndarray, t1: np.ndarray, beat_s: np.ndarray,
@@ -462,13 +458,14 @@ def _long_rest(ctrl: np.ndarray, t0: np.ndarray, t1: np.ndarray, beat_s: np.ndar
     return ((t0, down_end, down), (down_end, up_start, still), (up_start, t1, up))
 
 
-def _speed_check(kf: Keyframes, t0: float, params: MotionParams,
-                 hold_s: float) -> Callable[[Pieces], float]:
-    """How much room pieces leave under the limits: the smaller of
+def _speed_check(kf: Keyframes, t0: float, params: MotionParams, hold_s: float,
+                 hold: np.ndarray) -> Callable[[Rows], float]:
+    """How much room a part's rows leave under the limits: the smaller of
     ``wrist_speed_max`` over the peak wrist speed and ``wrist_accel_max`` over
     the peak acceleration outside the fall into each beat (the ictus,
     ``ictus_brake_s``), sampled at SPEED_FPS from ``t0`` to the segment's end
-    (>= 1: within the limits).
+    (>= 1: within the limits; the kernel ``fits.speed_room``, on the rows as
+    ``make_pieces`` would take them, ``hold`` the hand with none).
 
     The acceleration is the change of velocity across ACCEL_WINDOW samples
     (one 60 fps frame), not a second difference of neighbours: where pieces
@@ -484,16 +481,13 @@ def _speed_check(kf: Keyframes, t0: float, params: MotionParams,
     brake = np.zeros(len(mid), dtype=bool)
     for tb in beats:
         brake |= (mid > tb - params.ictus_brake_s) & (mid < tb + hold_s + dt)
+    hold = np.ascontiguousarray(hold, dtype=float)
 
-    def check(right: Pieces) -> float:
-        p = right.sample(times)
-        v = np.diff(p, axis=0) / dt
-        speed = bezier.lengths(v)
-        acc = bezier.lengths(v[w:] - v[:-w])[~brake] / (w * dt)
-        peak_a = float(acc.max()) if len(acc) else 0.0
-        peak_v = float(speed.max()) if len(speed) else 0.0   # a segment shorter than one sample
-        return LIMIT_SHARE * min(params.wrist_speed_max / max(peak_v, 1e-9),
-                                 params.wrist_accel_max / max(peak_a, 1e-9))
+    def check(rows: Rows) -> float:
+        t_a, t_b, ctrl, prof = rows
+        return float(fits.speed_room(t_a, t_b, ctrl, prof, hold, times, dt, brake, w,
+                                     params.wrist_speed_max, params.wrist_accel_max,
+                                     LIMIT_SHARE))
     return check
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import weakref
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -17,7 +17,7 @@ import numpy as np
 from live.body.ik import reach_radius
 from live.body.rig import Rig
 from live.errors import ConfigError
-from live.motion import bezier
+from live.motion import bezier, fits
 from live.motion.params import MotionParams
 
 # Left hand poses, as offsets from the left shoulder in arm lengths (x to the
@@ -28,7 +28,7 @@ CHECK_SAMPLES = 24              # curve points per piece for the trajectory's re
 WRIST_MARGIN = 0.05             # arm lengths the wrist keeps clear of the torso, beyond the radii
 MARGIN = 0.995                  # the check's radius share: chords between samples bulge out a little
 FIT_STEPS = 14                  # bisection steps of a fit (to 1/16384 of its range: well under a millimetre)
-FIT_LEVELS = 4                  # ... asked about this many steps at a time (15 tries in one call)
+CHECK_BASIS = bezier.uniform_basis(CHECK_SAMPLES)   # the check's Bernstein weights (samples, 4)
 
 
 @dataclass(frozen=True, slots=True)
@@ -225,45 +225,10 @@ def fit_factor(inside: Callable[[float], bool], lo: float = 0.0, steps: int = FI
     return lo
 
 
-def bisected(inside: Callable[[Sequence[float]], Sequence[bool]], lo: float, hi: float = 1.0,
-             steps: int = FIT_STEPS, levels: int = FIT_LEVELS) -> float:
-    """``fit_factor``'s bisection after its try at ``hi`` failed, with
-    ``inside`` answering for many factors in one call: every factor the next
-    ``levels`` steps might try (the same midpoints, 2 ** levels - 1 of them),
-    then the steps walked through the answers, so the result is the step by
-    step bisection's exactly."""
-    done = 0
-    while done < steps:
-        depth = min(levels, steps - done)
-        tries = _midpoints(lo, hi, depth)
-        answers = dict(zip(tries, inside(tries), strict=True))
-        for _ in range(depth):
-            mid = 0.5 * (lo + hi)
-            if answers[mid]:
-                lo = mid
-            else:
-                hi = mid
-        done += depth
-    return lo
-
-
-def _midpoints(lo: float, hi: float, depth: int) -> list[float]:
-    """Every midpoint ``depth`` bisection steps from [lo, hi] might try, in order."""
-    if not depth:
-        return []
-    mid = 0.5 * (lo + hi)
-    return _midpoints(lo, mid, depth - 1) + [mid] + _midpoints(mid, hi, depth - 1)
-
-
-def curves_in_reach(ctrl: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
-    """``curve_in_reach`` for many chains (..., n, 4, 3) at once: bools (...)."""
-    pts = bezier.sample_uniform(ctrl, CHECK_SAMPLES)
-    return np.all(reach_ratio(pts, centre, radius) <= MARGIN, axis=(-2, -1))
-
-
 def curve_in_reach(ctrl: np.ndarray, centre: np.ndarray, radius: float) -> bool:
-    """Whether sampled points of every piece (n, 4, 3) lie within the sphere."""
+    """Whether sampled points of every piece (n, 4, 3) lie within the sphere
+    (CHECK_SAMPLES chords a piece, MARGIN of the radius: ``fits.in_reach``)."""
     if not len(ctrl):
         return True
-    pts = bezier.sample_uniform(ctrl, CHECK_SAMPLES)
-    return bool(np.all(reach_ratio(pts, centre, radius) <= MARGIN))
+    return bool(fits.in_reach(np.ascontiguousarray(ctrl, dtype=float), CHECK_BASIS,
+                              np.asarray(centre, dtype=float), float(radius), MARGIN))

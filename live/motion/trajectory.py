@@ -28,9 +28,7 @@ from typing import overload
 
 import numpy as np
 
-from live.motion import bezier
-
-UP = np.array([0.0, 1.0, 0.0])
+from live.motion import bezier, fits
 
 
 class Shape(IntEnum):
@@ -65,7 +63,8 @@ class ShapeParams:
 
 
 def l1_capped(l1: float, v_max: float, dur: np.ndarray) -> np.ndarray:
-    """docs/DESIGN.md §4.3: L1 <= v_max * T / 3, a Bezier's end speed being 3 |P3 - P2| / T."""
+    """docs/DESIGN.md §4.3: L1 <= v_max * T / 3, a Bezier's end speed being
+    3 |P3 - P2| / T (the chain's kernel caps each piece's L1 so)."""
     return np.minimum(l1, v_max * np.asarray(dur, dtype=float) / 3.0)
 
 
@@ -104,65 +103,21 @@ def chain_controls(points: np.ndarray, times: np.ndarray, shapes: np.ndarray,
     """Controls (n, 4, 3) for the chain ``points`` (n + 1, 3) at ``times``;
     ``shapes``, ``intensity`` and ``out_dir`` (the sweep direction leaving
     each point, +-1) are per point (only inner points' values are used).
-    Also returns how each inner point is left (for a later chain to continue)."""
-    ctrl, tan, rebound, is_break = _chains(np.asarray(points, dtype=float), times, shapes,
-                                           intensity, out_dir, first, sp)
-    if tan is None:
-        return ctrl, ()
-    return ctrl, InnerLeaves(is_break[:, 0], tan, rebound)
-
-
-def chains_controls(points: np.ndarray, times: np.ndarray, shapes: np.ndarray,
-                    intensity: np.ndarray, out_dir: np.ndarray, first: Leave,
-                    sp: ShapeParams) -> np.ndarray:
-    """``chain_controls`` for many chains of the same timing at once: points
-    (..., n + 1, 3), controls (..., n, 4, 3), each chain's to the bit (the
-    same elementwise arithmetic; the reach fit tries several heights in one
-    call)."""
-    return _chains(np.asarray(points, dtype=float), times, shapes, intensity, out_dir, first,
-                   sp)[0]
-
-
-def _chains(q: np.ndarray, times: np.ndarray, shapes: np.ndarray, intensity: np.ndarray,
-            out_dir: np.ndarray, first: Leave, sp: ShapeParams
-            ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray]:
-    """Controls, inner tangents, rebounds and breaks of chains (..., n + 1, 3)."""
-    n = q.shape[-2] - 1
-    ctrl = np.empty(q.shape[:-2] + (n, 4, 3))
-    ctrl[..., 0, :] = q[..., :-1, :]
-    ctrl[..., 3, :] = q[..., 1:, :]
-    chord = q[..., 1:, :] - q[..., :-1, :]
-    chord_len = bezier.lengths(chord)
-    # defaults: straight thirds (used at the last point and a straight start)
-    ctrl[..., 1, :] = q[..., :-1, :] + chord / 3.0
-    ctrl[..., 2, :] = q[..., 1:, :] - chord / 3.0
-    if not first.is_straight():
-        ctrl[..., 0, 1, :] = (q[..., 0, :] + first.tangent * chord_len[..., 0, None] / 3.0
-                              + first.offset)
+    Also returns how each inner point is left (for a later chain to continue).
+    The kernel is ``fits.chain_into``."""
+    q = np.ascontiguousarray(points, dtype=float)
+    n = len(q) - 1
+    inner = max(n - 1, 0)
+    ctrl = np.empty((n, 4, 3))
+    tan, rebound = np.empty((inner, 3)), np.empty((inner, 3))
+    is_break = np.empty(inner, dtype=bool)
+    fits.chain_into(q, np.asarray(times, dtype=float), np.asarray(shapes, dtype=np.int64),
+                    np.asarray(intensity, dtype=float), np.asarray(out_dir, dtype=float),
+                    np.asarray(first.tangent, dtype=float), np.asarray(first.offset, dtype=float),
+                    sp.l1, sp.l2, sp.bounce, sp.v_max, ctrl, tan, rebound, is_break)
     if n < 2:
-        return ctrl, None, np.zeros((0, 3)), np.zeros((0, 1), dtype=bool)
-    prev, cur, nxt = q[..., :-2, :], q[..., 1:-1, :], q[..., 2:, :]
-    len_in, len_out = chord_len[..., :-1], chord_len[..., 1:]
-    # SMOOTH: collinear controls along the neighbours' tangent
-    tan = bezier.unit(nxt - prev, fallback=bezier.unit(chord[..., 1:, :]))
-    p2_smooth = cur - tan * (len_in / 3.0)[..., None]
-    p1_smooth = cur + tan * (len_out / 3.0)[..., None]
-    # BREAK: the V of Figure 6
-    u = bezier.unit(chord[..., :-1, :])
-    dur_in = np.diff(np.asarray(times, dtype=float))[:-1]
-    l1 = l1_capped(sp.l1, sp.v_max, dur_in)
-    a = np.clip(np.asarray(intensity, dtype=float)[1:-1] / 120.0, 0.0, 1.0)
-    g1 = cur - u * l1[:, None]
-    g2 = cur + UP * sp.l2
-    p2_break = (1.0 - a)[:, None] * g1 + a[:, None] * g2
-    w = p2_break - cur
-    rebound = np.stack([np.asarray(out_dir, dtype=float)[1:-1] * np.abs(w[..., 0]),
-                        w[..., 1], w[..., 2]], axis=-1) * sp.bounce
-    p1_break = cur + rebound
-    is_break = (np.asarray(shapes)[1:-1] == Shape.BREAK)[:, None]
-    ctrl[..., :-1, 2, :] = np.where(is_break, p2_break, p2_smooth)
-    ctrl[..., 1:, 1, :] = np.where(is_break, p1_break, p1_smooth)
-    return ctrl, tan, rebound, is_break
+        return ctrl, ()
+    return ctrl, InnerLeaves(is_break, tan, rebound)
 
 
 def shrink_toward_chords(ctrl: np.ndarray, mask: np.ndarray, g: float) -> np.ndarray:
