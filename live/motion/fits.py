@@ -195,3 +195,81 @@ def speed_room(t_a: np.ndarray, t_b: np.ndarray, ctrl: np.ndarray, prof: np.ndar
             v[k + window, 2] - v[k, 2]
         peak_a = max(peak_a, math.sqrt(ax * ax + ay * ay + az * az) / (window * dt))
     return share * min(speed_max / max(peak_v, 1e-9), accel_max / max(peak_a, 1e-9))
+
+
+@kernel
+def right_rows(ctrl: np.ndarray, times: np.ndarray, kinds: np.ndarray, end_kinds: np.ndarray,
+               next_starts: np.ndarray, start_kind: int, skip_lead: bool, held: bool,
+               turn_in: bool, hold_s: float, end_point: np.ndarray, ready: np.ndarray,
+               end_time: float, ease_s: float, speed_max: float, arm: float,
+               profiles: np.ndarray, calm: np.ndarray, consts: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                          np.ndarray]:
+    """A right-hand part's rows before the long silences and the time order
+    (planner._right_rows says what they are): starts, ends, controls and
+    profiles (2 n + 1: n holds, the n pieces of ``ctrl``, the tail to
+    ``ready``), and per piece whether it follows a rest and its duration.
+
+    ``kinds``, ``end_kinds``, ``next_starts``: per keyframe, its kind (0
+    regular, 1 beat, 2 rest), how the piece into it ends and how the next
+    starts; ``profiles`` (2, 3, 4) the profile by start and end kind; ``calm``
+    a hold's and the tail's profile; ``consts``: HOLD_SHARE, MIN_HOLD_S,
+    MIN_HOLD_SHARE, PEAK_RATIO, REST_HOLD_FROM_S, REST_MOVE_S, BREATH."""
+    hold_share, min_hold_s, min_hold_share, peak_ratio = consts[0], consts[1], consts[2], \
+        consts[3]
+    rest_hold_from_s, rest_move_s, breath = consts[4], consts[5], consts[6]
+    n = ctrl.shape[0]
+    off = 0 if skip_lead else 1
+    m = max(0, min(len(kinds), n - off))            # keyframes that start a piece
+    starts = np.full(n, 1)                          # from rest ...
+    ends = np.full(n, 2)                            # ... the last piece settles at the sweep's end
+    starts[0] = start_kind
+    for k in range(len(kinds)):
+        if off + k - 1 >= 0:
+            ends[off + k - 1] = end_kinds[k]
+        if off + k < n:
+            starts[off + k] = next_starts[k]
+    if skip_lead:
+        starts[0] = start_kind
+    t_a, t_b = np.empty(2 * n + 1), np.empty(2 * n + 1)
+    pieces, prof = np.empty((2 * n + 1, 4, 3)), np.empty((2 * n + 1, 4))
+    after_rest, dur = np.zeros(n, dtype=np.bool_), np.empty(n)
+    lift = breath * arm
+    for i in range(n):
+        d = times[i + 1] - times[i]
+        dur[i] = d
+        after_beat = held if i == 0 else False
+        if off <= i < off + m:
+            after_beat = after_beat or kinds[i - off] == 1
+            after_rest[i] = kinds[i - off] == 2
+        if i == 0:
+            after_rest[0] = after_rest[0] or (not skip_lead and turn_in)
+        dx, dy, dz = ctrl[i, 3, 0] - ctrl[i, 0, 0], ctrl[i, 3, 1] - ctrl[i, 0, 1], \
+            ctrl[i, 3, 2] - ctrl[i, 0, 2]
+        move = peak_ratio * math.sqrt(dx * dx + dy * dy + dz * dz) / speed_max
+        hold = min(min(hold_s, hold_share * d), max(0.0, d - move))
+        hold = max(hold, min(min_hold_s, min_hold_share * d)) if after_beat else 0.0
+        resting = after_rest[i] and d > rest_hold_from_s
+        if resting:
+            hold = max(hold, d - max(rest_move_s, 0.3 * d))
+        t_a[i], t_b[i] = times[i], times[i] + hold
+        t_a[n + i], t_b[n + i] = times[i] + hold, times[i + 1]
+        for c in range(4):
+            prof[i, c] = calm[c]
+            prof[n + i, c] = profiles[starts[i], ends[i], c]
+            for e in range(3):
+                pieces[i, c, e] = ctrl[i, 0, e]
+                pieces[n + i, c, e] = ctrl[i, c, e]
+        if resting:
+            pieces[i, 1, 1] += lift
+            pieces[i, 2, 1] += lift
+    last = 2 * n
+    t_a[last], t_b[last] = end_time, end_time + ease_s
+    for e in range(3):
+        pieces[last, 0, e] = end_point[e]
+        pieces[last, 1, e] = end_point[e] + (ready[e] - end_point[e]) / 3
+        pieces[last, 2, e] = ready[e] - (ready[e] - end_point[e]) / 3
+        pieces[last, 3, e] = ready[e]
+    for c in range(4):
+        prof[last, c] = calm[c]
+    return t_a, t_b, pieces, prof, after_rest, dur

@@ -25,7 +25,7 @@ import numpy as np
 
 from live.body.ik import BodyTargets
 from live.body.rig import Rig
-from live.motion import bezier, fits, sampling
+from live.motion import fits, sampling
 from live.motion.expression import expression, shaped, varied
 from live.motion.gestures import RhythmState, nods, settle_tail, sways
 from live.motion.idle import CONSTS as IDLE_CONSTS
@@ -42,7 +42,7 @@ from live.motion.reach import (
     curve_in_reach,
     fit_factor,
 )
-from live.motion.speed_profiles import End, Start, profiles
+from live.motion.speed_profiles import End, Start, profile_table, profiles
 from live.motion.style import Style, StyleState, styled
 from live.motion.timeline import (
     Extremes,
@@ -84,6 +84,12 @@ SPEED_FPS = 240.0     # the speed limits are checked at this sampling rate
 ACCEL_WINDOW = 4      # ... the acceleration as the velocity's change over this many samples
 JOIN_TOL = 1e-4       # a left-hand gesture further than this from the hand is moved to it (m)
 LIMIT_SHARE = 0.93    # ... against this share of them: other sampling phases and the sway add a little
+
+# what fits.right_rows reads of the constants above, in its order
+_ROW_CONSTS = np.array([HOLD_SHARE, MIN_HOLD_S, MIN_HOLD_SHARE, PEAK_RATIO, REST_HOLD_FROM_S,
+                        REST_MOVE_S, BREATH])
+# a hold's and the provisional tail's profile: from rest, settling
+_CALM = profiles(np.array([Start.FROM_REST]), np.array([End.SETTLE]), 0.1, 1.0)[0]
 
 # A right-hand part before it is made Pieces: starts, ends, controls, profiles.
 Rows = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
@@ -371,50 +377,24 @@ def _right_rows(ctrl: np.ndarray, times: np.ndarray, kf2: Keyframes,
     them as they are)."""
     n = len(ctrl)
     off = 0 if skip_lead else 1
-    starts = np.full(n, int(Start.FROM_REST))
-    ends = np.full(n, int(End.SETTLE))             # the last piece settles at the sweep's end
-    starts[0] = start_kind
-    for k, (_, end_kind, next_start) in enumerate(table):
-        if off + k - 1 >= 0:
-            ends[off + k - 1] = end_kind
-        if off + k < n:
-            starts[off + k] = next_start
-    if skip_lead:
-        starts[0] = start_kind                     # K_0 is the hand: it sets off as before
-    prof = profiles(starts, ends, params.stop_fraction, params.accel)
-    # The provisional tail back to the ready pose, after the segment's end.
-    back = np.stack([kf2.end_point, kf2.end_point + (frame.neutral_right - kf2.end_point) / 3,
-                     frame.neutral_right - (frame.neutral_right - kf2.end_point) / 3,
-                     frame.neutral_right])
-    # The ictus: after a beat the hand rests (a still piece) before it sets off
-    # from rest, ``beat_hold_s`` (two output frames), so a viewer sampling at
-    # the output rate sees the stop even when the next note is very close.
-    after_beat = np.zeros(n, dtype=bool)
-    after_beat[0] = held
-    m = max(0, min(len(kf2), n - off))            # keyframes that start a piece
-    after_beat[off:off + m] |= kf2.kinds[:m] == Kind.BEAT
-    dur = times[1:] - times[:-1]
-    # ... but never so long that the move left after it must outrun the speed
-    # limit (its peak is about PEAK_RATIO times its mean speed).
-    move = PEAK_RATIO * bezier.lengths(ctrl[:, 3] - ctrl[:, 0]) / params.wrist_speed_max
-    hold = np.minimum(np.minimum(hold_s, HOLD_SHARE * dur), np.maximum(0.0, dur - move))
-    # at least a moment, so the stop reads even at 240 fps
-    hold = np.where(after_beat, np.maximum(hold, np.minimum(MIN_HOLD_S, MIN_HOLD_SHARE * dur)), 0.0)
-    # A long rest holds the hand where it is and breathes, then moves on late
-    # (not a slow drift across the sweep for the rest's length).
-    after_rest = np.zeros(n, dtype=bool)
-    after_rest[off:off + m] = kf2.kinds[:m] == Kind.REST
-    # the lead-in from a long last note or rest of the segment before: likewise
-    after_rest[0] |= not skip_lead and turn_in
-    resting = after_rest & (dur > REST_HOLD_FROM_S)
-    hold = np.where(resting, np.maximum(hold, dur - np.maximum(REST_MOVE_S, 0.3 * dur)), hold)
-    still = np.repeat(ctrl[:, :1], 4, axis=1)
-    still[resting, 1:3, 1] += BREATH * frame.arm
-    calm = profiles(np.array([Start.FROM_REST]), np.array([End.SETTLE]), 0.1, 1.0)[0]
-    t_a = np.concatenate([times[:-1], times[:-1] + hold, [kf2.end_time]])
-    t_b = np.concatenate([times[:-1] + hold, times[1:], [kf2.end_time + params.ease_s]])
-    pieces = np.concatenate([still, ctrl, back[None]])
-    kinds = np.vstack([np.tile(calm, (n, 1)), prof, calm[None]])
+    # The kernel lays out the rows: after each keyframe a still piece (its
+    # hold), then the piece to the next, then the provisional tail back to the
+    # ready pose after the segment's end. The ictus: after a beat the hand
+    # rests before it sets off from rest, ``beat_hold_s`` (two output frames),
+    # so a viewer sampling at the output rate sees the stop even when the next
+    # note is very close, but never so long that the move left after it must
+    # outrun the speed limit (its peak is about PEAK_RATIO times its mean
+    # speed), and at least a moment (MIN_HOLD_S), so the stop reads even at
+    # 240 fps. A long rest (REST_HOLD_FROM_S) holds the hand where it is and
+    # breathes, then moves on late (not a slow drift across the sweep for the
+    # rest's length); so does the lead-in from a long last note or rest of
+    # the segment before.
+    t_a, t_b, pieces, kinds, after_rest, dur = fits.right_rows(
+        ctrl, times, kf2.kinds, np.array([row[1] for row in table], dtype=np.int64),
+        np.array([row[2] for row in table], dtype=np.int64), int(start_kind), skip_lead, held,
+        turn_in, float(hold_s), kf2.end_point, frame.neutral_right, kf2.end_time,
+        float(params.ease_s), float(params.wrist_speed_max), frame.arm,
+        profile_table(params.stop_fraction, params.accel), _CALM, _ROW_CONSTS)
     # A long silence: the hand settles to its low rest, stays (the idle
     # breathes), and rises in a preparation a beat before the entry.
     silent = np.flatnonzero(after_rest & (dur > LONG_REST_S)) if frame.low_right is not None \
@@ -429,7 +409,8 @@ def _right_rows(ctrl: np.ndarray, times: np.ndarray, kf2: Keyframes,
         t_a = np.concatenate([t_a[keep], settle[0], wait[0], prep[0]])
         t_b = np.concatenate([t_b[keep], settle[1], wait[1], prep[1]])
         pieces = np.concatenate([pieces[keep], settle[2], wait[2], prep[2]])
-        kinds = np.vstack([kinds[keep], np.tile(calm, (2 * len(silent), 1)), prof[silent]])
+        kinds = np.vstack([kinds[keep], np.tile(_CALM, (2 * len(silent), 1)),
+                           kinds[n + silent]])
     order = np.argsort(t_a, kind="stable")
     return t_a[order], t_b[order], pieces[order], kinds[order]
 

@@ -68,6 +68,16 @@ def profiles(starts: np.ndarray, ends: np.ndarray, stop_fraction: float,
 
 
 @lru_cache(maxsize=64)
+def profile_table(stop_fraction: float, accel: float) -> np.ndarray:
+    """Every profile by (start, end) kind as an array (2, 3, 4), read-only
+    (for the kernels)."""
+    table = _table(stop_fraction, accel)
+    out = np.array([[table[int(s), int(e)] for e in End] for s in Start], dtype=float)
+    out.flags.writeable = False
+    return out
+
+
+@lru_cache(maxsize=64)
 def _table(stop_fraction: float, accel: float) -> dict[tuple[int, int], tuple[float, ...]]:
     """Every (start, end) kind's profile, made once per set of params (the
     planner's fits ask for it at every try)."""
