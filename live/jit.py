@@ -29,6 +29,15 @@ def kernel(fn: F) -> F:
     return compiled  # type: ignore[return-value]  # a Dispatcher calls as fn does
 
 
+def inline_kernel(fn: F) -> F:
+    """``kernel`` for a small helper of other kernels: inlined into each
+    caller when that compiles, never compiled on its own there (each
+    separately compiled function costs a fraction of a second on the first
+    run; see docs/DESIGN.md §7)."""
+    compiled = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(fn)
+    return compiled  # type: ignore[return-value]  # a Dispatcher calls as fn does
+
+
 def parallel_kernel(fn: F) -> F:
     """``kernel`` with ``numba.prange`` loops run on threads."""
     compiled = numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)(fn)

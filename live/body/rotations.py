@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from live.jit import kernel
+from live.jit import inline_kernel, kernel
 
 Floats = Sequence[float] | np.ndarray   # one quaternion or vector, as floats or an array
 
@@ -33,7 +33,7 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 _NEXT, _PREV = np.array([1, 2, 0]), np.array([2, 0, 1])   # (y, z, x), (z, x, y)
 
 
-@kernel
+@inline_kernel
 def mul(a: Floats, b: Floats) -> tuple[float, float, float, float]:
     """Hamilton product ``a * b`` of (x, y, z, w) quaternions (apply b, then a)."""
     ax, ay, az, aw = a[0], a[1], a[2], a[3]
@@ -44,7 +44,7 @@ def mul(a: Floats, b: Floats) -> tuple[float, float, float, float]:
             aw * bw - ax * bx - ay * by - az * bz)
 
 
-@kernel
+@inline_kernel
 def rotate(q: Floats, v: Floats) -> tuple[float, float, float]:
     """``v`` turned by the unit quaternion ``q``: v + w t + u x t with t = 2 u x v."""
     x, y, z, w = q[0], q[1], q[2], q[3]
@@ -55,7 +55,7 @@ def rotate(q: Floats, v: Floats) -> tuple[float, float, float]:
             vz + w * tz + (x * ty - y * tx))
 
 
-@kernel
+@inline_kernel
 def from_rotvec(x: float, y: float, z: float) -> tuple[float, float, float, float]:
     """The quaternion of a rotation vector (axis * angle, radians)."""
     angle = math.sqrt(x * x + y * y + z * z)

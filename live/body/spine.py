@@ -26,10 +26,10 @@ import numpy as np
 
 from live.body.rig import FK, Pose, Rig, forward_kinematics
 from live.body.rotations import Floats, quat_multiply, quat_rotate
-from live.jit import kernel
+from live.jit import inline_kernel, kernel
 
 
-@kernel
+@inline_kernel
 def share_one(q: Floats, n: int) -> tuple[float, float, float, float]:
     """The rotation whose ``n``-th power is the unit quaternion ``q``: the same
     axis, the angle over ``n`` (the shorter way round)."""
