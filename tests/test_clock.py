@@ -114,9 +114,10 @@ def test_a_frame_whose_send_a_stall_outlived_is_dropped_not_sent_stale():
 def test_the_frame_thread_waits_with_a_short_switch_interval_and_computes_with_a_longer_one():
     """The interpreter's policy for a show (frame_clock.favour_the_frame_thread):
     every sleep of the frame thread is taken at the short interval that wakes
-    it on time, every frame computed at the longer one, the start-up heap is
-    frozen out of the collector while the show runs, and closing gives all
-    of it back."""
+    it on time, every frame computed at the longer one, the collector is left
+    as it was (freezing the start-up heap out of it measured no gain once the
+    hot stages were compiled: docs/DESIGN.md §7), and closing gives the
+    interval back."""
     import gc
     import socket
     import sys
@@ -154,8 +155,7 @@ def test_the_frame_thread_waits_with_a_short_switch_interval_and_computes_with_a
     assert priority == options.frame_priority > 0      # granted: the suite runs as root
     assert asleep and all(s == pytest.approx(WAKE_SWITCH_S) for s in asleep)
     assert all(s == pytest.approx(WORK_SWITCH_S) for s in computing)
-    assert min(frozen) > 1000                     # the modules, numpy's and ours, and the rig
-    assert gc.get_freeze_count() == 0
+    assert max(frozen) == 0 and gc.get_freeze_count() == 0
     assert after == pytest.approx(before)
 
 

@@ -8,7 +8,6 @@ on simulated time.
 """
 from __future__ import annotations
 
-import gc
 import os
 import sys
 import threading
@@ -29,16 +28,13 @@ def favour_the_frame_thread() -> float:
     (the worker planning, the window drawing).
 
     Waking from a sleep, a thread waits one switch interval before it makes
-    the holder drop the interpreter, and numpy's loops, which let it go and
-    take it again, restart that wait: at 0.5 ms the frame thread woke up to
-    5 ms late behind a planning worker (bench live, four avatars), at 0.1 ms
-    within about 1 ms. The heap that start-up built (modules, the rig, the
-    config) is frozen out of the collector, whose full pass over it held the
-    interpreter for 30-40 ms. Returns the switch interval it replaced."""
+    the holder drop the interpreter, and every call that lets it go and
+    takes it again (numpy's loops, the kernels) restarts that wait: with the
+    default 5 ms the frame thread's p99 lateness is 0.5-2.1 ms at one
+    avatar and up to 8.5 ms at four, with 0.1 ms 0.3-0.5 and 0.25-2.1 ms
+    (bench live, docs/DESIGN.md §7). Returns the switch interval it replaced."""
     replaced = sys.getswitchinterval()
     sys.setswitchinterval(WAKE_SWITCH_S)
-    gc.collect()
-    gc.freeze()
     return replaced
 
 
@@ -63,7 +59,6 @@ def realtime_priority(priority: int) -> int:
 def release_the_interpreter(switch_interval_s: float) -> None:
     """Undo ``favour_the_frame_thread``, given the interval it replaced (a
     process that goes on after its show)."""
-    gc.unfreeze()
     sys.setswitchinterval(switch_interval_s)
 
 
