@@ -112,6 +112,13 @@ motion:
   dynamics: 1.0             # how much loudness shapes the gesture: soft small and close, loud broad, high and further out, with larger V's, nods and sways (0: every segment the same size)
   dynamics_neutral: 0.6     # the loudness level (0 pp, velocity 30 .. 1 ff, velocity 112) at which the sizes above apply unchanged
   dynamics_follow: 0.6      # share of a segment's own loudness in its size; the rest carries over from the segments before, so sizes change smoothly
+  hands: true               # finger layer: hand shapes per style and loudness, firming at the ictus
+  hand_grip: 0.5            # the right hand's shape while conducting: 0 an open palm (legato), 1 fingers gathered as if holding a baton
+  hand_firm: 0.1            # how much the fingers close at the ictus (a share of their curl), released after it
+  legs: true                # leg layer: the weight on one leg, shifting at phrase boundaries, feet planted
+  weight_shift_s: 24.0      # the weight moves to the other leg at the first phrase boundary after this many seconds
+  hip_shift: 0.02           # how far the hips move sideways over the loaded leg (m); the upper body moves with them
+  knee_dip: 0.004           # how far the hips sink on a full-strength beat, the knees flexing (m; 0: never)
   preset: none              # a named set of overrides from presets: below (none: the values here; auto: a blend of classical, country, jazz that follows the music)
 
 # Named styles, each a few motion: overrides. Pick one with --preset NAME or motion.preset.
@@ -120,9 +127,9 @@ presets:
   e2: {l1: 0.08}                       # the paper's Figure 10, E2: small L1, flatter curves
   large_l1: {l1: 0.6, v_max: 10.0}     # long approaches into beats, big rebounds
   small_l1: {l1: 0.04}                 # short approaches: tight, small loops at beats
-  classical: {sweep: 0.9, l1: 0.35, l2: 0.06, bounce: 0.15, stop_fraction: 0.3, accel: 0.9, nod_deg: 2.0, sway_deg: 1.5, min_reversal_s: 0.5}  # smooth and broad: wide sweeps, gentle braking into beats, calm head and body
-  country: {y_scale: 0.035, l1: 0.2, l2: 0.3, bounce: 0.8, stop_fraction: 0.04, accel: 0.4, nod_deg: 11.0, sway_deg: 2.5, nod_s: 0.2, min_reversal_s: 0.22}  # bouncy: sharp drops from above, hard stops, strong rebound, a big nod on every beat it can
-  jazz: {l1: 0.3, l2: 0.18, bounce: 0.85, stop_fraction: 0.14, accel: 0.7, rest_dip: 0.08, nod_deg: 5.0, sway_deg: 7.0, nod_s: 0.35, min_reversal_s: 0.3, swing: 0.67}  # loose: swung head (back up on the off-beat), big body sway, big rebound, soft landings, dips on rests
+  classical: {hand_grip: 0.15, weight_shift_s: 32.0, knee_dip: 0.0, sweep: 0.9, l1: 0.35, l2: 0.06, bounce: 0.15, stop_fraction: 0.3, accel: 0.9, nod_deg: 2.0, sway_deg: 1.5, min_reversal_s: 0.5}  # smooth and broad: wide sweeps, gentle braking into beats, calm head and body
+  country: {hand_grip: 0.9, weight_shift_s: 12.0, knee_dip: 0.012, y_scale: 0.035, l1: 0.2, l2: 0.3, bounce: 0.8, stop_fraction: 0.04, accel: 0.4, nod_deg: 11.0, sway_deg: 2.5, nod_s: 0.2, min_reversal_s: 0.22}  # bouncy: sharp drops from above, hard stops, strong rebound, a big nod on every beat it can
+  jazz: {hand_grip: 0.55, weight_shift_s: 16.0, knee_dip: 0.007, l1: 0.3, l2: 0.18, bounce: 0.85, stop_fraction: 0.14, accel: 0.7, rest_dip: 0.08, nod_deg: 5.0, sway_deg: 7.0, nod_s: 0.35, min_reversal_s: 0.3, swing: 0.67}  # loose: swung head (back up on the off-beat), big body sway, big rebound, soft landings, dips on rests
 
 view:
   width: 1280               # window width in pixels

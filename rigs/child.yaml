@@ -1,5 +1,5 @@
 # Child, about 1.2 m (six or seven years old): a larger head and shorter legs
-# than a scaled adult. H-Anim LOA1, 18 joints, rest pose a T-pose.
+# than a scaled adult. H-Anim LOA1 (18 joints) and LOA2's fingers (30), rest pose a T-pose.
 # Offsets are from the parent joint, in metres, in the H-Anim frame:
 # +Y up, +Z the character's front, +X the character's LEFT. Feet stand on y = 0
 # (the toe tips touch it).
@@ -42,3 +42,45 @@ joints:
   - {name: r_elbow,      parent: r_shoulder,   offset: [-0.20, 0.0, 0.0],     unity: RightLowerArm}
   - {name: r_wrist,      parent: r_elbow,      offset: [-0.17, 0.0, 0.0],     unity: RightHand,
      end_site: [-0.12, 0.0, 0.0]}
+  # H-Anim LOA2's finger joints (no metacarpals): offsets in hand lengths (wrist to
+  # middle fingertip, 0.12 m here) after a hand's proportions; palms down in the T-pose.
+  - {name: l_thumb1, parent: l_wrist, offset: [0.0096, -0.0048, 0.012], unity: LeftThumbProximal}
+  - {name: l_thumb2, parent: l_thumb1, offset: [0.0226, -0.0056, 0.0169], unity: LeftThumbIntermediate}
+  - {name: l_thumb3, parent: l_thumb2, offset: [0.018, -0.0036, 0.009], unity: LeftThumbDistal,
+     end_site: [0.0158, -0.0032, 0.0079]}
+  - {name: l_index1, parent: l_wrist, offset: [0.0588, 0.0, 0.0156], unity: LeftIndexProximal}
+  - {name: l_index2, parent: l_index1, offset: [0.0276, 0.0, 0.0], unity: LeftIndexIntermediate}
+  - {name: l_index3, parent: l_index2, offset: [0.0156, 0.0, 0.0], unity: LeftIndexDistal,
+     end_site: [0.012, 0.0, 0.0]}
+  - {name: l_middle1, parent: l_wrist, offset: [0.0624, 0.0, 0.0054], unity: LeftMiddleProximal}
+  - {name: l_middle2, parent: l_middle1, offset: [0.0288, 0.0, 0.0], unity: LeftMiddleIntermediate}
+  - {name: l_middle3, parent: l_middle2, offset: [0.0168, 0.0, 0.0], unity: LeftMiddleDistal,
+     end_site: [0.012, 0.0, 0.0]}
+  - {name: l_ring1, parent: l_wrist, offset: [0.06, -0.0006, -0.0054], unity: LeftRingProximal}
+  - {name: l_ring2, parent: l_ring1, offset: [0.0264, 0.0, 0.0], unity: LeftRingIntermediate}
+  - {name: l_ring3, parent: l_ring2, offset: [0.0156, 0.0, 0.0], unity: LeftRingDistal,
+     end_site: [0.0108, 0.0, 0.0]}
+  - {name: l_pinky1, parent: l_wrist, offset: [0.054, -0.0018, -0.015], unity: LeftLittleProximal}
+  - {name: l_pinky2, parent: l_pinky1, offset: [0.0204, 0.0, 0.0], unity: LeftLittleIntermediate}
+  - {name: l_pinky3, parent: l_pinky2, offset: [0.012, 0.0, 0.0], unity: LeftLittleDistal,
+     end_site: [0.0096, 0.0, 0.0]}
+  - {name: r_thumb1, parent: r_wrist, offset: [-0.0096, -0.0048, 0.012], unity: RightThumbProximal}
+  - {name: r_thumb2, parent: r_thumb1, offset: [-0.0226, -0.0056, 0.0169], unity: RightThumbIntermediate}
+  - {name: r_thumb3, parent: r_thumb2, offset: [-0.018, -0.0036, 0.009], unity: RightThumbDistal,
+     end_site: [-0.0158, -0.0032, 0.0079]}
+  - {name: r_index1, parent: r_wrist, offset: [-0.0588, 0.0, 0.0156], unity: RightIndexProximal}
+  - {name: r_index2, parent: r_index1, offset: [-0.0276, 0.0, 0.0], unity: RightIndexIntermediate}
+  - {name: r_index3, parent: r_index2, offset: [-0.0156, 0.0, 0.0], unity: RightIndexDistal,
+     end_site: [-0.012, 0.0, 0.0]}
+  - {name: r_middle1, parent: r_wrist, offset: [-0.0624, 0.0, 0.0054], unity: RightMiddleProximal}
+  - {name: r_middle2, parent: r_middle1, offset: [-0.0288, 0.0, 0.0], unity: RightMiddleIntermediate}
+  - {name: r_middle3, parent: r_middle2, offset: [-0.0168, 0.0, 0.0], unity: RightMiddleDistal,
+     end_site: [-0.012, 0.0, 0.0]}
+  - {name: r_ring1, parent: r_wrist, offset: [-0.06, -0.0006, -0.0054], unity: RightRingProximal}
+  - {name: r_ring2, parent: r_ring1, offset: [-0.0264, 0.0, 0.0], unity: RightRingIntermediate}
+  - {name: r_ring3, parent: r_ring2, offset: [-0.0156, 0.0, 0.0], unity: RightRingDistal,
+     end_site: [-0.0108, 0.0, 0.0]}
+  - {name: r_pinky1, parent: r_wrist, offset: [-0.054, -0.0018, -0.015], unity: RightLittleProximal}
+  - {name: r_pinky2, parent: r_pinky1, offset: [-0.0204, 0.0, 0.0], unity: RightLittleIntermediate}
+  - {name: r_pinky3, parent: r_pinky2, offset: [-0.012, 0.0, 0.0], unity: RightLittleDistal,
+     end_site: [-0.0096, 0.0, 0.0]}

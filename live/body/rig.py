@@ -3,7 +3,9 @@ forward kinematics.
 
 A rig is data (``rigs/*.yaml``, or a user's file): 18 LOA1 joints, each with
 its parent, its offset from the parent in metres in the rest pose (a T-pose),
-its Unity HumanBodyBones name and, for leaves, an end site. Frame: +Y up,
+its Unity HumanBodyBones name and, for leaves, an end site; optionally
+followed by LOA2's 30 finger joints (``FINGER_JOINTS``), whose wrists keep
+their end site (the hand's tip, for the body volume). Frame: +Y up,
 +Z front, +X the character's left.
 
 A ``Pose`` holds local joint rotations relative to the T-pose, in the parent's
@@ -46,6 +48,30 @@ LOA1_PARENT: dict[str, str | None] = {
 LOA1_PARENT_INDEX: tuple[int, ...] = tuple(
     -1 if LOA1_PARENT[j] is None else LOA1_JOINTS.index(LOA1_PARENT[j]) for j in LOA1_JOINTS)
 LOA1_LEAVES = frozenset(j for j in LOA1_JOINTS if j not in LOA1_PARENT.values())
+
+# H-Anim LOA2's finger joints (H-Anim 1.1 names), three per digit: the thumb's
+# carpometacarpal, metacarpophalangeal and interphalangeal joints (l_thumb1..3),
+# each finger's knuckle and its two interphalangeal joints (l_index1..3 ...
+# l_pinky1..3). LOA2's metacarpals (l_index0 ...) are left out: they do not
+# move visibly and Unity's humanoid has no bone for them, so each finger's
+# first joint hangs from the wrist. Appended after the 18 LOA1 joints, left
+# hand then right, so the LOA1 order (each elbow and wrist right after its
+# shoulder) stays as the IK needs it.
+DIGITS: tuple[str, ...] = ("thumb", "index", "middle", "ring", "pinky")
+_UNITY_DIGIT = {"thumb": "Thumb", "index": "Index", "middle": "Middle", "ring": "Ring",
+                "pinky": "Little"}
+_UNITY_PHALANX = ("Proximal", "Intermediate", "Distal")
+FINGER_JOINTS: tuple[str, ...] = tuple(
+    f"{s}_{d}{k}" for s in ("l", "r") for d in DIGITS for k in (1, 2, 3))
+FINGER_PARENT: dict[str, str] = {
+    f"{s}_{d}{k}": (f"{s}_wrist" if k == 1 else f"{s}_{d}{k - 1}")
+    for s in ("l", "r") for d in DIGITS for k in (1, 2, 3)}
+FINGER_UNITY: dict[str, str] = {
+    f"{s}_{d}{k}": f"{side}{_UNITY_DIGIT[d]}{_UNITY_PHALANX[k - 1]}"
+    for s, side in (("l", "Left"), ("r", "Right")) for d in DIGITS for k in (1, 2, 3)}
+LOA2_HAND_JOINTS: tuple[str, ...] = LOA1_JOINTS + FINGER_JOINTS
+LOA2_HAND_PARENT: dict[str, str | None] = {**LOA1_PARENT, **FINGER_PARENT}
+FINGER_TIPS = frozenset(j for j in FINGER_JOINTS if j.endswith("3"))
 
 _FINGERS = [f"{s}{f}{p}" for s in ("Left", "Right")
             for f in ("Thumb", "Index", "Middle", "Ring", "Little")
@@ -114,6 +140,11 @@ class Rig:
 
     def __len__(self) -> int:
         return len(self.joints)
+
+    @property
+    def has_fingers(self) -> bool:
+        """The rig carries LOA2's finger joints (after the 18 LOA1 ones)."""
+        return len(self.joints) > len(LOA1_JOINTS)
 
     @cached_property
     def _index(self) -> dict[str, int]:
@@ -358,31 +389,42 @@ def _build(data: Any, path: Path) -> Rig:
             raise _Bad(f"joint {j['name']} is given twice")
         _no_extra(j, _JOINT_KEYS, f"joint {j['name']}: ")
         by_name[j["name"]] = j
-    unknown = [jn for jn in by_name if jn not in LOA1_PARENT]
+    unknown = [jn for jn in by_name if jn not in LOA2_HAND_PARENT]
     if unknown:
         raise _Bad(f"unknown joint {unknown[0]!r}: an H-Anim LOA1 rig has exactly "
-                   f"{', '.join(LOA1_JOINTS)}")
+                   f"{', '.join(LOA1_JOINTS)}, and may add LOA2's finger joints "
+                   f"(l_thumb1..3, l_index1..3, ..., r_pinky1..3)")
     missing = [jn for jn in LOA1_JOINTS if jn not in by_name]
     if missing:
         raise _Bad(f"missing joint {missing[0]} (an H-Anim LOA1 rig has all 18)")
+    fingers = [jn for jn in FINGER_JOINTS if jn in by_name]
+    if fingers and len(fingers) != len(FINGER_JOINTS):
+        absent = next(jn for jn in FINGER_JOINTS if jn not in by_name)
+        raise _Bad(f"missing joint {absent}: a rig with fingers has all {len(FINGER_JOINTS)} "
+                   f"finger joints")
+    names = LOA2_HAND_JOINTS if fingers else LOA1_JOINTS
+    leaves = FINGER_TIPS | LOA1_LEAVES if fingers else LOA1_LEAVES
+    tips = leaves | {"l_wrist", "r_wrist"}     # a wrist keeps its hand's tip with fingers too
     _check_tree(by_name)
-    offsets = [_vec3(by_name[jn].get("offset"), f"joint {jn}: offset") for jn in LOA1_JOINTS]
-    bones = [by_name[jn].get("unity") for jn in LOA1_JOINTS]
-    for jn, bone in zip(LOA1_JOINTS, bones, strict=True):
+    offsets = [_vec3(by_name[jn].get("offset"), f"joint {jn}: offset") for jn in names]
+    bones = [by_name[jn].get("unity") for jn in names]
+    for jn, bone in zip(names, bones, strict=True):
         if bone is not None and bone not in HUMAN_BODY_BONES:
             raise _Bad(f"joint {jn}: unity {bone!r} is not a Unity HumanBodyBones name")
         if bone is not None and bones.count(bone) > 1:
             raise _Bad(f"unity bone {bone} is given to two joints")
-        if ("end_site" in by_name[jn]) != (jn in LOA1_LEAVES):
-            raise _Bad(f"joint {jn}: a leaf needs an end_site offset (its tip)"
-                       if jn in LOA1_LEAVES else f"joint {jn}: only leaves have an end_site")
-    ends = [_vec3(by_name[jn]["end_site"], f"joint {jn}: end_site") if jn in LOA1_LEAVES else None
-            for jn in LOA1_JOINTS]
+        if jn in leaves and "end_site" not in by_name[jn]:
+            raise _Bad(f"joint {jn}: a leaf needs an end_site offset (its tip)")
+        if jn not in tips and "end_site" in by_name[jn]:
+            raise _Bad(f"joint {jn}: only leaves have an end_site")
+    ends = [_vec3(by_name[jn]["end_site"], f"joint {jn}: end_site") if jn in tips else None
+            for jn in names]
     for jn in ("l_elbow", "l_wrist", "r_elbow", "r_wrist"):
         if math.dist(offsets[LOA1_JOINTS.index(jn)], (0.0, 0.0, 0.0)) < _MIN_ARM_BONE:
             raise _Bad(f"joint {jn}: the arm bone ending here is shorter than 1 cm")
-    return Rig(name=name, joints=LOA1_JOINTS,
-               parents=LOA1_PARENT_INDEX,
+    return Rig(name=name, joints=names,
+               parents=tuple(-1 if LOA2_HAND_PARENT[j] is None
+                             else names.index(LOA2_HAND_PARENT[j]) for j in names),
                offsets=np.array(offsets), unity_bones=tuple(bones),
                end_sites=tuple(ends), elbow_flexion=_limits(data.get("limits")),
                source=str(path), volume_radii=_body(data.get("body")),
@@ -427,9 +469,9 @@ def _check_tree(by_name: dict[str, dict[str, Any]]) -> None:
                 raise _Bad(f"the hierarchy has a cycle: {' -> '.join(loop)}")
             chain.append(cur)
             cur = by_name[cur].get("parent")
-    for jn in LOA1_JOINTS:
-        if by_name[jn].get("parent") != LOA1_PARENT[jn]:
-            raise _Bad(f"joint {jn}: parent must be {LOA1_PARENT[jn]} in H-Anim LOA1, "
+    for jn in by_name:
+        if by_name[jn].get("parent") != LOA2_HAND_PARENT[jn]:
+            raise _Bad(f"joint {jn}: parent must be {LOA2_HAND_PARENT[jn]} in H-Anim LOA1, "
                        f"not {by_name[jn].get('parent')}")
 
 

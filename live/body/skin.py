@@ -38,7 +38,7 @@ from scipy.spatial.transform import Rotation
 
 from live.body.gltf import GltfDataError, binary_chunk, read_accessor
 from live.body.materials import Material, material, used_images
-from live.body.rig import LOA1_JOINTS, Pose, Rig, forward_kinematics
+from live.body.rig import FINGER_JOINTS, LOA1_JOINTS, LOA2_HAND_JOINTS, Pose, Rig, forward_kinematics
 from live.body.spine import carried_joints, spine_points, spread
 from live.body.vrm import (
     _TO_HANIM,
@@ -47,6 +47,7 @@ from live.body.vrm import (
     _parents,
     _read_glb,
     _world_matrices,
+    finger_nodes,
     shared_spine_bones,
 )
 from live.errors import LiveMotionError, RigError
@@ -77,8 +78,8 @@ class Primitive:
 class SkinnedModel:
     """A VRM's drawable meshes and how the rig's pose moves them (module doc).
 
-    ``driver[k]`` is the LOA1 joint (an index into the rig's joints) that
-    moves slot ``k``, or ``len(LOA1_JOINTS) + i`` for the ``i``-th spine
+    ``driver[k]`` is the rig joint (an index into the rig's joints) that
+    moves slot ``k``, or ``len(rig) + i`` for the ``i``-th spine
     bone below the top of a spread spine (``spine_bones`` > 1: module doc)."""
 
     source: str
@@ -135,7 +136,7 @@ def _model(gltf: Any, blob: bytes, path: str, version: str, bones: dict[str, int
         raise SkinError(f"{path}: the node hierarchy has a cycle")
     turn = np.diag([*_TO_HANIM[version], 1.0])
     shares = shared_spine_bones(bones, parent)
-    drivers = _node_drivers(bones, parent, shares)
+    drivers = _node_drivers(bones, parent, shares, finger_nodes(bones, parent, version))
     slot_of: dict[tuple[int, int], int] = {}      # (skin or -1 - node, joint node) -> slot
     bind: list[np.ndarray] = []
     slot_nodes: list[int] = []
@@ -200,15 +201,21 @@ def _scene_nodes(gltf: Any, parent: list[int]) -> list[int]:
 
 
 def _node_drivers(bones: dict[str, int], parent: list[int],
-                  shares: tuple[str, ...]) -> list[int]:
-    """Each node's driver: its own LOA1 joint, else its nearest driven
+                  shares: tuple[str, ...], fingers: dict[str, int] | None = None) -> list[int]:
+    """Each node's driver: its own rig joint (LOA1's, and LOA2's fingers when
+    the rig has them: ``fingers``, vrm.finger_nodes), else its nearest driven
     ancestor's, else the root's (HumanoidRoot, 0). With a spread spine the
-    bones below its top get the extra drivers and the top one vl5's."""
+    bones below its top get the extra drivers (after the rig's joints) and
+    the top one vl5's."""
+    joints = LOA2_HAND_JOINTS if fingers else LOA1_JOINTS
     own = {bones[b]: LOA1_JOINTS.index(j) for j, b in LOA1_VRM_BONES.items() if b in bones}
+    for j, node in (fingers or {}).items():
+        if j in FINGER_JOINTS:
+            own[node] = joints.index(j)
     if shares:
         chain = ["spine", *shares]
         for i, bone in enumerate(chain[:-1]):
-            own[bones[bone]] = len(LOA1_JOINTS) + i
+            own[bones[bone]] = len(joints) + i
         own[bones[chain[-1]]] = LOA1_JOINTS.index("vl5")
     out = [-1] * len(parent)
 

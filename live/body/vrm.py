@@ -24,6 +24,16 @@ the spine's bend where they carry the head and both arms (live/body/spine.py).
 The body volume (the capsules the arms are kept out of) is measured on the
 avatar's skinned mesh (live/body/volume.py).
 
+Fingers. When the avatar has all five digits of both hands, three bones
+each, the rig gets LOA2's 30 finger joints (live/body/rig.py FINGER_JOINTS)
+at the avatar's own bone positions. A VRM humanoid may leave finger bones
+out of its map (a thumb, a distal bone) while its skeleton has them: a
+missing distal is the only child node of its intermediate, a missing thumb
+the one child chain of the hand that no mapped finger starts (``finger_nodes``).
+Each fingertip is the distal bone's child node if it has one, else the distal
+bone's length again past it, 0.8 of the bone before. VRM 1.0's thumb bones are
+Metacarpal, Proximal, Distal; VRM 0.x's (Unity's) Proximal, Intermediate, Distal.
+
 End sites (leaves' tips, drawn and written to BVH) come from the avatar too:
 the head's from the top of its meshes, the hand's from the middle finger, the
 toe's from the sole (the meshes' lowest point).
@@ -40,7 +50,17 @@ import numpy as np
 from pygltflib import GLTF2
 from scipy.spatial.transform import Rotation
 
-from live.body.rig import HUMAN_BODY_BONES, LOA1_JOINTS, LOA1_PARENT_INDEX, Rig
+from live.body.rig import (
+    DIGITS,
+    FINGER_JOINTS,
+    FINGER_UNITY,
+    HUMAN_BODY_BONES,
+    LOA1_JOINTS,
+    LOA1_PARENT_INDEX,
+    LOA2_HAND_JOINTS,
+    LOA2_HAND_PARENT,
+    Rig,
+)
 from live.errors import RigError
 
 log = logging.getLogger(__name__)
@@ -116,7 +136,9 @@ def load_vrm_rig(path: str | Path) -> AvatarRig:
         raise RigError(f"{path}: the node hierarchy has a cycle")
     world = matrices[:, :3, 3] * _TO_HANIM[version]
     floor, top = _mesh_bounds_y(gltf, matrices)
-    rig = _build(path, {b: world[n] for b, n in bones.items()}, floor, top)
+    fingers = finger_nodes(bones, parent, version)
+    rig = _build(path, {b: world[n] for b, n in bones.items()}, floor, top,
+                 {j: world[n] for j, n in fingers.items()})
     extra, rest = _stream_skeleton(bones, parent, world)
     shares = tuple(_unity(b) for b in shared_spine_bones(bones, parent))
     avatar = AvatarRig(**{f.name: getattr(rig, f.name) for f in fields(Rig)},
@@ -246,6 +268,52 @@ def _mesh_bounds_y(gltf: Any, world: np.ndarray) -> tuple[float | None, float | 
     return (min(lo), max(hi)) if lo else (None, None)
 
 
+_VRM_DIGIT = {"thumb": "Thumb", "index": "Index", "middle": "Middle", "ring": "Ring",
+              "pinky": "Little"}
+_PHALANGES = {"0.x": ("Proximal", "Intermediate", "Distal"),
+              "1.0": ("Proximal", "Intermediate", "Distal")}
+_THUMB_1_0 = ("Metacarpal", "Proximal", "Distal")
+_TIP_SHARE = 0.8    # a fingertip past the distal joint, per the bone before it
+
+
+def _only_child(node: int, parent: list[int]) -> int | None:
+    kids = [i for i, p in enumerate(parent) if p == node]
+    return kids[0] if len(kids) == 1 else None
+
+
+def finger_nodes(bones: dict[str, int], parent: list[int], version: str) -> dict[str, int]:
+    """The node of each LOA2 finger joint (and ``<joint>.tip`` for a tip
+    node, when the skeleton has one) if the avatar has all 30, else {}."""
+    out: dict[str, int] = {}
+    for s, side in (("l", "left"), ("r", "right")):
+        hand = bones.get(f"{side}Hand")
+        if hand is None:
+            return {}
+        for digit in DIGITS:
+            names = _THUMB_1_0 if digit == "thumb" and version == "1.0" else _PHALANGES[version]
+            chain = [bones.get(f"{side}{_VRM_DIGIT[digit]}{n}") for n in names]
+            if chain[0] is None and digit == "thumb":
+                chain[0] = _free_chain(hand, bones, parent)
+            for k in (1, 2):
+                if chain[k] is None and chain[k - 1] is not None:
+                    chain[k] = _only_child(chain[k - 1], parent)
+            if any(n is None for n in chain):
+                return {}
+            for k, node in enumerate(chain):
+                out[f"{s}_{digit}{k + 1}"] = int(node)  # type: ignore[arg-type]
+            tip = _only_child(int(chain[2]), parent)  # type: ignore[arg-type]
+            if tip is not None:
+                out[f"{s}_{digit}3.tip"] = tip
+    return out
+
+
+def _free_chain(hand: int, bones: dict[str, int], parent: list[int]) -> int | None:
+    """The one child of ``hand`` no humanoid bone names (the thumb a map left out)."""
+    named = set(bones.values())
+    kids = [i for i, p in enumerate(parent) if p == hand and i not in named]
+    return kids[0] if len(kids) == 1 else None
+
+
 _Offsets = tuple[tuple[str, tuple[float, float, float]], ...]
 SPINE_UPPER = ("chest", "upperChest")   # bones that may share the spine's bend
 
@@ -300,7 +368,7 @@ def _stream_skeleton(bones: dict[str, int], parent: list[int],
 
 
 def _build(path: Path, at: dict[str, np.ndarray], floor: float | None,
-           top: float | None) -> Rig:
+           top: float | None, fingers: dict[str, np.ndarray] | None = None) -> Rig:
     """Offsets from parent joints, unity names and end sites, from bone positions."""
     pos = {j: at[b] for j, b in LOA1_VRM_BONES.items() if b in at}
     hips = pos["sacroiliac"]
@@ -336,9 +404,32 @@ def _build(path: Path, at: dict[str, np.ndarray], floor: float | None,
         "l_midtarsal": _toe_tip(pos, "l", sole),
         "r_midtarsal": _toe_tip(pos, "r", sole),
     }
-    return Rig(name=path.stem, joints=LOA1_JOINTS, parents=LOA1_PARENT_INDEX,
+    joints: tuple[str, ...] = LOA1_JOINTS
+    parents: tuple[int, ...] = LOA1_PARENT_INDEX
+    if fingers:
+        joints = LOA2_HAND_JOINTS
+        parents = tuple(-1 if LOA2_HAND_PARENT[j] is None else joints.index(LOA2_HAND_PARENT[j])
+                        for j in joints)
+        for j in FINGER_JOINTS:
+            pos[j] = fingers[j]
+        offsets = np.vstack([offsets, [pos[j] - pos[LOA2_HAND_PARENT[j]]  # type: ignore[index]
+                                       for j in FINGER_JOINTS]])
+        for k, j in enumerate(FINGER_JOINTS):
+            if np.linalg.norm(offsets[len(LOA1_JOINTS) + k]) < 1e-4:
+                raise RigError(f"{path}: the VRM finger bone {FINGER_UNITY[j]} sits on its parent")
+        unity += [FINGER_UNITY[j] for j in FINGER_JOINTS]
+        for j in FINGER_JOINTS:
+            if not j.endswith("3"):
+                continue
+            tip = fingers.get(f"{j}.tip")
+            before = pos[j] - pos[LOA2_HAND_PARENT[j]]  # type: ignore[index]
+            reach = (tip - pos[j]) if tip is not None else _TIP_SHARE * before
+            if np.linalg.norm(reach) < 1e-4:
+                reach = _TIP_SHARE * before
+            ends[j] = reach
+    return Rig(name=path.stem, joints=joints, parents=parents,
                offsets=offsets, unity_bones=tuple(unity),
-               end_sites=tuple(None if j not in ends else _point(ends[j]) for j in LOA1_JOINTS),
+               end_sites=tuple(None if j not in ends else _point(ends[j]) for j in joints),
                source=str(path))
 
 

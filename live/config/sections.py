@@ -368,6 +368,27 @@ class MotionSection(Section):
         0.6, Float(0.05, 1.0),
         "share of a segment's own loudness in its size; the rest carries over from the "
         "segments before, so sizes change smoothly")
+    # hands and legs, after the IK (live/motion/layers.py)
+    hands: bool = setting(
+        True, Bool(), "finger layer: hand shapes per style and loudness, firming at the ictus")
+    hand_grip: float = setting(
+        0.5, Float(0.0, 1.0),
+        "the right hand's shape while conducting: 0 an open palm (legato), 1 fingers gathered "
+        "as if holding a baton")
+    hand_firm: float = setting(
+        0.1, Float(0.0, 0.3),
+        "how much the fingers close at the ictus (a share of their curl), released after it")
+    legs: bool = setting(
+        True, Bool(), "leg layer: the weight on one leg, shifting at phrase boundaries, feet planted")
+    weight_shift_s: float = setting(
+        24.0, Float(4.0, 300.0),
+        "the weight moves to the other leg at the first phrase boundary after this many seconds")
+    hip_shift: float = setting(
+        0.02, Float(0.0, 0.05),
+        "how far the hips move sideways over the loaded leg (m); the upper body moves with them")
+    knee_dip: float = setting(
+        0.004, Float(0.0, 0.03),
+        "how far the hips sink on a full-strength beat, the knees flexing (m; 0: never)")
     # last, as MotionParams.as_json has always listed it
     preset: str = setting(
         NO_PRESET, Text(60),

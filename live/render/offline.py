@@ -16,6 +16,7 @@ from scipy.spatial.transform import Rotation
 from live.body.contact import arm_penetration
 from live.body.ik import elbow_turns, solve_pose
 from live.body.rig import Pose, Rig, forward_kinematics
+from live.motion.layers import with_limbs
 from live.motion.params import MotionParams
 from live.motion.planner import MotionPlan, plan_song
 from live.segmentation.dp import Segment
@@ -43,7 +44,8 @@ def frame_times(duration_s: float, fps: float) -> np.ndarray:
 
 def render_plan(plan: MotionPlan, rig: Rig, times: np.ndarray,
                 progress: Callable[[int, int], None] | None = None) -> Rendered:
-    """Sample, solve and run FK for every time, in chunks of CHUNK frames."""
+    """Sample, solve, lay the fingers and legs on (live/motion/layers.py) and
+    run FK for every time, in chunks of CHUNK frames."""
     times = np.asarray(times, dtype=float)
     n = len(times)
     rot = np.empty((n, len(rig), 4))
@@ -54,7 +56,8 @@ def render_plan(plan: MotionPlan, rig: Rig, times: np.ndarray,
     tip = np.asarray(rig.end_sites[head] or (0.0, 0.0, 0.0), dtype=float)
     for a in range(0, n, CHUNK):
         b = min(n, a + CHUNK)
-        pose = solve_pose(rig, plan.sample_many(times[a:b]))
+        targets = plan.sample_many(times[a:b])
+        pose = with_limbs(rig, plan, times[a:b], solve_pose(rig, targets), targets.head[:, 0])
         fk = forward_kinematics(rig, pose)
         rot[a:b], root[a:b], pos[a:b] = pose.rotations, pose.root_position, fk.positions
         top[a:b] = fk.positions[:, head] + Rotation.from_quat(fk.rotations[:, head]).apply(tip)

@@ -498,8 +498,9 @@ class Daemon:
                         rows, leaving[i] = leaving[i].step(
                             deadline, clock.period, performer.rows_at(leaving[i].render_s), ready,
                             performer.motion.wrist_speed_max * clock.period)
-                        outgoing += self._send(station, performer.pose_of(rows),
-                                               leaving[i].render_s, deadline)
+                        pose = performer.limbs_at(leaving[i].render_s, rows,
+                                                  performer.pose_of(rows))
+                        outgoing += self._send(station, pose, leaving[i].render_s, deadline)
             late = clock.sleep_until(deadline)
             clock.stats.record(late, clock.period)
             if late > clock.period:

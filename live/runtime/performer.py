@@ -25,6 +25,7 @@ from live.body.rig import DEFAULT_RIG, Pose, Rig
 from live.config.sections import MidiSection
 from live.midi.follow import Followed, LiveLead
 from live.midi.notes import Note, retune_tracker, tracker_from_config
+from live.motion.layers import with_limbs
 from live.motion.params import AUTO_PRESET, AutoParams, MotionParams, following
 from live.motion.planner import MotionPlan, MotionState, part_start, plan_segment
 from live.runtime.handover import Handover, Rows
@@ -242,7 +243,14 @@ class Performer:
     # --- the frame thread ----------------------------------------------------
 
     def pose_at(self, render_s: float) -> Pose:
-        return solve_pose_rows(self.rig, self.rows_at(render_s))
+        """The frame's pose: the IK of its targets, the fingers and legs laid on
+        (live/motion/layers.py, as the offline render does)."""
+        rows = self.rows_at(render_s)
+        return self.limbs_at(render_s, rows, solve_pose_rows(self.rig, rows))
+
+    def limbs_at(self, render_s: float, rows: Rows, pose: Pose) -> Pose:
+        """``pose`` (the IK of ``rows``) with the fingers and legs of ``render_s``."""
+        return with_limbs(self.rig, self.plan, render_s, pose, rows[3][0])
 
     def rows_at(self, render_s: float) -> Rows:
         """The frame's targets at render time ``render_s`` (``pose_at`` before the IK)."""
@@ -258,7 +266,9 @@ class Performer:
     def rest_pose(self) -> Pose:
         """The ready pose (arms down), what a stopped show leaves on screen:
         still, not breathing (it is the last frame a receiver holds)."""
-        return self.pose_of(self.ready_rows())
+        rows = self.ready_rows()
+        empty = MotionPlan.empty(self.rig, self.motion, math.inf)
+        return with_limbs(self.rig, empty, 0.0, self.pose_of(rows), rows[3][0])
 
     def take_events(self) -> list[Event]:
         """The musical events of the segments planned since the last call, in
