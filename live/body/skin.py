@@ -38,7 +38,14 @@ from scipy.spatial.transform import Rotation
 
 from live.body.gltf import GltfDataError, binary_chunk, read_accessor
 from live.body.materials import Material, material, used_images
-from live.body.rig import FINGER_JOINTS, LOA1_JOINTS, LOA2_HAND_JOINTS, Pose, Rig, forward_kinematics
+from live.body.rig import (
+    FINGER_JOINTS,
+    LOA1_JOINTS,
+    LOA2_HAND_JOINTS,
+    Pose,
+    Rig,
+    forward_kinematics,
+)
 from live.body.spine import carried_joints, spine_points, spread
 from live.body.vrm import (
     _TO_HANIM,

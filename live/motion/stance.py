@@ -22,8 +22,8 @@ import math
 
 from live.body.limbs import sink_for
 from live.body.rig import Rig
-from live.motion.hands import GAP_S, ruling, smooth
 from live.config.sections import MotionSection
+from live.motion.hands import GAP_S, ruling, smooth
 from live.motion.planner import MotionPlan, SegmentPlan
 
 DEFAULTS = MotionSection()

@@ -40,6 +40,33 @@ LIMBS: tuple[tuple[str, str, float, float, str], ...] = (
     ("r_elbow", "r_wrist", 0.044, 0.034, "right"),
     ("r_wrist", "r_wrist.end", 0.038, 0.03, "right"),
 )
+# With fingers (LOA2), each hand is a palm (wrist to the middle knuckle) and
+# thin digits instead of the one paddle to the fingertip.
+FINGER_RADIUS = 0.0085
+
+
+def _hand_limbs() -> tuple[tuple[str, str, float, float, str], ...]:
+    out = []
+    for s, part in (("l", "left"), ("r", "right")):
+        out.append((f"{s}_wrist", f"{s}_middle1", 0.036, 0.03, part))
+        for d in ("thumb", "index", "middle", "ring", "pinky"):
+            chain = [f"{s}_wrist" if d == "thumb" else f"{s}_{d}1", *(f"{s}_{d}{k}" for k in
+                     ((1, 2, 3) if d == "thumb" else (2, 3))), f"{s}_{d}3.end"]
+            r = FINGER_RADIUS * (1.15 if d == "thumb" else 1.0)
+            out += [(a, b, r, 0.9 * r, part) for a, b in zip(chain, chain[1:], strict=False)]
+    return tuple(out)
+
+
+FINGER_LIMBS = _hand_limbs()
+LIMBS_WITH_FINGERS = tuple(limb for limb in LIMBS if not limb[1].endswith("_wrist.end")) \
+    + FINGER_LIMBS
+
+
+def limbs_of(rig: Rig) -> tuple[tuple[str, str, float, float, str], ...]:
+    """The limbs drawn for ``rig``: LIMBS, with fingers when it has them."""
+    return LIMBS_WITH_FINGERS if rig.has_fingers else LIMBS
+
+
 # The head: a sphere this far from skullbase towards the head top, of this radius.
 HEAD_CENTRE = 0.55
 HEAD_RADIUS = 0.105
@@ -143,8 +170,9 @@ def body_instances(rig: Rig, fk: FK, colours: dict[str, tuple[float, float, floa
     """Limb frusta, joint spheres and the head of one posed frame, for upload."""
     pts = named_points(rig, fk)
     scale = rig.height / REFERENCE_HEIGHT
-    limbs = np.empty((len(LIMBS), 11), dtype=np.float32)
-    for k, (a, b, ra, rb, part) in enumerate(LIMBS):
+    table = limbs_of(rig)
+    limbs = np.empty((len(table), 11), dtype=np.float32)
+    for k, (a, b, ra, rb, part) in enumerate(table):
         limbs[k, 0:3], limbs[k, 3:6] = pts[a], pts[b]
         limbs[k, 6], limbs[k, 7] = ra * scale, rb * scale
         limbs[k, 8:11] = colours[part]
