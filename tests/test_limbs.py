@@ -105,8 +105,8 @@ def test_weight_shifts_rarely_at_phrase_boundaries():
 
 
 def test_live_pose_equals_offline_with_limbs():
-    from live.motion.layers import with_limbs
     from live.body.ik import solve_pose_rows
+    from live.motion.layers import with_limbs
     p = planned("folk", "adult")
     times = np.array([3.0, 17.25, 40.5])
     r = render_plan(p.plan, p.rig, times)
