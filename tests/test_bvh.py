@@ -69,7 +69,7 @@ def test_bvh_reads_back_with_the_bvh_package(name: str, tmp_path: Path) -> None:
 
     names = parsed.get_joints_names()
     assert names == [rig.joints[j] for j in depth_first(rig)]
-    assert set(names) == set(rig.joints) and len(names) == 18
+    assert set(names) == set(rig.joints) and len(names) == 18 + 30     # LOA1's and the fingers
     for joint in names:
         j = rig.index(joint)
         parent = parsed.joint_parent(joint)
@@ -83,12 +83,12 @@ def test_bvh_reads_back_with_the_bvh_package(name: str, tmp_path: Path) -> None:
         assert parsed.joint_channels(joint) == want
     assert parsed.get_joint("HumanoidRoot").value[0] == "ROOT"
     assert parsed.nframes == 120 and len(parsed.frames) == 120
-    assert all(len(row) == 6 + 3 * 17 for row in parsed.frames)
+    assert all(len(row) == 6 + 3 * (18 + 30 - 1) for row in parsed.frames)
     assert parsed.frame_time == pytest.approx(1 / 60, rel=1e-9)
     sites = parsed.search("End", "Site")
-    assert len(sites) == 5
+    assert len(sites) == 3 + 10        # head, toes and fingertips: with fingers a wrist is no leaf
     for leaf, tip in enumerate(rig.end_sites):
-        if tip is not None:     # each End Site hangs under its leaf joint
+        if tip is not None and not rig.children(leaf):     # each End Site hangs under its leaf joint
             (site,) = [s for s in sites if s.parent.name == rig.joints[leaf]]
             assert np.allclose([float(v) for v in site["OFFSET"]], tip)
 
@@ -129,7 +129,7 @@ def test_file_object_single_pose_and_header() -> None:
     motion = text.split("Frame Time: ")[1].splitlines()[1]
     values = [float(v) for v in motion.split()]
     assert values[:3] == pytest.approx(rig.offsets[0])
-    assert values[3:] == [0.0] * 54
+    assert values[3:] == [0.0] * 3 * len(rig)
     assert "-0.0" not in motion
 
 

@@ -53,7 +53,7 @@ def test_random_reachable_targets_are_reached(name: str) -> None:
     torso = rng.normal(size=(count, 3)) * 0.4
     root = rig.offsets[0] + rng.normal(size=(count, 3)) * 0.2
     pose = solve_pose(rig, BodyTargets(right, left, torso, rng.normal(size=(count, 3)) * 0.4), root)
-    assert pose.rotations.shape == (count, 18, 4)
+    assert pose.rotations.shape == (count, len(rig), 4)     # every joint: the fingers at rest
     pos = joint_positions(rig, pose)
     for side, target in (("right", right), ("left", left)):
         err = np.linalg.norm(pos[:, rig.joint(side, "wrist")] - _expected(rig, target, torso, root), axis=1)
@@ -155,7 +155,7 @@ def test_batch_equals_frame_by_frame_and_broadcasts_root() -> None:
                     _shell(rng, rig, "left", 24).reshape(shape + (3,)),
                     rng.normal(size=shape + (3,)) * 0.2, rng.normal(size=shape + (3,)) * 0.2)
     batch = solve_pose(rig, t, root_position=np.array([0.0, 1.0, 0.5]))
-    assert batch.rotations.shape == shape + (18, 4) and batch.root_position.shape == shape + (3,)
+    assert batch.rotations.shape == shape + (len(rig), 4) and batch.root_position.shape == shape + (3,)
     for i, j in ((0, 0), (3, 2), (5, 3)):
         one = solve_pose(rig, BodyTargets(t.right_wrist[i, j], t.left_wrist[i, j], t.torso[i, j],
                                           t.head[i, j]), np.array([0.0, 1.0, 0.5]))

@@ -9,8 +9,12 @@ import yaml
 from scipy.spatial.transform import Rotation
 
 from live.body.rig import (
+    FINGER_JOINTS,
+    FINGER_UNITY,
     LOA1_JOINTS,
     LOA1_PARENT,
+    LOA2_HAND_JOINTS,
+    LOA2_HAND_PARENT,
     Pose,
     forward_kinematics,
     joint_positions,
@@ -34,6 +38,7 @@ UNITY = {
     "l_hip": "LeftUpperLeg", "l_knee": "LeftLowerLeg", "l_ankle": "LeftFoot", "l_midtarsal": "LeftToes",
     "r_hip": "RightUpperLeg", "r_knee": "RightLowerLeg", "r_ankle": "RightFoot", "r_midtarsal": "RightToes",
 }
+JOINTS = len(LOA1_JOINTS) + len(FINGER_JOINTS)     # the bundled rigs: LOA1's 18 and LOA2's 30 fingers
 
 
 # --- bundled rigs --------------------------------------------------------------
@@ -45,21 +50,26 @@ def test_list_rigs_has_the_three_sizes() -> None:
 
 @pytest.mark.parametrize("name", RIGS)
 def test_rig_is_loa1(name: str) -> None:
+    """LOA1's 18 joints first, in their order, then LOA2's 30 finger joints."""
     rig = load_rig(name)
     assert rig.name == name
-    assert len(rig) == 18 and rig.joints == LOA1_JOINTS
+    assert len(rig) == 48 == JOINTS and rig.joints == LOA2_HAND_JOINTS and rig.has_fingers
+    assert rig.joints[:18] == LOA1_JOINTS and rig.joints[18:] == FINGER_JOINTS
     assert rig.joints[0] == "HumanoidRoot" and rig.parents[0] == -1
     for i, parent in enumerate(rig.parents[1:], start=1):
         assert 0 <= parent < i                       # parents before children
-        assert rig.joints[parent] == LOA1_PARENT[rig.joints[i]]
-    assert rig.offsets.shape == (18, 3) and np.isfinite(rig.offsets).all()
+        assert rig.joints[parent] == LOA2_HAND_PARENT[rig.joints[i]]
+        if i < 18:
+            assert rig.joints[parent] == LOA1_PARENT[rig.joints[i]]
+    assert rig.offsets.shape == (48, 3) and np.isfinite(rig.offsets).all()
     assert rig.index("l_wrist") == LOA1_JOINTS.index("l_wrist")
 
 
 @pytest.mark.parametrize("name", RIGS)
 def test_unity_bones_follow_design(name: str) -> None:
     rig = load_rig(name)
-    assert dict(zip(rig.joints, rig.unity_bones, strict=True)) == UNITY
+    assert dict(zip(rig.joints, rig.unity_bones, strict=True)) == {**UNITY, **FINGER_UNITY}
+    assert len(FINGER_UNITY) == 30 and len(set(FINGER_UNITY.values())) == 30
 
 
 @pytest.mark.parametrize("name", RIGS)
@@ -122,8 +132,23 @@ def test_joint_order_in_the_file_does_not_matter(tmp_path: Path) -> None:
     path = tmp_path / "reversed.yaml"
     path.write_text(yaml.safe_dump(doc))
     rig = load_rig(path)
-    assert rig.joints == LOA1_JOINTS
+    assert rig.joints == LOA2_HAND_JOINTS
     assert np.array_equal(rig.offsets, load_rig("tall").offsets)
+
+
+def test_a_rig_without_fingers_is_loa1_and_a_few_fingers_are_refused(tmp_path: Path) -> None:
+    """A user's LOA1 rig file (18 joints, as before LOA2's fingers) still loads;
+    fingers are all 30 or none."""
+    doc = yaml.safe_load((rigs_dir() / "adult.yaml").read_text())
+    bare = dict(doc, joints=[j for j in doc["joints"] if j["name"] in LOA1_JOINTS])
+    path = tmp_path / "loa1.yaml"
+    path.write_text(yaml.safe_dump(bare))
+    rig = load_rig(path)
+    assert rig.joints == LOA1_JOINTS and len(rig) == 18 and not rig.has_fingers
+    assert np.array_equal(rig.offsets, load_rig("adult").offsets[:18])
+    some = dict(doc, joints=[j for j in doc["joints"] if j["name"] != "r_pinky3"])
+    path.write_text(yaml.safe_dump(some))
+    assert "r_pinky3" in _one_line_error(path)
 
 
 # --- bad rig files -------------------------------------------------------------
@@ -234,12 +259,12 @@ def test_rotvec_of_tiny_and_zero_angles() -> None:
 
 def test_pose_checks_shapes() -> None:
     with pytest.raises(ValueError):
-        Pose(np.zeros(3), np.zeros((18, 3)))
+        Pose(np.zeros(3), np.zeros((JOINTS, 3)))
     with pytest.raises(ValueError):
-        Pose(np.zeros((4, 3)), np.zeros((5, 18, 4)))
+        Pose(np.zeros((4, 3)), np.zeros((5, JOINTS, 4)))
     pose = rest_pose(load_rig("adult"), (7,))
     assert pose.shape == (7,) and len(pose) == 7
-    assert stack_poses([pose.frame(0), pose.frame(1)]).rotations.shape == (2, 18, 4)
+    assert stack_poses([pose.frame(0), pose.frame(1)]).rotations.shape == (2, JOINTS, 4)
 
 
 @pytest.mark.parametrize("name", RIGS)
@@ -270,12 +295,13 @@ def test_fk_matches_joint_by_joint_reference(frames: tuple[int, ...]) -> None:
     rig = load_rig("adult")
     count = int(np.prod(frames)) if frames else 1
     rng = np.random.default_rng(count)
-    local = Rotation.random(count * 18, random_state=count).as_quat().reshape(frames + (18, 4))
+    n = len(rig)
+    local = Rotation.random(count * n, random_state=count).as_quat().reshape(frames + (n, 4))
     root = rng.normal(size=frames + (3,))
     pos, rot = forward_kinematics(rig, Pose(root, local))
-    assert pos.shape == frames + (18, 3) and rot.shape == frames + (18, 4)
-    flat_pos, flat_rot = pos.reshape(-1, 18, 3), rot.reshape(-1, 18, 4)
-    flat_local, flat_root = local.reshape(-1, 18, 4), root.reshape(-1, 3)
+    assert pos.shape == frames + (n, 3) and rot.shape == frames + (n, 4)
+    flat_pos, flat_rot = pos.reshape(-1, n, 3), rot.reshape(-1, n, 4)
+    flat_local, flat_root = local.reshape(-1, n, 4), root.reshape(-1, 3)
     for f in range(0, count, max(1, count // 7)):
         want_pos, want_rot = _reference_fk(rig, flat_root[f], flat_local[f])
         assert np.allclose(flat_pos[f], want_pos, atol=1e-12)

@@ -99,10 +99,13 @@ def test_every_primitive_is_read_with_its_skin(avatar) -> None:
     assert np.allclose(prim.positions.min(axis=0), pos["min"], atol=1e-6)
     assert np.allclose(prim.weights.sum(axis=1), 1.0, atol=1e-5)
     assert len(model.bind) == len(doc["skins"][0]["joints"])
-    # the right hand's fingers follow the rig's right wrist, the neck its spine
+    # the right hand's fingers follow the rig's finger joints (LOA2's, the
+    # thumb and a distal the humanoid leaves out found in the skeleton), the neck its spine
     names = {n["name"]: i for i, n in enumerate(doc["nodes"])}
     by_node = dict(zip(model.slot_nodes, model.driver, strict=True))
-    assert by_node[names["IndexFinger2_R"]] == rig.index("r_wrist")
+    assert by_node[names["IndexFinger2_R"]] == rig.index("r_index2")
+    assert by_node[names["IndexFinger3_R"]] == rig.index("r_index3")
+    assert by_node[names["Thumb1_R"]] == rig.index("r_thumb2")
     assert by_node[names["Neck"]] == rig.index("vl5")
     assert by_node[names["Right elbow"]] == rig.index("r_elbow")
 

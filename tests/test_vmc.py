@@ -56,7 +56,7 @@ def test_frame_structure(rig):
     assert len(root) == 1 and root[0][1] == "sfffffff" and root[0][2][0] == "root"
     bones = bones_of(messages)
     mapped = {b for b in rig.unity_bones if b}
-    assert set(bones) == mapped and len(mapped) == 17
+    assert set(bones) == mapped and len(mapped) == 17 + 30       # LOA1's bones and the fingers
     assert all(tags == "sfffffff" for addr, tags, _ in messages if addr == "/VMC/Ext/Bone/Pos")
     # Blend/Apply ends the frame, in the last bundle, once
     assert messages[-1][:2] == ("/VMC/Ext/Blend/Apply", "")
@@ -268,7 +268,7 @@ def test_oscdump_reads_our_bundles(rig):
         dump.terminate()
         text = dump.communicate(timeout=5)[0]
     lines = [line for line in text.splitlines() if "/VMC/Ext/Bone/Pos" in line]
-    assert len(lines) == 17, text
+    assert len(lines) == 17 + 30, text          # LOA1's bones and the fingers
     assert any('sfffffff "RightLowerArm" 0.290000 0.000000 0.000000' in line for line in lines), text
     assert "/VMC/Ext/Root/Pos sfffffff \"root\"" in text and "/VMC/Ext/Blend/Apply" in text
     assert "/VMC/Ext/OK i 1" in text and "/VMC/Ext/T f 1.5" in text

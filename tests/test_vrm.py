@@ -11,7 +11,16 @@ import pytest
 from bvh import Bvh
 from scipy.spatial.transform import Rotation
 
-from live.body.rig import LOA1_JOINTS, Pose, forward_kinematics, load_rig, rest_pose
+from live.body.rig import (
+    FINGER_JOINTS,
+    FINGER_UNITY,
+    LOA1_JOINTS,
+    LOA2_HAND_JOINTS,
+    Pose,
+    forward_kinematics,
+    load_rig,
+    rest_pose,
+)
 from live.body.spine import carried_joints, spread
 from live.cli import main
 from live.config.loader import load_config
@@ -54,15 +63,19 @@ def avatar():
 
 
 def test_vrm0_becomes_an_loa1_rig_with_the_avatars_bone_names(avatar) -> None:
+    """LOA1's 18 joints and, the avatar having all five digits of both hands,
+    LOA2's 30 finger joints named by their Unity bones."""
     rig, doc, _ = avatar
-    assert rig.joints == LOA1_JOINTS and rig.name == "cryptovoxels"
+    assert rig.joints == LOA2_HAND_JOINTS and rig.name == "cryptovoxels"
+    assert rig.joints[:18] == LOA1_JOINTS
     human = {b["bone"]: b["node"] for b in doc["extensions"]["VRM"]["humanoid"]["humanBones"]}
     assert {"leftToes", "rightToes", "chest", "neck"} <= set(human)
     bones = dict(zip(rig.joints, rig.unity_bones, strict=True))
     assert bones["HumanoidRoot"] is None
     assert bones["l_shoulder"] == "LeftUpperArm" and bones["r_wrist"] == "RightHand"
     assert bones["l_midtarsal"] == "LeftToes" and bones["vl5"] == "Spine"
-    assert sum(b is not None for b in bones.values()) == 17
+    assert sum(b is not None for b in bones.values()) == 17 + 30
+    assert {j: bones[j] for j in FINGER_JOINTS} == FINGER_UNITY
 
 
 def test_segment_lengths_and_widths_are_the_node_distances(avatar) -> None:
@@ -116,6 +129,28 @@ def humanoid_nodes(doc: dict) -> dict[str, int]:
     return {b[0].upper() + b[1:]: n for b, n in human.items()}
 
 
+def skeleton_nodes(doc: dict) -> dict[str, int]:
+    """``humanoid_nodes`` and the finger bones the humanoid leaves out but the
+    skeleton has: a distal bone the only child node of its intermediate, a
+    thumb the one unnamed child chain of the hand (Proximal, Intermediate,
+    Distal down it)."""
+    nodes = humanoid_nodes(doc)
+    kids = {i: n.get("children", []) for i, n in enumerate(doc["nodes"])}
+    named = set(nodes.values())
+    out = dict(nodes)
+    for side in ("Left", "Right"):
+        free = [c for c in kids[nodes[f"{side}Hand"]] if c not in named]
+        chain = [f"{side}Thumb{p}" for p in ("Proximal", "Intermediate", "Distal")]
+        if chain[0] not in out and len(free) == 1:
+            out[chain[0]] = free[0]
+        for finger in ("Thumb", "Index", "Middle", "Ring", "Little"):
+            for before, bone in (("Proximal", "Intermediate"), ("Intermediate", "Distal")):
+                up = out.get(f"{side}{finger}{before}")
+                if f"{side}{finger}{bone}" not in out and up is not None and len(kids[up]) == 1:
+                    out[f"{side}{finger}{bone}"] = kids[up][0]
+    return out
+
+
 def test_vmc_sends_the_avatars_own_skeleton_in_unity_axes(avatar) -> None:
     """Every Bone/Pos position is the avatar's bone offset from the nearest
     bone the stream sends above it, in Unity's axes (UniVRM 0.x wrote Unity's
@@ -123,7 +158,12 @@ def test_vmc_sends_the_avatars_own_skeleton_in_unity_axes(avatar) -> None:
     rig, doc, world = avatar
     sent = sent_bones(rig)
     sent.pop("root")
-    nodes = humanoid_nodes(doc)
+    nodes = skeleton_nodes(doc)
+    # the humanoid of this file names neither thumb nor the index distals: the
+    # stream sends them from the skeleton's own nodes all the same
+    unnamed = set(nodes) - set(humanoid_nodes(doc))
+    assert unnamed == {f"{s}{b}" for s in ("Left", "Right") for b in
+                       ("ThumbProximal", "ThumbIntermediate", "ThumbDistal", "IndexDistal")}
     extra = {"Chest", "Neck", "LeftShoulder", "RightShoulder"}   # no UpperChest in this file
     assert set(sent) == {b for b in rig.unity_bones if b} | extra
     parent = {c: i for i, n in enumerate(doc["nodes"]) for c in n.get("children", [])}
@@ -143,7 +183,7 @@ def test_vmc_sends_the_avatars_own_skeleton_in_unity_axes(avatar) -> None:
 
 def test_a_bundled_rig_sends_no_extra_bones() -> None:
     sent = sent_bones(load_rig("adult"))
-    assert len(sent) == 1 + 17 and "Neck" not in sent
+    assert len(sent) == 1 + 17 + 30 and "Neck" not in sent      # root, LOA1's bones, the fingers
 
 
 # --- VRM 1.0 -------------------------------------------------------------------
@@ -184,9 +224,11 @@ def receiver_fk(doc: dict, bones: dict, root: np.ndarray, version: str,
     """What a three-vrm-like receiver shows, by bone: the stream's rotations,
     converted as docs/RECEIVERS.md says, set on the normalized bones (rest
     rotation identity, rest offsets the file's node positions); the bones the
-    stream does not send stay at rest; the root moves by Root/Pos and the hips
-    sit at Bone/Pos. With ``positions`` every sent bone sits at its Bone/Pos
-    (EVMC4U's BonePositionSynchronize) instead of the file's rest offset."""
+    stream does not send stay at rest, and so do the bones the file's humanoid
+    does not name (a receiver finds a bone by its humanoid name); the root
+    moves by Root/Pos and the hips sit at Bone/Pos. With ``positions`` every
+    sent bone sits at its Bone/Pos (EVMC4U's BonePositionSynchronize) instead
+    of the file's rest offset. Returns the positions of the sent bones it shows."""
     q_sign, p_sign = RECEIVER_CONVERSIONS[version]
     human = humanoid_nodes(doc)
     by_node = {n: b for b, n in human.items()}
@@ -215,7 +257,7 @@ def receiver_fk(doc: dict, bones: dict, root: np.ndarray, version: str,
     for i in range(len(doc["nodes"])):
         if i not in parent:
             visit(i)
-    return {b: pos[human[b]] for b in bones}
+    return {b: pos[human[b]] for b in bones if b in human}
 
 
 def shown_and_wanted(doc: dict, rig, pose: Pose, version: str,
@@ -231,7 +273,7 @@ def shown_and_wanted(doc: dict, rig, pose: Pose, version: str,
     if getattr(rig, "vmc_spine_shares", ()) and "Chest" in sent:
         fk[carried_joints(rig)] += spread(rig, pose)[2]
     fk = fk * TO_GLTF[version]
-    mapped = [b for b in rig.unity_bones if b]
+    mapped = [b for b in rig.unity_bones if b and b in shown]
     return (np.array([shown[b] for b in mapped]),
             np.array([fk[rig.unity_bones.index(b)] for b in mapped]))
 
@@ -250,6 +292,7 @@ def test_documented_conversions_put_the_avatar_where_the_rig_is(tmp_path: Path, 
         pose = Pose(rig.offsets[0] + rng.normal(scale=0.1, size=3), rot)
         for positions in (False, True):   # bone positions ignored, or applied
             shown, want = shown_and_wanted(doc, rig, pose, version, positions)
+            assert len(shown) == 17 + 22      # LOA1's bones, the 22 finger bones the file names
             assert np.allclose(shown, want, atol=2e-5), (version, k, positions)
 
 

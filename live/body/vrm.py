@@ -53,6 +53,7 @@ from scipy.spatial.transform import Rotation
 from live.body.rig import (
     DIGITS,
     FINGER_JOINTS,
+    FINGER_PARENT,
     FINGER_UNITY,
     HUMAN_BODY_BONES,
     LOA1_JOINTS,
@@ -295,13 +296,15 @@ def finger_nodes(bones: dict[str, int], parent: list[int], version: str) -> dict
             if chain[0] is None and digit == "thumb":
                 chain[0] = _free_chain(hand, bones, parent)
             for k in (1, 2):
-                if chain[k] is None and chain[k - 1] is not None:
-                    chain[k] = _only_child(chain[k - 1], parent)
-            if any(n is None for n in chain):
+                before = chain[k - 1]
+                if chain[k] is None and before is not None:
+                    chain[k] = _only_child(before, parent)
+            nodes = [n for n in chain if n is not None]
+            if len(nodes) != len(chain):
                 return {}
-            for k, node in enumerate(chain):
-                out[f"{s}_{digit}{k + 1}"] = int(node)  # type: ignore[arg-type]
-            tip = _only_child(int(chain[2]), parent)  # type: ignore[arg-type]
+            for k, node in enumerate(nodes):
+                out[f"{s}_{digit}{k + 1}"] = node
+            tip = _only_child(nodes[2], parent)
             if tip is not None:
                 out[f"{s}_{digit}3.tip"] = tip
     return out
@@ -412,7 +415,7 @@ def _build(path: Path, at: dict[str, np.ndarray], floor: float | None,
                         for j in joints)
         for j in FINGER_JOINTS:
             pos[j] = fingers[j]
-        offsets = np.vstack([offsets, [pos[j] - pos[LOA2_HAND_PARENT[j]]  # type: ignore[index]
+        offsets = np.vstack([offsets, [pos[j] - pos[FINGER_PARENT[j]]
                                        for j in FINGER_JOINTS]])
         for k, j in enumerate(FINGER_JOINTS):
             if np.linalg.norm(offsets[len(LOA1_JOINTS) + k]) < 1e-4:
@@ -422,7 +425,7 @@ def _build(path: Path, at: dict[str, np.ndarray], floor: float | None,
             if not j.endswith("3"):
                 continue
             tip = fingers.get(f"{j}.tip")
-            before = pos[j] - pos[LOA2_HAND_PARENT[j]]  # type: ignore[index]
+            before = pos[j] - pos[FINGER_PARENT[j]]
             reach = (tip - pos[j]) if tip is not None else _TIP_SHARE * before
             if np.linalg.norm(reach) < 1e-4:
                 reach = _TIP_SHARE * before

@@ -34,10 +34,10 @@ def limb_rows(rig: Rig, plan: MotionPlan, t: float, nod: float
     return hands, legs
 
 
-def with_limbs(rig: Rig, plan: MotionPlan, times: np.ndarray, pose: Pose,
-               nods: np.ndarray) -> Pose:
-    """``pose`` (one frame, or frames matching ``times``) with the fingers
-    curled and the legs carrying the weight."""
+def with_limbs(rig: Rig, plan: MotionPlan, times: np.ndarray | float, pose: Pose,
+               nods: np.ndarray | float) -> Pose:
+    """``pose`` (one frame at time ``times``, or frames matching ``times``)
+    with the fingers curled and the legs carrying the weight."""
     single = pose.shape == ()
     times = np.atleast_1d(np.asarray(times, dtype=float))
     nods = np.atleast_1d(np.asarray(nods, dtype=float))
