@@ -277,6 +277,7 @@ def test_live_the_body_idles_from_the_first_advance_and_rests_still_when_stopped
     config = load_config()
     perf = build_performers(config, PerformerSetup(vmc=None), None, 0.5, None)[0]
     ready = perf.plan.sample(200.0)
+    shown = perf.pose_at(200.0)          # the frame before the music: fingers relaxed, weight left
     assert perf.plan.idle_from == np.inf                         # nothing yet: the ready pose
     perf.advance(START_S)
     assert np.array_equal(perf.plan.sample(START_S).right_wrist, ready.right_wrist)
@@ -284,7 +285,11 @@ def test_live_the_body_idles_from_the_first_advance_and_rests_still_when_stopped
              for t in np.arange(IN_S, IN_S + 8.0, 0.25)]
     assert 0.002 < max(moved) < 0.02
     rest = perf.rest_pose()
-    assert np.array_equal(rest.rotations, solve_pose(perf.rig, ready).rotations)
+    # the ready pose's arms, and the fingers and legs as the frame before the music had them
+    arms = [perf.rig.index(f"{s}_{j}") for s in "lr" for j in ("shoulder", "elbow", "wrist")]
+    assert np.array_equal(rest.rotations[arms], solve_pose(perf.rig, ready).rotations[arms])
+    assert np.array_equal(rest.rotations, shown.rotations)
+    assert np.array_equal(rest.root_position, shown.root_position)
 
 
 def test_the_idle_is_the_same_live_and_offline(tmp_path):

@@ -1,7 +1,8 @@
-"""The live frame's path (``MotionPlan.sample``/``sample_rows``, the IK and FK
-kernels called for one frame) gives the offline render's numbers: one frame
-at a time, as the daemon asks for it, equals the offline render, on real
-music and every rig."""
+"""The live frame's path (``MotionPlan.sample``/``sample_rows``, the IK, the
+fingers and legs laid on (live/motion/layers.py) and FK called for one frame)
+gives the offline render's numbers: one frame at a time, as the daemon asks
+for it (``Performer.pose_at``), equals the offline render, on real music and
+every rig."""
 from __future__ import annotations
 
 import numpy as np
@@ -10,6 +11,7 @@ from scipy.spatial.transform import Rotation
 
 from live.body.ik import elbow_turns, solve_pose, solve_pose_rows
 from live.body.rig import Pose, forward_kinematics
+from live.motion.layers import with_limbs
 from live.render.offline import render_plan
 from tests.support.motion_support import RIGS, planned
 
@@ -30,12 +32,15 @@ def test_the_live_frame_equals_the_offline_render(piece: str, rig: str) -> None:
             assert np.abs(getattr(targets, name) - getattr(many, name)[k]).max() < 1e-12, (k, name)
         pose = solve_pose(P.rig, targets)
         # the frame thread's path, the plan's floats straight into the IK: the same pose
-        floats = solve_pose_rows(P.rig, P.plan.sample_rows(float(t)))
+        rows = P.plan.sample_rows(float(t))
+        floats = solve_pose_rows(P.rig, rows)
         assert np.array_equal(floats.rotations, pose.rotations), k
         assert np.array_equal(floats.root_position, pose.root_position)
-        fk = forward_kinematics(P.rig, pose)
-        assert np.abs(pose.rotations - offline.pose.rotations[k]).max() < 1e-9, k
-        assert np.abs(pose.root_position - offline.pose.root_position[k]).max() < 1e-12
+        # then the fingers and legs, as the frame thread lays them on (Performer.limbs_at)
+        live = with_limbs(P.rig, P.plan, float(t), floats, rows[3][0])
+        fk = forward_kinematics(P.rig, live)
+        assert np.abs(live.rotations - offline.pose.rotations[k]).max() < 1e-9, k
+        assert np.abs(live.root_position - offline.pose.root_position[k]).max() < 1e-12
         assert np.abs(fk.positions - offline.positions[k]).max() < 1e-9, k
         wrists = pose.rotations[[P.rig.index("r_wrist"), P.rig.index("l_wrist")], 3]
         bent += int(np.any(wrists < np.cos(np.radians(1.0))))
@@ -52,8 +57,9 @@ def test_fk_of_one_pose_and_of_many_equal_a_joint_by_joint_reference(rig: str) -
     P = planned("reel", rig)
     solved = P.pose(np.linspace(0.0, P.song.duration_s, 60))
     rng = np.random.default_rng(3)
-    local = Rotation.random(60 * 18, random_state=4).as_quat().reshape(60, 18, 4)
-    local[rng.random((60, 18)) < 0.4] = (0.0, 0.0, 0.0, 1.0)
+    n = len(P.rig)
+    local = Rotation.random(60 * n, random_state=4).as_quat().reshape(60, n, 4)
+    local[rng.random((60, n)) < 0.4] = (0.0, 0.0, 0.0, 1.0)
     wild = Pose(rng.normal(size=(60, 3)), local)
     for poses in (solved, wild):
         many = forward_kinematics(P.rig, poses)

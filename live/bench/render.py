@@ -1,7 +1,8 @@
 """Render benchmark: offline speed for a piece of about five minutes at 60 fps
 (the demo looped, or any file), the planner's cost per segment, and the
 per-frame cost the live path pays for one avatar: the frame thread's work
-(``MotionPlan.sample_rows``, ``solve_pose_rows``, forward kinematics and the
+(``MotionPlan.sample_rows``, ``solve_pose_rows``, the fingers and legs laid
+on (``with_limbs``, as ``Performer.pose_at`` does), forward kinematics and the
 VMC frame's bytes; each frame's wall and CPU time, and its own cost: its
 fastest of a few). Goals (docs/MOTION.md, Speed): at least 2,000x real time
 offline, a live frame's p99 at most 0.06 ms, ``plan_segment`` median at most 1 ms."""
@@ -26,6 +27,7 @@ from live.config.loader import load_config
 from live.midi.notes import Note
 from live.midi.song import load_song
 from live.motion import planner
+from live.motion.layers import with_limbs
 from live.motion.params import MotionParams
 from live.motion.planner import plan_song
 from live.output.vmc import VmcEncoder
@@ -76,7 +78,8 @@ def _best(fn, repeats: int) -> float:
 
 def _frame(plan, rig, encoder: VmcEncoder, t: float) -> None:
     """The frame thread's work for one avatar at ``t`` (live/runtime/daemon.py)."""
-    pose = solve_pose_rows(rig, plan.sample_rows(t))
+    rows = plan.sample_rows(t)
+    pose = with_limbs(rig, plan, t, solve_pose_rows(rig, rows), rows[3][0])
     forward_kinematics(rig, pose)
     encoder.encode(pose, t)
 
@@ -116,7 +119,7 @@ def _live_round(plan, rig, times: np.ndarray) -> tuple[dict, dict, dict]:
             t0 = clock()
             rows = plan.sample_rows(float(t))
             t1 = clock()
-            pose = solve_pose_rows(rig, rows)
+            pose = with_limbs(rig, plan, float(t), solve_pose_rows(rig, rows), rows[3][0])
             forward_kinematics(rig, pose)
             encoder.encode(pose, float(t))
             t2 = clock()
@@ -211,7 +214,7 @@ def run(args: argparse.Namespace) -> int:
           f"{len(rounds)} rounds; p99 per round: {', '.join(f'{p:.3f}' for p in all_p99)} ms):")
     print(table(["cost", "median ms", "p99 ms", "max ms"],
                 [["MotionPlan.sample_rows", sample_ms["median"], sample_ms["p99"], sample_ms["max"]],
-                 ["sample + IK + FK + VMC bytes", frame_ms["median"], frame_ms["p99"],
+                 ["sample + IK + layers + FK + VMC bytes", frame_ms["median"], frame_ms["p99"],
                   frame_ms["max"]],
                  ["the same, CPU time", cpu_ms["median"], cpu_ms["p99"], cpu_ms["max"]],
                  [f"the same, each frame's fastest of {FASTEST_OF}", own_ms["median"],

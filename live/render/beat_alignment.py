@@ -8,6 +8,11 @@ smoothed by a Gaussian of 5 frames at 60 fps); each music beat scores
 ``exp(-d^2 / (2 sigma^2))``, ``d`` its distance to the nearest kinematic beat,
 ``sigma`` 3 frames at 60 fps; the score is the mean over the music beats.
 
+The joints are the body's: a rig's first 18, H-Anim LOA1's (live/body/rig.py
+puts them first). LOA2's 30 finger joints after them are left out, as
+SMPL's 24 joints, over which Bailando and EDGE score, have no fingers: they
+ride the wrists, and counted they would weigh the hands 32 joints in 48.
+
 Pure: joint positions and beat times in, numbers out. Other frame rates keep
 the same widths in seconds. A speed sample is the step between two frames, so
 it is placed half way between them.
@@ -22,7 +27,10 @@ import numpy as np
 from scipy.ndimage import gaussian_filter1d
 from scipy.signal import argrelextrema
 
+from live.body.rig import LOA1_JOINTS
+
 REFERENCE_FPS = 60.0
+BODY_JOINTS = len(LOA1_JOINTS)   # the joints scored: LOA1's, first in every rig
 SMOOTH_FRAMES = 5.0      # Bailando's gaussian_filter(kinetic_vel, 5), at 60 fps
 SIGMA_FRAMES = 3.0       # the score's width: exp(-d^2 / 2 / 9) in frames at 60 fps
 
@@ -48,8 +56,10 @@ class BeatAlignment:
 
 def mean_joint_speed(positions: np.ndarray, fps: float) -> np.ndarray:
     """(frames - 1,) the mean over joints of each joint's speed between
-    consecutive frames of ``positions`` (frames, joints, 3), m/s, unsmoothed."""
-    steps = np.linalg.norm(np.diff(np.asarray(positions, dtype=float), axis=0), axis=-1)
+    consecutive frames of ``positions`` (frames, joints, 3), m/s, unsmoothed;
+    of the first BODY_JOINTS joints only (the module doc: not the fingers)."""
+    body = np.asarray(positions, dtype=float)[:, :BODY_JOINTS]
+    steps = np.linalg.norm(np.diff(body, axis=0), axis=-1)
     return steps.mean(axis=1) * fps
 
 
