@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from scipy.spatial.transform import Rotation
 
 from live.body.rig import forward_kinematics, load_rig
 from live.config.loader import load_config
@@ -269,12 +270,16 @@ def test_thru_and_live_parameter_changes_through_the_running_daemon(jack_server,
     rig = load_rig("adult")
     head = rig.unity_bones[rig.index("skullbase")]
     spine = rig.unity_bones[rig.index("vl5")]
+    hips = rig.unity_bones[rig.index("sacroiliac")]
     t0 = report.t0
     before, after = [], []
     for arrival, messages in vmc_frames(vmc.datagrams):
         file_t = arrival - lookahead - t0
         bones = {m[2][0]: m[2][4:8] for m in messages if m[0] == "/VMC/Ext/Bone/Pos"}
-        angles = (_angle_deg(bones[head]), _angle_deg(bones[spine]))
+        # the sway is the torso's turn: Hips then Spine (the hips roll a little
+        # with the weight on one leg, and the spine undoes it, DESIGN.md §5.3)
+        torso = (Rotation.from_quat(bones[hips]) * Rotation.from_quat(bones[spine])).as_quat()
+        angles = (_angle_deg(bones[head]), _angle_deg(torso))
         if 3.7 <= file_t <= 8.0:          # segments 1-2, planned before the change
             before.append(angles)
         elif 9.0 <= file_t <= 9.8:        # segment 3, planned after it
