@@ -49,7 +49,7 @@ def planned(path: str | Path, preset: str | None = None, rig: str = "adult",
             midi: dict[str, Any] | None = None) -> Piece:
     """A MIDI file through the pipeline with the shipped config (``midi``
     overrides laid over its midi section, ``preset`` over its motion)."""
-    from live.body.rig import load_rig
+    from live.body.rigs import load_rig
     from live.config.loader import load_config
     from live.midi.song import load_song
     from live.motion.params import MotionParams

@@ -9,7 +9,8 @@ import pytest
 from bvh import Bvh
 
 from live.body.ik import BodyTargets, reach_limits, solve_pose
-from live.body.rig import Pose, joint_positions, load_rig, rest_pose
+from live.body.rig import Pose, joint_positions, rest_pose
+from live.body.rigs import load_rig
 from live.render.bvh import bvh_text, depth_first, write_bvh
 from tests.support.corpus import axis_rotation
 

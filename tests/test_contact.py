@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from live.body.contact import arm_penetration, segment_distance
-from live.body.rig import load_rig
+from live.body.rigs import load_rig
 from tests.support.motion_support import DEPTH_LIMIT, worst_depth
 
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from live.body.rig import load_rig
+from live.body.rigs import load_rig
 from tests.support.daemon_proc import DaemonProcess, stopped_in_time
 from tests.support.jack import wait_until
 from tests.support.oscwire import UdpRecorder, vmc_frames

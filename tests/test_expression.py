@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from live.body.rig import load_rig
+from live.body.rigs import load_rig
 from live.motion.params import MotionParams
 from live.motion.planner import plan_song
 from live.segmentation.dp import segment_notes

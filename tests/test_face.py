@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from pythonosc.osc_packet import OscPacket
 
-from live.body.rig import load_rig
+from live.body.rigs import load_rig
 from live.config.loader import load_config
 from live.midi.file_player import schedule
 from live.midi.smf import read_midi

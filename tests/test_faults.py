@@ -36,7 +36,8 @@ import numpy as np
 import pytest
 from pythonosc.osc_message_builder import OscMessageBuilder
 
-from live.body.rig import DEFAULT_RIG, forward_kinematics, load_rig
+from live.body.rig import DEFAULT_RIG, forward_kinematics
+from live.body.rigs import load_rig
 from live.config.loader import load_config
 from live.config.schema import Bool, Choice, Float, FloatList, Int, OptionalFloat
 from live.config.sections import SCHEMA

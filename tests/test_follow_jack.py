@@ -10,7 +10,8 @@ import time
 import numpy as np
 import pytest
 
-from live.body.rig import forward_kinematics, load_rig
+from live.body.rig import forward_kinematics
+from live.body.rigs import load_rig
 from live.config.loader import load_config
 from live.midi.file_player import play, schedule
 from live.midi.ports import open_output

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from live.body.rig import load_rig
+from live.body.rigs import load_rig
 from live.midi.notes import Note
 from live.motion.gestures import (
     FAR_PAST,

@@ -8,7 +8,8 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from live.body.ik import BodyTargets, reach_limits, reach_radius, rest_targets, solve_pose
-from live.body.rig import Pose, joint_positions, load_rig, rest_pose
+from live.body.rig import Pose, joint_positions, rest_pose
+from live.body.rigs import load_rig
 
 RIGS = ("adult", "child", "tall")
 SIDES = (("right", -1.0), ("left", 1.0))   # side, sign of x away from the midline

@@ -22,7 +22,8 @@ _PLAIN = textwrap.dedent("""
     import numpy as np
     import numba
     from live.body.ik import BodyTargets, elbow_turns, solve_pose
-    from live.body.rig import forward_kinematics, load_rig
+    from live.body.rig import forward_kinematics
+    from live.body.rigs import load_rig
     from live.body.rotations import mul
     assert not isinstance(mul, numba.core.registry.CPUDispatcher), "the kernels compiled"
     data = dict(np.load(sys.argv[1]))

@@ -7,7 +7,8 @@ import pytest
 from bvh import Bvh
 from scipy.spatial.transform import Rotation
 
-from live.body.rig import DIGITS, FINGER_JOINTS, FINGER_UNITY, forward_kinematics, load_rig
+from live.body.rig import DIGITS, FINGER_JOINTS, FINGER_UNITY, forward_kinematics
+from live.body.rigs import load_rig
 from live.output.vmc import VmcEncoder
 from live.render.bvh import write_bvh
 from live.render.offline import render_plan

@@ -13,7 +13,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from live.body.rig import load_rig
+from live.body.rigs import load_rig
 from live.config.loader import load_config
 from live.midi.file_player import schedule
 from live.midi.smf import read_midi

@@ -12,7 +12,8 @@ import pytest
 
 from live.body.contact import arm_penetration
 from live.body.ik import solve_pose
-from live.body.rig import forward_kinematics, load_rig
+from live.body.rig import forward_kinematics
+from live.body.rigs import load_rig
 from live.config.loader import load_config
 from live.midi.notes import METRE, RHYTHM, NoteTracker, tracker_from_config
 from live.midi.smf import read_midi

@@ -16,7 +16,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from live.body.ik import solve_pose
-from live.body.rig import forward_kinematics, load_rig
+from live.body.rig import forward_kinematics
+from live.body.rigs import load_rig
 from live.config.loader import load_config
 from live.midi.file_player import schedule
 from live.midi.follow import Followed, LiveLead

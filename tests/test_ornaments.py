@@ -8,7 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from live.body.rig import load_rig
+from live.body.rigs import load_rig
 from live.motion.keyframes import plan_keyframes, raw_heights
 from live.motion.ornaments import fold_heights, folded
 from live.motion.params import MotionParams

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from live.body.rig import load_rig
+from live.body.rigs import load_rig
 from live.config.loader import load_config
 from live.runtime.control import apply_param, apply_preset
 from live.runtime.performer import Performer, PerformerSpec

@@ -12,7 +12,7 @@ import mido
 import numpy as np
 import pytest
 
-from live.body.rig import load_rig
+from live.body.rigs import load_rig
 from live.config.loader import load_config
 from live.midi.edits import revoiced, silenced, timed_events, track_from
 from live.midi.file_player import schedule

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from live.body.rig import load_rig
+from live.body.rigs import load_rig
 from live.motion.durations import longer
 from live.motion.keyframes import Kind
 from live.motion.params import MotionParams

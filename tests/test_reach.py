@@ -8,7 +8,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from live.body.ik import solve_pose
-from live.body.rig import forward_kinematics, load_rig
+from live.body.rig import forward_kinematics
+from live.body.rigs import load_rig
 from live.errors import ConfigError
 from live.midi.notes import Note
 from live.motion.params import MotionParams

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from bvh import Bvh
 
-from live.body.rig import load_rig
+from live.body.rigs import load_rig
 from live.cli import main
 from tests.support.motion_support import PIECES, song
 

@@ -19,11 +19,11 @@ from live.body.rig import (
     forward_kinematics,
     joint_positions,
     list_rigs,
-    load_rig,
     rest_pose,
     rigs_dir,
     stack_poses,
 )
+from live.body.rigs import load_rig
 from live.body.rotations import quat_from_rotvec, quat_multiply
 from live.errors import LiveMotionError, RigError
 

@@ -11,7 +11,8 @@ import time
 import mido
 import pytest
 
-from live.body.rig import load_rig, rest_pose
+from live.body.rig import rest_pose
+from live.body.rigs import load_rig
 from live.midi import ports
 from live.output.sink import BeatCue, Frame, MidiCue, NoteCue, SegmentCue
 from live.output.sinks import MidiThru, OscSink, UdpSink, VmcSink

@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from live.body.rig import Pose, forward_kinematics, load_rig, rest_pose
+from live.body.rig import Pose, forward_kinematics, rest_pose
+from live.body.rigs import load_rig
 from live.body.skin import SkinError, joint_deltas, joint_matrices, load_skinned, skin_vertices
 from live.body.spine import carried_joints, spread
 from live.view import OrbitCamera, ViewState

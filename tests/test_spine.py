@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from live.body.rig import Pose, forward_kinematics, load_rig, rest_pose
+from live.body.rig import Pose, forward_kinematics, rest_pose
+from live.body.rigs import load_rig
 from live.body.spine import carried_joints, share, share_one, spine_points, spread
 from live.output.vmc import VmcLayout
 from tests.support.avatar_files import AVATAR, sent_bones

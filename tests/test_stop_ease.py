@@ -13,7 +13,8 @@ import time
 import numpy as np
 import pytest
 
-from live.body.rig import DEFAULT_RIG, forward_kinematics, load_rig
+from live.body.rig import DEFAULT_RIG, forward_kinematics
+from live.body.rigs import load_rig
 from live.config.loader import load_config
 from live.motion.params import MotionParams
 from live.runtime.stop_ease import EASE_S, LATEST_S, Leaving, ease_weight

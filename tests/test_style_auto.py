@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from live.body.rig import load_rig
+from live.body.rigs import load_rig
 from live.config.loader import load_config
 from live.config.sections import AUTO_ANCHORS
 from live.errors import ConfigError

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from live.body.rig import load_rig
+from live.body.rigs import load_rig
 from live.config.loader import load_config
 from live.view.demo import swing_poses
 from live.view.video import VideoError, add_video_arguments, export_video, wants_video

@@ -14,7 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from live.body.rig import forward_kinematics, load_rig, rest_pose
+from live.body.rig import forward_kinematics, rest_pose
+from live.body.rigs import load_rig
 from live.view import OrbitCamera, Param, ViewState
 from live.view.controls import Selection
 from live.view.demo import raised_arm_pose

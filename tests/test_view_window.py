@@ -74,7 +74,8 @@ def _child() -> None:
     import numpy as np
     import pyglet
 
-    from live.body.rig import forward_kinematics, load_rig
+    from live.body.rig import forward_kinematics
+    from live.body.rigs import load_rig
     from live.runtime.frame_clock import FrameClock, favour_the_frame_thread, frame_work
     from live.view import Param, ViewState, open_view
     from live.view.demo import swing_poses

@@ -14,7 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from live.body.rig import Pose, load_rig, rest_pose
+from live.body.rig import Pose, rest_pose
+from live.body.rigs import load_rig
 from live.body.rotations import quat_to_euler_zxy
 from live.output.osc import osc_message, pack_bundles
 from live.output.osc_plain import PlainOscEncoder

@@ -10,7 +10,8 @@ import time
 import numpy as np
 import pytest
 
-from live.body.rig import load_rig, rest_pose
+from live.body.rig import rest_pose
+from live.body.rigs import load_rig
 from live.output.vmc import VmcEncoder
 from tests.support.daemon_proc import DaemonProcess
 from tests.support.oscwire import UdpRecorder, decode, vmc_frames

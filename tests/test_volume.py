@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from live.body.contact import arm_penetration, body_capsules, segment_distance
-from live.body.rig import forward_kinematics, load_rig, rest_pose
+from live.body.rig import forward_kinematics, rest_pose
+from live.body.rigs import load_rig
 from live.body.skin import joint_matrices, load_skinned, skin_vertices
 from live.body.volume import mesh_volume
 from tests.support.avatar_files import AVATAR, edited

@@ -18,9 +18,9 @@ from live.body.rig import (
     LOA2_HAND_JOINTS,
     Pose,
     forward_kinematics,
-    load_rig,
     rest_pose,
 )
+from live.body.rigs import load_rig
 from live.body.spine import carried_joints, spread
 from live.cli import main
 from live.config.loader import load_config

@@ -16,7 +16,8 @@ import pytest
 from PIL import Image
 from scipy.spatial.transform import Rotation
 
-from live.body.rig import Pose, forward_kinematics, load_rig
+from live.body.rig import Pose, forward_kinematics
+from live.body.rigs import load_rig
 from live.body.spine import carried_joints, spread
 from live.output.sink import Frame
 from live.runtime.band import PerformerSetup

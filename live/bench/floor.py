@@ -21,7 +21,8 @@ import signal
 import socket
 from pathlib import Path
 
-from live.body.rig import DEFAULT_RIG, load_rig, rest_pose
+from live.body.rig import DEFAULT_RIG, rest_pose
+from live.body.rigs import load_rig
 from live.config.sections import LiveSection
 from live.output.vmc import VmcEncoder
 from live.runtime.band import parse_endpoint

@@ -19,7 +19,8 @@ import numpy as np
 
 from live.bench.stats import summary, table, write_json
 from live.body.ik import solve_pose_rows
-from live.body.rig import DEFAULT_RIG, forward_kinematics, load_rig
+from live.body.rig import DEFAULT_RIG, forward_kinematics
+from live.body.rigs import load_rig
 from live.commands import checks
 from live.commands.checks import Bounded, MidiFile, Name, RigArg
 from live.commands.render import FPS

@@ -34,7 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from live.body.rig import load_rig
+    from live.body.rigs import load_rig
     rig = load_rig(args.rig)
     checks.start_work()
     from live.view.display import prepare, require

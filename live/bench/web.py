@@ -86,7 +86,8 @@ def _window(server: Any, encoder: Any, pose: Any, fps: float, readers: int,
 
 def web_cost(fps: float, clients: list[int], seconds: float) -> dict[str, Any]:
     require()
-    from live.body.rig import load_rig, rest_pose
+    from live.body.rig import rest_pose
+    from live.body.rigs import load_rig
     from live.web.files import avatar_of, avatar_url
     from live.web.protocol import FrameEncoder, shown
     from live.web.server import WebServer

@@ -333,15 +333,12 @@ def list_rigs() -> tuple[str, ...]:
     return tuple(sorted(p.stem for p in rigs_dir().glob("*.yaml")))
 
 
-def load_rig(name_or_path: str | Path) -> Rig:
-    """A bundled rig by name ('adult', 'child', 'tall'), a rig YAML file, or a
-    VRM avatar (``.vrm``/``.glb``, VRM 0.x or 1.0: live/body/vrm.py).
+def load_rig_file(name_or_path: str | Path) -> Rig:
+    """A bundled rig by name ('adult', 'child', 'tall') or a rig YAML file
+    (``live.body.rigs.load_rig`` also takes a VRM avatar).
 
     Raises RigError with a one-line message naming the file and the problem."""
     text = str(name_or_path)
-    if text.lower().endswith(AVATAR_SUFFIXES):
-        from live.body.vrm import load_vrm_rig  # vrm imports this module
-        return load_vrm_rig(name_or_path)
     looks_like_path = isinstance(name_or_path, Path) or "/" in text or "\\" in text \
         or text.endswith((".yaml", ".yml"))
     if looks_like_path:

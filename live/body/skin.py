@@ -48,14 +48,14 @@ from live.body.rig import (
 )
 from live.body.spine import carried_joints, spine_points, spread
 from live.body.vrm import (
-    _TO_HANIM,
     LOA1_VRM_BONES,
-    _humanoid,
-    _parents,
-    _read_glb,
-    _world_matrices,
+    TO_HANIM,
     finger_nodes,
+    humanoid_bones,
+    node_parents,
+    read_glb,
     shared_spine_bones,
+    world_matrices,
 )
 from live.errors import LiveMotionError, RigError
 
@@ -125,9 +125,9 @@ def load_skinned(path: str | Path) -> SkinnedModel:
 def _load_cached(path: str, stamp: int) -> SkinnedModel:
     where = Path(path)
     try:
-        gltf = _read_glb(where)
-        version, bones = _humanoid(gltf, where)
-        parent = _parents(gltf, where)
+        gltf = read_glb(where)
+        version, bones = humanoid_bones(gltf, where)
+        parent = node_parents(gltf, where)
     except RigError as err:
         raise SkinError(str(err)) from None
     try:
@@ -138,10 +138,10 @@ def _load_cached(path: str, stamp: int) -> SkinnedModel:
 
 def _model(gltf: Any, blob: bytes, path: str, version: str, bones: dict[str, int],
            parent: list[int]) -> SkinnedModel:
-    world = _world_matrices(gltf, parent)
+    world = world_matrices(gltf, parent)
     if np.isnan(world).any():
         raise SkinError(f"{path}: the node hierarchy has a cycle")
-    turn = np.diag([*_TO_HANIM[version], 1.0])
+    turn = np.diag([*TO_HANIM[version], 1.0])
     shares = shared_spine_bones(bones, parent)
     drivers = _node_drivers(bones, parent, shares, finger_nodes(bones, parent, version))
     slot_of: dict[tuple[int, int], int] = {}      # (skin or -1 - node, joint node) -> slot

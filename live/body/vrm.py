@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -81,7 +81,7 @@ OPTIONAL_BONES = frozenset({"leftToes", "rightToes"})
 REQUIRED_BONES: tuple[str, ...] = tuple(
     b for b in LOA1_VRM_BONES.values() if b not in OPTIONAL_BONES)
 # From glTF to the H-Anim frame, by the way each version's avatar faces.
-_TO_HANIM = {"0.x": np.array([-1.0, 1.0, -1.0]), "1.0": np.array([1.0, 1.0, 1.0])}
+TO_HANIM = {"0.x": np.array([-1.0, 1.0, -1.0]), "1.0": np.array([1.0, 1.0, 1.0])}
 _MIN_BONE = 0.01           # metres; the arm IK divides by arm bone lengths
 # Proportions for tips a file does not give (the bundled adult rig's ratios):
 _HAND_PER_FOREARM = 0.68   # wrist to fingertip, per forearm length
@@ -121,46 +121,33 @@ class AvatarRig(Rig):
 
 
 def load_vrm_rig(path: str | Path) -> AvatarRig:
-    """The LOA1 planning rig of the VRM avatar in ``path``.
+    """The planning rig of the VRM avatar in ``path``, its body volume derived
+    from its proportions (``live.body.rigs.load_rig`` measures it on the mesh).
 
     Raises RigError with one line naming the file and what is wrong or missing."""
     path = Path(path)
-    gltf = _read_glb(path)
-    version, bones = _humanoid(gltf, path)
+    gltf = read_glb(path)
+    version, bones = humanoid_bones(gltf, path)
     missing = [b for b in REQUIRED_BONES if b not in bones]
     if missing:
         raise RigError(f"{path}: the VRM {version} humanoid lacks the bone"
                        f"{'s' if len(missing) > 1 else ''} {', '.join(missing)}")
-    parent = _parents(gltf, path)
-    matrices = _world_matrices(gltf, parent)
+    parent = node_parents(gltf, path)
+    matrices = world_matrices(gltf, parent)
     if np.isnan(matrices).any():
         raise RigError(f"{path}: the node hierarchy has a cycle")
-    world = matrices[:, :3, 3] * _TO_HANIM[version]
+    world = matrices[:, :3, 3] * TO_HANIM[version]
     floor, top = _mesh_bounds_y(gltf, matrices)
     fingers = finger_nodes(bones, parent, version)
     rig = _build(path, {b: world[n] for b, n in bones.items()}, floor, top,
                  {j: world[n] for j, n in fingers.items()})
     extra, rest = _stream_skeleton(bones, parent, world)
     shares = tuple(_unity(b) for b in shared_spine_bones(bones, parent))
-    avatar = AvatarRig(**{f.name: getattr(rig, f.name) for f in fields(Rig)},
-                       vmc_extra_bones=extra, vmc_rest=rest, vmc_spine_shares=shares)
-    return replace(avatar, volume_radii=_mesh_radii(path, avatar) or None)
+    return AvatarRig(**{f.name: getattr(rig, f.name) for f in fields(Rig)},
+                     vmc_extra_bones=extra, vmc_rest=rest, vmc_spine_shares=shares)
 
 
-def _mesh_radii(path: Path, rig: AvatarRig) -> dict[str, float]:
-    """The body volume measured on the avatar's skinned mesh (live/body/volume.py);
-    empty when the meshes cannot be read: the rig then derives its volume from
-    its proportions (the view says why, drawing capsules)."""
-    from live.body.skin import SkinError, load_skinned  # skin imports this module
-    from live.body.volume import mesh_volume
-    try:
-        return mesh_volume(load_skinned(path), rig)
-    except SkinError as err:
-        log.info("%s; the body volume comes from the rig's proportions", err)
-        return {}
-
-
-def _read_glb(path: Path) -> Any:
+def read_glb(path: Path) -> Any:
     try:
         with open(path, "rb") as fh:
             magic = fh.read(4)
@@ -175,7 +162,7 @@ def _read_glb(path: Path) -> Any:
         raise RigError(f"{path}: not a readable glTF binary: {first}") from None
 
 
-def _humanoid(gltf: Any, path: Path) -> tuple[str, dict[str, int]]:
+def humanoid_bones(gltf: Any, path: Path) -> tuple[str, dict[str, int]]:
     """The VRM version ('0.x' or '1.0') and its humanoid bone -> node index map."""
     ext = gltf.extensions or {}
     count = len(gltf.nodes)
@@ -218,7 +205,7 @@ def _local_matrix(node: Any) -> np.ndarray:
     return m
 
 
-def _parents(gltf: Any, path: Path) -> list[int]:
+def node_parents(gltf: Any, path: Path) -> list[int]:
     """Every node's parent index, -1 for a root."""
     count = len(gltf.nodes)
     parent = [-1] * count
@@ -230,7 +217,7 @@ def _parents(gltf: Any, path: Path) -> list[int]:
     return parent
 
 
-def _world_matrices(gltf: Any, parent: list[int]) -> np.ndarray:
+def world_matrices(gltf: Any, parent: list[int]) -> np.ndarray:
     """Every node's world matrix (n, 4, 4) in the rest pose, down from the roots."""
     count = len(gltf.nodes)
     world = np.full((count, 4, 4), np.nan)

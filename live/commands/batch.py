@@ -13,7 +13,8 @@ import signal
 import sys
 from pathlib import Path
 
-from live.body.rig import DEFAULT_RIG, load_rig
+from live.body.rig import DEFAULT_RIG
+from live.body.rigs import load_rig
 from live.commands import checks
 from live.commands.checks import (
     Bounded,

@@ -17,7 +17,8 @@ from pathlib import Path
 from typing import Any
 
 from live import __version__
-from live.body.rig import Rig, load_rig
+from live.body.rig import Rig
+from live.body.rigs import load_rig
 from live.config.loader import load_config
 from live.corpus.atomic import write_atomic
 from live.corpus.heap import keep_freed_memory

@@ -11,7 +11,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from live.body.rig import DEFAULT_RIG, load_rig
+from live.body.rig import DEFAULT_RIG
+from live.body.rigs import load_rig
 from live.config.schema import Channel
 from live.config.sections import VmcSection
 from live.errors import ConfigError

@@ -15,7 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from live.body.rig import DEFAULT_RIG, load_rig
+from live.body.rig import DEFAULT_RIG
+from live.body.rigs import load_rig
 from live.config.loader import load_config
 from live.config.sections import ViewSection
 from live.view.camera import OrbitCamera

@@ -10,7 +10,8 @@ import numpy as np
 
 from live.body.contact import arm_penetration
 from live.body.ik import solve_pose
-from live.body.rig import Rig, forward_kinematics, load_rig
+from live.body.rig import Rig, forward_kinematics
+from live.body.rigs import load_rig
 from live.config.loader import load_config
 from live.midi.song import Song, load_song
 from live.motion.keyframes import Kind
