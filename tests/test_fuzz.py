@@ -33,7 +33,7 @@ from pythonosc.osc_message_builder import OscMessageBuilder
 from live.config.loader import load_config
 from live.config.sections import MidiSection
 from live.errors import MidiFileError
-from live.midi.follow import followed_notes
+from live.midi.lead import followed_notes
 from live.midi.notes import MAX_DURATION, MAX_INTENSITY, Note, NoteTracker
 from live.midi.smf import read_midi_bytes
 from live.midi.song import ChannelPick, notes_from_midi, pick_channels

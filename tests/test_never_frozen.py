@@ -1,6 +1,6 @@
 """Never frozen while music plays, live too, and a quiet idle when nothing
 plays (docs/MOTION.md "Never frozen"): the live lead by another part in front
-of the tracker (live/midi/follow.py LiveLead), the band file replayed through
+of the tracker (live/midi/lead.py LiveLead), the band file replayed through
 the in-process performers against offline's ``followed``, and the idle's
 breath and weight shift (live/motion/idle.py) on every rig: it moves by
 millimetres, never by more than 2 cm, never drifts, and joins the motion
@@ -20,7 +20,7 @@ from live.body.rig import forward_kinematics
 from live.body.rigs import load_rig
 from live.config.loader import load_config
 from live.midi.file_player import schedule
-from live.midi.follow import Followed, LiveLead
+from live.midi.lead import Followed, LiveLead
 from live.midi.smf import read_midi
 from live.midi.song import load_song
 from live.motion.idle import BREATH_S, IN_S, SHIFT_S, idle_at, moving_spans

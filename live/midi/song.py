@@ -18,7 +18,7 @@ import numpy as np
 
 from live.config.sections import MidiSection
 from live.errors import MidiFileError
-from live.midi.follow import Followed, followed_notes
+from live.midi.lead import Followed, followed_notes
 from live.midi.notes import CLOCKS_PER_QUARTER, ClockAt, Note, tracker_from_config
 from live.midi.smf import MidiData, read_midi
 

@@ -553,7 +553,7 @@ class MotionPlan:
                    left: Pieces | None = None, keep_from: float = -math.inf,
                    lift: Extremes | None = None) -> MotionPlan:
         """This plan with parts that rule from their starts on (the reactive
-        performer's re-plans, live/motion/follow.py), the parts over before
+        performer's re-plans, live/motion/reactive.py), the parts over before
         ``keep_from`` dropped."""
         def add(line: Timeline, part: Any) -> Timeline:
             return (line if part is None else line.appended(part)).since(keep_from)

@@ -23,7 +23,7 @@ from typing import Any
 from live.body.ik import solve_pose_rows
 from live.body.rig import DEFAULT_RIG, Pose, Rig
 from live.config.sections import MidiSection
-from live.midi.follow import Followed, LiveLead
+from live.midi.lead import Followed, LiveLead
 from live.midi.notes import Note, retune_tracker, tracker_from_config
 from live.motion.face import Face, FaceTrack, eye_point, face_at
 from live.motion.layers import with_limbs

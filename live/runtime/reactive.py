@@ -30,7 +30,9 @@ import numpy as np
 from live.body.rig import Rig
 from live.midi.notes import NOTES_OFF_CONTROLS
 from live.motion.expression import NO_LEVEL, Expression, expression, shaped, varied
-from live.motion.follow import (
+from live.motion.params import AutoParams, MotionParams
+from live.motion.reach import body_frame, left_extended
+from live.motion.reactive import (
     MIN_APPROACH_S,
     FollowState,
     beat_grid,
@@ -42,8 +44,6 @@ from live.motion.follow import (
     rest,
     to_ready,
 )
-from live.motion.params import AutoParams, MotionParams
-from live.motion.reach import body_frame, left_extended
 from live.motion.speed_profiles import End, Start, profile
 from live.motion.style import StyleState, styled
 from live.motion.timeline import Pieces, make_pieces

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from live.body.rig import Rig
-from live.midi.follow import Followed
+from live.midi.lead import Followed
 from live.midi.notes import TrackerStats
 from live.motion.planner import MotionPlan
 from live.output.sink import SinkStats, ThruStats
