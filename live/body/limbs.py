@@ -58,12 +58,13 @@ class LegConstants:
     offset from the sacroiliac (3); the ankle's rest point (3); thigh and
     shank lengths; the rest flexion; the thigh and shank offsets (3 + 3).
     ``pelvis``, ``spine`` the sacroiliac's and vl5's indices; ``sacro`` the
-    sacroiliac's offset from the root."""
+    sacroiliac's offset from the root; ``root`` the root's rest offset."""
 
     legs: np.ndarray
     pelvis: int
     spine: int
     sacro: np.ndarray
+    root: np.ndarray
 
 
 _HANDS: weakref.WeakKeyDictionary[Rig, HandConstants] = weakref.WeakKeyDictionary()
@@ -123,31 +124,40 @@ def leg_constants(rig: Rig) -> LegConstants:
         flex = math.acos(max(-1.0, min(1.0, float(thigh @ shank) / (a * b))))
         rows.append([hip, knee, ankle, *rig.offsets[hip], *p[ankle], a, b, flex, *thigh, *shank])
     pelvis = rig.index("sacroiliac")
-    out = LegConstants(np.array(rows), pelvis, rig.index("vl5"), rig.offsets[pelvis].copy())
+    out = LegConstants(np.array(rows), pelvis, rig.index("vl5"), rig.offsets[pelvis].copy(),
+                       np.array(rig.offsets[0], dtype=float))
     _LEGS[rig] = out
     return out
-
-
-def _reach(row: np.ndarray) -> float:
-    """The hip-to-ankle length with the knee at its straightest about x."""
-    ux, uy, uz, vx, vy, vz = row[12:18]
-    rho = math.hypot(uy * vy + uz * vz, uz * vy - uy * vz)
-    return math.sqrt(max(0.0, row[9] ** 2 + row[10] ** 2 + 2.0 * (ux * vx + rho)))
 
 
 def sink_for(rig: Rig, shift: float, roll: float) -> float:
     """How far the hips sink so that, shifted ``shift`` m sideways and rolled
     ``roll`` rad, each leg still reaches its planted ankle LEG_SLACK_M short
-    of straight."""
+    of straight (the kernel ``sink``)."""
     c = leg_constants(rig)
+    return float(sink(c.legs, c.sacro, c.root, shift, roll))
+
+
+@kernel
+def _reach(row: np.ndarray) -> float:
+    """The hip-to-ankle length with the knee at its straightest about x."""
+    ux, uy, uz, vx, vy, vz = row[12], row[13], row[14], row[15], row[16], row[17]
+    rho = math.hypot(uy * vy + uz * vz, uz * vy - uy * vz)
+    return math.sqrt(max(0.0, row[9] ** 2 + row[10] ** 2 + 2.0 * (ux * vx + rho)))
+
+
+@kernel
+def sink(rows: np.ndarray, sacro: np.ndarray, root: np.ndarray, shift: float, roll: float
+         ) -> float:
+    """``sink_for`` over the leg constants' arrays (rows, sacro, root)."""
     need = 0.0
     cr, sr = math.cos(roll), math.sin(roll)
-    root = rig.offsets[0]
-    for row in c.legs:
+    for i in range(rows.shape[0]):
+        row = rows[i]
         ox, oy = row[3], row[4]
-        hx = root[0] + c.sacro[0] + shift + cr * ox - sr * oy
-        hy = root[1] + c.sacro[1] + sr * ox + cr * oy
-        hz = root[2] + c.sacro[2] + row[5]
+        hx = root[0] + sacro[0] + shift + cr * ox - sr * oy
+        hy = root[1] + sacro[1] + sr * ox + cr * oy
+        hz = root[2] + sacro[2] + row[5]
         dx, dz = row[6] - hx, row[8] - hz
         reach = _reach(row) - LEG_SLACK_M
         flat = dx * dx + dz * dz

@@ -19,12 +19,13 @@ silence longer than ``GAP_S`` the hands ease back to the relaxed curl.
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
 
 import numpy as np
 
 from live.body.limbs import CURL_MAX
-from live.motion.planner import MotionPlan, SegmentPlan
+from live.jit import inline_kernel
+from live.motion.planner import LIMB_COLUMNS
+from live.motion.sampling import bisect_right
 
 # Curls (0 straight .. 1 each joint at its limit), thumb, index, middle, ring, pinky
 RELAXED = (0.3, 0.25, 0.3, 0.35, 0.4)
@@ -35,71 +36,75 @@ EASE_S = 0.6      # a new segment's shape eases in over this long
 GAP_S = 3.0       # a silence longer than this after a segment: back to the relaxed curl
 RELAX_S = 1.5     # ... eased over this long
 
+# the shapes as the kernels read them (rows RELAXED, OPEN, BATON, SOFT)
+_SHAPES = np.array([RELAXED, OPEN, BATON, SOFT])
+# the plan's limb table columns (MotionPlan.limb_table)
+START, END, GRIP, LEVEL, FIRM, NOD = (LIMB_COLUMNS.index(c) for c in (
+    "start_s", "end_s", "hand_grip", "level", "hand_firm", "nod_deg"))
 
+
+@inline_kernel
 def smooth(x: float) -> float:
     x = min(1.0, max(0.0, x))
     return x * x * (3.0 - 2.0 * x)
 
 
-def ruling(plan: MotionPlan, t: float) -> tuple[SegmentPlan | None, SegmentPlan | None]:
-    """The segment that has started by ``t`` last, and the one before it if it
-    ended at most GAP_S before that one started (else None: a silence lies
-    between them, and a live plan may have dropped it)."""
-    plans = plan.plans
-    k = bisect_right(plans, t, key=lambda p: p.start_s) - 1
+@inline_kernel
+def ruling(starts: np.ndarray, table: np.ndarray, t: float) -> tuple[int, int]:
+    """The row of the segment that has started by ``t`` last (-1: none yet),
+    and the one before it if it ended at most GAP_S before that one started
+    (else -1: a silence lies between them, and a live plan may have dropped
+    it)."""
+    k = bisect_right(starts, t, 0, starts.shape[0]) - 1
     if k < 0:
-        return None, None
-    cur = plans[k]
-    prev = plans[k - 1] if k > 0 else None
-    if prev is not None and cur.start_s - prev.end_s > GAP_S:
-        prev = None
-    return cur, prev
+        return -1, -1
+    prev = k - 1
+    if prev >= 0 and table[k, START] - table[prev, END] > GAP_S:
+        prev = -1
+    return k, prev
 
 
-def _right(p: SegmentPlan) -> list[float]:
-    g = p.params.hand_grip
-    return [o + g * (b - o) for o, b in zip(OPEN, BATON, strict=True)]
+@inline_kernel
+def _digit(table: np.ndarray, k: int, d: int) -> float:
+    """Segment ``k``'s curl of digit ``d``: the right hand's (0-4) ``hand_grip``
+    of the way from OPEN to BATON, the left's (5-9) from SOFT to OPEN with the
+    level."""
+    if d < 5:
+        o = _SHAPES[1, d]
+        return o + table[k, GRIP] * (_SHAPES[2, d] - o)
+    v = min(1.0, max(0.0, table[k, LEVEL]))
+    s = _SHAPES[3, d - 5]
+    return s + v * (_SHAPES[1, d - 5] - s)
 
 
-def _left(p: SegmentPlan) -> list[float]:
-    v = min(1.0, max(0.0, p.level))
-    return [s + v * (o - s) for s, o in zip(SOFT, OPEN, strict=True)]
-
-
-def _shape(cur: SegmentPlan | None, prev: SegmentPlan | None, t: float) -> tuple[list[float], float]:
-    """Ten curls (right hand's five, the left's) of the ruling segment, eased
-    from the one before, and how much of the segment's shape is in them
-    (1 playing, 0 relaxed)."""
-    if cur is None:
-        return [*RELAXED, *RELAXED], 0.0
-    shape = _right(cur) + _left(cur)
-    if t - cur.start_s < EASE_S:
-        u = smooth((t - cur.start_s) / EASE_S)
-        before = (_right(prev) + _left(prev)) if prev is not None else [*RELAXED, *RELAXED]
-        shape = [b + u * (s - b) for b, s in zip(before, shape, strict=True)]
-    away = 1.0 - smooth((t - cur.end_s - GAP_S) / RELAX_S)
-    return shape, away
-
-
-def curls(plan: MotionPlan, t: float, nod: float) -> list[float]:
-    """The ten digits' curls at ``t``: right thumb .. pinky, then the left's;
-    ``nod`` is the head's nod at ``t`` (radians, the IK's head row), which
-    marks the ictus."""
-    cur, prev = ruling(plan, t)
-    shape, away = _shape(cur, prev, t)
+@inline_kernel
+def hand_row(t: float, nod: float, k: int, prev: int, table: np.ndarray, out: np.ndarray,
+             f: int) -> None:
+    """out[f] = the ten digits' curls at ``t``: right thumb .. pinky, then the
+    left's, segment ``k`` ruling (``prev`` the one before, -1 none); ``nod``
+    is the head's nod at ``t`` (radians, the IK's head row), which marks the
+    ictus. The ruling shape eases in from the one before over EASE_S; after
+    GAP_S past its end it relaxes over RELAX_S."""
+    away = 0.0
     firm = 0.0
-    if cur is not None and away > 0.0:
-        depth = math.radians(max(cur.params.nod_deg, 0.5))
-        firm = cur.params.hand_firm * min(1.0, max(0.0, nod / depth)) * away
-    out = []
-    for k, c in enumerate(shape):
-        r = RELAXED[k % 5]
+    u = 1.0
+    eased = False
+    if k >= 0:
+        start = table[k, START]
+        if t - start < EASE_S:
+            u = smooth((t - start) / EASE_S)
+            eased = True
+        away = 1.0 - smooth((t - table[k, END] - GAP_S) / RELAX_S)
+        if away > 0.0:
+            depth = math.radians(max(table[k, NOD], 0.5))
+            firm = table[k, FIRM] * min(1.0, max(0.0, nod / depth)) * away
+    for d in range(10):
+        r = _SHAPES[0, d % 5]
+        c = r
+        if k >= 0:
+            c = _digit(table, k, d)
+            if eased:
+                b = _digit(table, prev, d) if prev >= 0 else r
+                c = b + u * (c - b)
         c = r + away * (c - r)
-        out.append(min(CURL_MAX, c + firm * (CURL_MAX - c)))
-    return out
-
-
-def curls_many(plan: MotionPlan, times: np.ndarray, nods: np.ndarray) -> np.ndarray:
-    """``curls`` at each time (frames, 10): the same function, frame by frame."""
-    return np.array([curls(plan, float(t), float(n)) for t, n in zip(times, nods, strict=True)]
-                    ).reshape(len(times), 10)
+        out[f, d] = min(CURL_MAX, c + firm * (CURL_MAX - c))

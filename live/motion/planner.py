@@ -145,6 +145,8 @@ class SegmentPlan:
     params: MotionParams            # as given (the level's and variation's sizes laid over them)
     level: float = 0.5              # the segment's loudness level, 0 pp .. 1 ff (expression.py)
     style: Style | None = None      # what the auto style chose (style.py), None for a fixed preset
+    weight_side: float = 1.0        # the leg the weight is on: +1 the left, -1 the right (stance.py)
+    shift_s: float = -math.inf      # when the weight last moved (a segment's start; stance.py)
 
     def keyframe_records(self) -> list[dict[str, Any]]:
         kf = self.keyframes
@@ -322,7 +324,9 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
         left=left_part(notes, kf2, segment.start_s, segment.end_s, expr, frame, params, right),
         nod=Extremes(np.array(nod_t), np.array(nod_v)),
         sway=settle_tail(sway_t, sway_v, segment.end_s, params.ease_s), params=given,
-        level=expr.level, style=style)
+        level=expr.level, style=style,
+        weight_side=1.0 if math.floor(segment.start_s / max(given.weight_shift_s, 1e-3)) % 2 == 0
+        else -1.0)
     new_state = MotionState(
         time_s=float(kf2.times[-1]), hand=kf2.points[-1],
         leave=last_leave, start=last_start, at_beat=bool(kf2.kinds[-1] == Kind.BEAT),
@@ -506,11 +510,13 @@ class MotionPlan:
     _pivot_xy: tuple[float, float] = field(init=False, repr=False, compare=False)
     _gaps: Stillness | None = field(init=False, repr=False, compare=False)
     _args: tuple[Any, ...] | None = field(init=False, repr=False, compare=False)
+    _limbs: tuple[np.ndarray, np.ndarray] | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_pivot_xy", (float(self.pivot[0]), float(self.pivot[1])))
         object.__setattr__(self, "_gaps", None)
         object.__setattr__(self, "_args", None)
+        object.__setattr__(self, "_limbs", None)
 
     def still(self) -> Stillness:
         """Where the body, and where head and torso, have nothing to do
@@ -622,6 +628,20 @@ class MotionPlan:
             object.__setattr__(self, "_args", args)
         return args
 
+    def limb_table(self) -> tuple[np.ndarray, np.ndarray]:
+        """What the limb layers read (live/motion/layers.py), gathered once
+        per plan on first use: the segments' starts (S,) and one row per
+        segment of LIMB_COLUMNS (S, 11); a plan with no segments has one row
+        of the defaults starting at +inf (it never rules; its settings apply)."""
+        table = self._limbs
+        if table is None:
+            rows = [_limb_row(p.start_s, p.end_s, p.params, p.level, p.weight_side)
+                    for p in self.plans] or [_limb_row(math.inf, math.inf, MotionParams(), 0.5, 1.0)]
+            arr = np.array(rows, dtype=float).reshape(len(rows), len(LIMB_COLUMNS))
+            table = (np.ascontiguousarray(arr[:, 0]), arr)
+            object.__setattr__(self, "_limbs", table)
+        return table
+
     def sample(self, t: float) -> BodyTargets:
         """Body targets at one time (the live path)."""
         rows = self.sample_rows(t)
@@ -665,6 +685,17 @@ class MotionPlan:
 
     def keyframes(self) -> list[dict[str, Any]]:
         return [k for p in self.plans for k in p.keyframe_records()]
+
+
+# the limb table's columns (MotionPlan.limb_table; live/motion/layers.py reads them by index)
+LIMB_COLUMNS = ("start_s", "end_s", "hand_grip", "level", "hand_firm", "nod_deg", "weight_side",
+                "hip_shift", "knee_dip", "hands", "legs")
+
+
+def _limb_row(start_s: float, end_s: float, params: MotionParams, level: float,
+              side: float) -> list[float]:
+    return [start_s, end_s, params.hand_grip, level, params.hand_firm, params.nod_deg, side,
+            params.hip_shift, params.knee_dip, float(params.hands), float(params.legs)]
 
 
 def _joined(line: Timeline, part: Pieces) -> Pieces:

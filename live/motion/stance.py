@@ -20,51 +20,44 @@ from __future__ import annotations
 
 import math
 
-from live.body.limbs import sink_for
-from live.body.rig import Rig
-from live.config.sections import MotionSection
-from live.motion.hands import GAP_S, ruling, smooth
-from live.motion.planner import MotionPlan, SegmentPlan
+import numpy as np
 
-DEFAULTS = MotionSection()
+from live.body.limbs import sink
+from live.jit import inline_kernel
+from live.motion.hands import END, GAP_S, NOD, START, smooth
+from live.motion.planner import LIMB_COLUMNS
 
 SHIFT_S = 1.8          # a weight shift eases over this long
 REST_SIDE = 1.0        # the weight's leg at rest: the left
 ROLL_PER_M = 1.5       # pelvis roll (rad) per metre of hip shift: 2 cm gives 1.7 degrees
 
-
-def _side(p: SegmentPlan) -> float:
-    period = max(p.params.weight_shift_s, 1e-3)
-    return REST_SIDE if math.floor(p.start_s / period) % 2 == 0 else -REST_SIDE
+SIDE, HIP, DIP = (LIMB_COLUMNS.index(c) for c in ("weight_side", "hip_shift", "knee_dip"))
 
 
-def weight(plan: MotionPlan, t: float) -> tuple[float, SegmentPlan | None]:
-    """The weight's side at ``t`` (-1 .. 1, eased) and the ruling segment."""
-    cur, prev = ruling(plan, t)
-    if cur is None:
-        return REST_SIDE, None
-    side = _side(cur)
-    before = _side(prev) if prev is not None else REST_SIDE
-    w = before + smooth((t - cur.start_s) / SHIFT_S) * (side - before)
-    u = smooth((t - cur.end_s - GAP_S) / SHIFT_S)
-    return w + u * (REST_SIDE - w), cur
+@inline_kernel
+def weight(t: float, k: int, prev: int, table: np.ndarray) -> float:
+    """The weight's side at ``t`` (-1 .. 1, eased), segment ``k`` ruling
+    (``prev`` the one before, -1 none)."""
+    if k < 0:
+        return REST_SIDE
+    side = table[k, SIDE]
+    before = table[prev, SIDE] if prev >= 0 else REST_SIDE
+    w = before + smooth((t - table[k, START]) / SHIFT_S) * (side - before)
+    u = smooth((t - table[k, END] - GAP_S) / SHIFT_S)
+    return w + u * (REST_SIDE - w)
 
 
-def controls(rig: Rig, plan: MotionPlan, t: float, nod: float) -> tuple[float, float, float]:
-    """(hip shift x in metres, sink in metres, pelvis roll in radians) at ``t``."""
-    w, cur = weight(plan, t)
-    shift = settings(plan, cur).hip_shift * w
+@inline_kernel
+def leg_row(t: float, nod: float, k: int, prev: int, table: np.ndarray, rows: np.ndarray,
+            sacro: np.ndarray, root: np.ndarray, out: np.ndarray, f: int) -> None:
+    """out[f] = (hip shift x in metres, sink in metres, pelvis roll in
+    radians) at ``t``; ``rows``, ``sacro``, ``root`` the rig's leg constants
+    (limbs.LegConstants). Before the first segment its settings apply."""
+    w = weight(t, k, prev, table)
+    shift = table[max(k, 0), HIP] * w
     roll = ROLL_PER_M * shift
-    sink = sink_for(rig, shift, roll)
-    if cur is not None and cur.params.knee_dip > 0.0:
-        depth = math.radians(max(cur.params.nod_deg, 0.5))
-        sink += cur.params.knee_dip * min(1.0, max(0.0, nod / depth))
-    return shift, sink, roll
-
-
-def settings(plan: MotionPlan, cur: SegmentPlan | None) -> MotionSection:
-    """The motion settings at a moment: the ruling segment's, else (before the
-    first) the first's, else the defaults."""
-    if cur is not None:
-        return cur.params
-    return plan.plans[0].params if plan.plans else DEFAULTS
+    s = sink(rows, sacro, root, shift, roll)
+    if k >= 0 and table[k, DIP] > 0.0:
+        depth = math.radians(max(table[k, NOD], 0.5))
+        s += table[k, DIP] * min(1.0, max(0.0, nod / depth))
+    out[f, 0], out[f, 1], out[f, 2] = shift, s, roll
