@@ -2,17 +2,23 @@
 on real music, on every rig and the bundled VRM."""
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from bvh import Bvh
 from scipy.spatial.transform import Rotation
 
 from live.body.rig import DIGITS, FINGER_JOINTS, FINGER_UNITY, forward_kinematics, load_rig
+from live.motion.layers import limb_rows
+from live.motion.planner import plan_song
 from live.output.vmc import VmcEncoder
 from live.render.bvh import write_bvh
 from live.render.offline import render_plan
+from live.segmentation.dp import segment_notes
+from live.segmentation.objective import SegmentParams
 from tests.support.avatar_files import sent_bones
-from tests.support.motion_support import planned
+from tests.support.motion_support import config, planned, song
 
 RIGS = ("adult", "child", "tall", "live/data/avatar.vrm")
 PIECES = ("folk", "reel")
@@ -102,6 +108,32 @@ def test_weight_shifts_rarely_at_phrase_boundaries():
     flips = np.flatnonzero(np.diff(side) != 0)
     minutes = r.times[-1] / 60.0
     assert 0 < len(flips) <= 6 * minutes
+
+
+@pytest.mark.parametrize("shift_s", [8.0, 24.0])
+def test_stance_and_curls_depend_on_time_differences_only(shift_s):
+    """The same song with every onset 7.3 s later (the live daemon's clock is
+    the file's plus its start offset) shifts its weight at the same segments
+    and curls its fingers alike, at the shifted times."""
+    offset = 7.3
+    s, segs = song("folk")
+    later = [replace(n, onset_s=n.onset_s + offset) for n in s.notes]
+    segs2 = segment_notes(later, SegmentParams.from_config(config()).for_notes(later))
+    assert [(g.start, g.end) for g in segs2] == [(g.start, g.end) for g in segs]
+    p = planned("folk", "adult", overrides=(("weight_shift_s", shift_s),))
+    plan2 = plan_song(segs2, p.rig, p.params).idling_from(offset)   # the show starts later too
+    sides = [q.weight_side for q in p.plan.plans]
+    assert sides == [q.weight_side for q in plan2.plans] and len(set(sides)) == 2
+    times = np.arange(-1.0, s.duration_s + 6.0, 1.0 / 30.0)
+    nods = p.plan.sample_many(times).head[:, 0]
+    nods2 = plan2.sample_many(times + offset).head[:, 0]
+    assert np.allclose(nods, nods2, atol=1e-9)
+    hands, legs, flags = limb_rows(p.rig, p.plan, times, nods)
+    hands2, legs2, flags2 = limb_rows(p.rig, plan2, times + offset, nods2)
+    assert (flags == 3).all() and (flags2 == 3).all()
+    assert np.allclose(hands, hands2, atol=1e-9)
+    assert np.allclose(legs, legs2, atol=1e-9)
+    assert np.ptp(legs[:, 0]) > 0.03          # the hips went to both sides
 
 
 def test_live_pose_equals_offline_with_limbs():

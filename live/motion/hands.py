@@ -15,6 +15,12 @@ the motion plan and time, so live equals offline.
 
 A new segment's shape eases in from the one before over ``EASE_S``; after a
 silence longer than ``GAP_S`` the hands ease back to the relaxed curl.
+Only time differences (from the ruling segment's start and end, between a
+segment and the one before) count, never the clock's origin, so the live
+daemon's clock gives the offline curls.
+
+The kernels read the plan's limb table (``MotionPlan.limb_table``);
+layers.py calls them.
 """
 from __future__ import annotations
 

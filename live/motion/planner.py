@@ -83,6 +83,7 @@ PREP_LIFT = 0.12      # the preparation rises this far above the entry before it
 SPEED_FPS = 240.0     # the speed limits are checked at this sampling rate
 ACCEL_WINDOW = 4      # ... the acceleration as the velocity's change over this many samples
 JOIN_TOL = 1e-4       # a left-hand gesture further than this from the hand is moved to it (m)
+SHIFT_TOL_S = 0.03    # a phrase boundary this close before weight_shift_s counts as at it (stance.py)
 LIMIT_SHARE = 0.93    # ... against this share of them: other sampling phases and the sway add a little
 
 # what fits.right_rows reads of the constants above, in its order
@@ -124,6 +125,8 @@ class MotionState:
     rhythm: RhythmState = field(default_factory=RhythmState)
     segments: int = 0               # segments planned so far
     style: StyleState = field(default_factory=StyleState)  # what the auto style has heard
+    weight_side: float = 1.0        # the leg the weight is on: +1 the left, -1 the right
+    shift_s: float = -math.inf      # when it last moved there (-inf: no segment yet)
 
 
 @dataclass(frozen=True, slots=True)
@@ -311,6 +314,7 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
     off = 0 if skip_lead else 1
 
     beats = [(n_.onset_s, n_.intensity) for n_ in notes if n_.is_beat]
+    side, shift_s = weight_side(segment.start_s, state, given.weight_shift_s)
     nod_t, nod_v, rhythm = nods(beats, state.rhythm, params, segment.end_s)
     sway_t, sway_v, rhythm = sways(beats, rhythm, state.free_s, params)
     last = len(kf2) - 1
@@ -324,15 +328,29 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
         left=left_part(notes, kf2, segment.start_s, segment.end_s, expr, frame, params, right),
         nod=Extremes(np.array(nod_t), np.array(nod_v)),
         sway=settle_tail(sway_t, sway_v, segment.end_s, params.ease_s), params=given,
-        level=expr.level, style=style,
-        weight_side=1.0 if math.floor(segment.start_s / max(given.weight_shift_s, 1e-3)) % 2 == 0
-        else -1.0)
+        level=expr.level, style=style, weight_side=side, shift_s=shift_s)
     new_state = MotionState(
         time_s=float(kf2.times[-1]), hand=kf2.points[-1],
         leave=last_leave, start=last_start, at_beat=bool(kf2.kinds[-1] == Kind.BEAT),
         free_s=segment.end_s, ready=frame.neutral_right,
-        direction=-direction, rhythm=rhythm, segments=state.segments + 1, style=style_state)
+        direction=-direction, rhythm=rhythm, segments=state.segments + 1, style=style_state,
+        weight_side=side, shift_s=shift_s)
     return plan, new_state
+
+
+def weight_side(start_s: float, state: MotionState, period_s: float) -> tuple[float, float]:
+    """The leg a segment starting at ``start_s`` puts the weight on (+1 the
+    left, -1 the right) and when the weight last moved (live/motion/stance.py):
+    the first segment stands on the left; a later one moves it to the other
+    leg if at least ``period_s`` (``weight_shift_s``) have passed since it last
+    moved (less SHIFT_TOL_S: music on a beat grid puts a boundary exactly
+    there, and rounding must not decide). Only time differences count, so a
+    clock with another origin (the live daemon's) shifts at the same segments."""
+    if state.shift_s == -math.inf:
+        return 1.0, start_s
+    if start_s - state.shift_s >= max(period_s, 1e-3) - SHIFT_TOL_S:
+        return -state.weight_side, start_s
+    return state.weight_side, state.shift_s
 
 
 def _played_smaller(part: Callable[..., tuple[Any, ...]], check: Callable[[Rows], float],

@@ -2,19 +2,25 @@
 plan and time, so live equals offline.
 
 The weight rests on one leg: +1 the left, -1 the right. It moves to the
-other leg only at a phrase boundary (a segment's start), the first after
-each ``weight_shift_s`` seconds: the side of a segment is the parity of
-``floor(start / weight_shift_s)`` (the auto style shortens it in lively
-music: the presets' 12-32 s). The shift eases over ``SHIFT_S``. After a
-silence longer than ``GAP_S`` the weight comes back to the left leg (the
+other leg only at a phrase boundary (a segment's start), the first at least
+``weight_shift_s`` seconds after it last moved (the auto style shortens it
+in lively music: the presets' 12-32 s); the first segment stands on the
+left. The planner carries the side and the time of the last shift from
+segment to segment (``planner.weight_side``: time differences only, so the
+live daemon's clock, offset from the file's, shifts at the same segments)
+and each SegmentPlan records them. The shift eases over ``SHIFT_S``. After
+a silence longer than ``GAP_S`` the weight comes back to the left leg (the
 stance at rest and before the music), and a segment after such a silence
 sets off from there.
 
 The hips move ``hip_shift`` over the loaded leg and roll ``ROLL_PER_M``
 radians per metre of it (the free side drops), and sink as much as the
-loaded leg needs to stay bent (limbs.sink_for): the free knee bends more.
+loaded leg needs to stay bent (limbs.sink): the free knee bends more.
 On beats they sink ``knee_dip`` more at full strength (the nod's depth
 marks the beat), the knees flexing.
+
+The kernels read the plan's limb table (``MotionPlan.limb_table``); layers.py
+calls them.
 """
 from __future__ import annotations
 
