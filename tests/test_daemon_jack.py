@@ -280,7 +280,7 @@ def test_thru_and_live_parameter_changes_through_the_running_daemon(jack_server,
         file_t = arrival - lookahead - t0
         bones = {m[2][0]: m[2][4:8] for m in messages if m[0] == "/VMC/Ext/Bone/Pos"}
         # the sway is the torso's turn: Hips then Spine (the hips roll a little
-        # with the weight on one leg, and the spine undoes it, DESIGN.md §5.3)
+        # with the weight on one leg, and the spine undoes it, docs/DESIGN.md §5.3)
         torso = (Rotation.from_quat(bones[hips]) * Rotation.from_quat(bones[spine])).as_quat()
         angles = (_angle_deg(bones[head]), _angle_deg(torso))
         if 3.7 <= file_t <= 8.0:          # segments 1-2, planned before the change
