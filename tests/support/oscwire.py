@@ -105,6 +105,8 @@ def hanim_pose(rig, messages):
     by_bone = {b: j for j, b in enumerate(rig.unity_bones) if b}
     for address, _tags, args in messages:
         if address == "/VMC/Ext/Bone/Pos":
+            if args[0] not in by_bone:    # the eyes: the face's gaze (live/output/blend.py), no rig joint
+                continue
             x, y, z, w = args[4:8]
             rot[by_bone[args[0]]] = (x, -y, -z, w)
         elif address == "/VMC/Ext/Root/Pos":
