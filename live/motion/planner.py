@@ -83,6 +83,7 @@ PREP_LIFT = 0.12      # the preparation rises this far above the entry before it
 SPEED_FPS = 240.0     # the speed limits are checked at this sampling rate
 ACCEL_WINDOW = 4      # ... the acceleration as the velocity's change over this many samples
 JOIN_TOL = 1e-4       # a left-hand gesture further than this from the hand is moved to it (m)
+SHIFT_TOL_S = 0.03    # a phrase boundary this close before weight_shift_s counts as at it (stance.py)
 LIMIT_SHARE = 0.93    # ... against this share of them: other sampling phases and the sway add a little
 
 # what fits.right_rows reads of the constants above, in its order
@@ -124,6 +125,8 @@ class MotionState:
     rhythm: RhythmState = field(default_factory=RhythmState)
     segments: int = 0               # segments planned so far
     style: StyleState = field(default_factory=StyleState)  # what the auto style has heard
+    weight_side: float = 1.0        # the leg the weight is on: +1 the left, -1 the right
+    shift_s: float = -math.inf      # when it last moved there (-inf: no segment yet)
 
 
 @dataclass(frozen=True, slots=True)
@@ -145,6 +148,8 @@ class SegmentPlan:
     params: MotionParams            # as given (the level's and variation's sizes laid over them)
     level: float = 0.5              # the segment's loudness level, 0 pp .. 1 ff (expression.py)
     style: Style | None = None      # what the auto style chose (style.py), None for a fixed preset
+    weight_side: float = 1.0        # the leg the weight is on: +1 the left, -1 the right (stance.py)
+    shift_s: float = -math.inf      # when the weight last moved (a segment's start; stance.py)
 
     def keyframe_records(self) -> list[dict[str, Any]]:
         kf = self.keyframes
@@ -309,6 +314,7 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
     off = 0 if skip_lead else 1
 
     beats = [(n_.onset_s, n_.intensity) for n_ in notes if n_.is_beat]
+    side, shift_s = weight_side(segment.start_s, state, given.weight_shift_s)
     nod_t, nod_v, rhythm = nods(beats, state.rhythm, params, segment.end_s)
     sway_t, sway_v, rhythm = sways(beats, rhythm, state.free_s, params)
     last = len(kf2) - 1
@@ -322,13 +328,29 @@ def plan_segment(segment: Segment, state: MotionState, params: MotionParams,
         left=left_part(notes, kf2, segment.start_s, segment.end_s, expr, frame, params, right),
         nod=Extremes(np.array(nod_t), np.array(nod_v)),
         sway=settle_tail(sway_t, sway_v, segment.end_s, params.ease_s), params=given,
-        level=expr.level, style=style)
+        level=expr.level, style=style, weight_side=side, shift_s=shift_s)
     new_state = MotionState(
         time_s=float(kf2.times[-1]), hand=kf2.points[-1],
         leave=last_leave, start=last_start, at_beat=bool(kf2.kinds[-1] == Kind.BEAT),
         free_s=segment.end_s, ready=frame.neutral_right,
-        direction=-direction, rhythm=rhythm, segments=state.segments + 1, style=style_state)
+        direction=-direction, rhythm=rhythm, segments=state.segments + 1, style=style_state,
+        weight_side=side, shift_s=shift_s)
     return plan, new_state
+
+
+def weight_side(start_s: float, state: MotionState, period_s: float) -> tuple[float, float]:
+    """The leg a segment starting at ``start_s`` puts the weight on (+1 the
+    left, -1 the right) and when the weight last moved (live/motion/stance.py):
+    the first segment stands on the left; a later one moves it to the other
+    leg if at least ``period_s`` (``weight_shift_s``) have passed since it last
+    moved (less SHIFT_TOL_S: music on a beat grid puts a boundary exactly
+    there, and rounding must not decide). Only time differences count, so a
+    clock with another origin (the live daemon's) shifts at the same segments."""
+    if state.shift_s == -math.inf:
+        return 1.0, start_s
+    if start_s - state.shift_s >= max(period_s, 1e-3) - SHIFT_TOL_S:
+        return -state.weight_side, start_s
+    return state.weight_side, state.shift_s
 
 
 def _played_smaller(part: Callable[..., tuple[Any, ...]], check: Callable[[Rows], float],
@@ -506,11 +528,13 @@ class MotionPlan:
     _pivot_xy: tuple[float, float] = field(init=False, repr=False, compare=False)
     _gaps: Stillness | None = field(init=False, repr=False, compare=False)
     _args: tuple[Any, ...] | None = field(init=False, repr=False, compare=False)
+    _limbs: tuple[np.ndarray, np.ndarray] | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_pivot_xy", (float(self.pivot[0]), float(self.pivot[1])))
         object.__setattr__(self, "_gaps", None)
         object.__setattr__(self, "_args", None)
+        object.__setattr__(self, "_limbs", None)
 
     def still(self) -> Stillness:
         """Where the body, and where head and torso, have nothing to do
@@ -622,6 +646,20 @@ class MotionPlan:
             object.__setattr__(self, "_args", args)
         return args
 
+    def limb_table(self) -> tuple[np.ndarray, np.ndarray]:
+        """What the limb layers read (live/motion/layers.py), gathered once
+        per plan on first use: the segments' starts (S,) and one row per
+        segment of LIMB_COLUMNS (S, 11); a plan with no segments has one row
+        of the defaults starting at +inf (it never rules; its settings apply)."""
+        table = self._limbs
+        if table is None:
+            rows = [_limb_row(p.start_s, p.end_s, p.params, p.level, p.weight_side)
+                    for p in self.plans] or [_limb_row(math.inf, math.inf, MotionParams(), 0.5, 1.0)]
+            arr = np.array(rows, dtype=float).reshape(len(rows), len(LIMB_COLUMNS))
+            table = (np.ascontiguousarray(arr[:, 0]), arr)
+            object.__setattr__(self, "_limbs", table)
+        return table
+
     def sample(self, t: float) -> BodyTargets:
         """Body targets at one time (the live path)."""
         rows = self.sample_rows(t)
@@ -665,6 +703,17 @@ class MotionPlan:
 
     def keyframes(self) -> list[dict[str, Any]]:
         return [k for p in self.plans for k in p.keyframe_records()]
+
+
+# the limb table's columns (MotionPlan.limb_table; live/motion/layers.py reads them by index)
+LIMB_COLUMNS = ("start_s", "end_s", "hand_grip", "level", "hand_firm", "nod_deg", "weight_side",
+                "hip_shift", "knee_dip", "hands", "legs")
+
+
+def _limb_row(start_s: float, end_s: float, params: MotionParams, level: float,
+              side: float) -> list[float]:
+    return [start_s, end_s, params.hand_grip, level, params.hand_firm, params.nod_deg, side,
+            params.hip_shift, params.knee_dip, float(params.hands), float(params.legs)]
 
 
 def _joined(line: Timeline, part: Pieces) -> Pieces:
