@@ -41,7 +41,8 @@ def test_a_band_of_two_avatars_gets_two_streams(tmp_path):
                                "--no-control", tmp_path=tmp_path).start()
         try:
             # until both streams carried 7 s of frames (start-up takes seconds on a loaded machine)
-            wait_until(lambda: min(len(flute.datagrams), len(guitar.datagrams)) >= 2 * 7 * 60,
+            wait_until(lambda: min(len(vmc_frames(flute.datagrams)),
+                                   len(vmc_frames(guitar.datagrams))) >= 7 * 60,
                        timeout=40.0, step=0.5)
         finally:
             exit_s = daemon.stop(signal.SIGINT)

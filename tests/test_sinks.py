@@ -438,14 +438,13 @@ def test_daemon_snapshot_report_and_view_feed(rig):
     from live.runtime.daemon import Daemon, RunOptions
     from live.runtime.run_stats import status_line
     from live.view.feed import ViewFeed
-    from tests.support.oscwire import decode
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as vmc_rx, \
-            socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as osc_rx:
-        for rx in (vmc_rx, osc_rx):
-            rx.bind(("127.0.0.1", 0))
-            rx.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+    from tests.support.oscwire import UdpRecorder, decode
+    # both received as they come (a whole frame of 48 joints is several
+    # datagrams: a buffer read only at the end would overflow before the cues)
+    with UdpRecorder() as vmc_rx, UdpRecorder() as osc_rx:
         options = RunOptions(source="demo", lookahead_s=0.3, speed=8.0, control=None,
-                             setup=PerformerSetup(vmc=vmc_rx.getsockname(), osc=osc_rx.getsockname()))
+                             setup=PerformerSetup(vmc=("127.0.0.1", vmc_rx.port),
+                                                  osc=("127.0.0.1", osc_rx.port)))
         lines: list[str] = []
         daemon = Daemon(options, status=lines.append).start()
         try:
@@ -456,13 +455,8 @@ def test_daemon_snapshot_report_and_view_feed(rig):
             snap = daemon.snapshot()
         finally:
             daemon.close()
-        osc_rx.settimeout(0.2)
-        addresses = set()
-        try:
-            while True:
-                addresses |= {a for a, _, _ in decode(osc_rx.recv(65536))}
-        except TimeoutError:
-            pass
+        time.sleep(0.2)
+    addresses = {a for _, data in osc_rx.datagrams for a, _, _ in decode(data)}
     with pytest.raises(dataclasses.FrozenInstanceError):
         snap.messages = 0  # type: ignore[misc]
     performer = snap.performers[0]

@@ -419,6 +419,13 @@ class Face:
 NEUTRAL = Face()
 
 
+def faded(face: Face, weight: float) -> Face:
+    """``face`` eased toward NEUTRAL by ``weight`` (0: as it is, 1: neutral):
+    a stopping show's face goes to rest with its body (live/runtime/stop_ease.py)."""
+    keep = 1.0 - min(1.0, max(0.0, weight))
+    return Face(*(keep * getattr(face, name) for name in Face.__slots__))
+
+
 def glancing(track: FaceTrack, t: float) -> bool:
     """Whether the eyes glance at the leading hand at ``t`` (only then is the hand asked)."""
     i = _ruling(track, t)

@@ -42,7 +42,7 @@ from live.errors import ConfigError, LiveMotionError
 from live.midi.file_player import release_messages
 from live.midi.ports import MidiOutput, StampedQueue, open_output
 from live.midi.sources import FileSource, PortSource
-from live.motion.face import NEUTRAL
+from live.motion.face import NEUTRAL, Face, faded
 from live.output.sink import BeatCue, Cue, Frame, MidiCue, NoteCue, SegmentCue, Sink
 from live.output.sinks import MidiThru, OscSink, UdpSink, VmcSink
 from live.runtime.band import PerformerSetup, build_performers, parse_endpoint
@@ -64,7 +64,7 @@ from live.runtime.snapshot import (
     PerformerSnapshot,
     SourceSnapshot,
 )
-from live.runtime.stop_ease import Leaving
+from live.runtime.stop_ease import Leaving, ease_weight
 
 log = logging.getLogger(__name__)
 
@@ -503,7 +503,9 @@ class Daemon:
                             performer.motion.wrist_speed_max * clock.period)
                         pose = performer.limbs_at(leaving[i].render_s, rows,
                                                   performer.pose_of(rows))
-                        outgoing += self._send(station, pose, leaving[i].render_s, deadline)
+                        face = faded(performer.face_at(leaving[i].render_s),
+                                     ease_weight(deadline - leaving[i].start_s))
+                        outgoing += self._send(station, pose, leaving[i].render_s, deadline, face)
             late = clock.sleep_until(deadline)
             clock.stats.record(late, clock.period)
             if late > clock.period:
@@ -537,9 +539,13 @@ class Daemon:
         datagrams returned, for this thread to send on the deadline."""
         return self._send(station, station.performer.pose_at(render), render, deadline)
 
-    def _send(self, station: Station, pose: Pose, render: float,
-              deadline: float) -> list[tuple[UdpSink, list[bytes] | None]]:
-        frame = Frame(pose, deadline - self._t_start, render, station.performer.face_at(render))
+    def _send(self, station: Station, pose: Pose, render: float, deadline: float,
+              face: Face | None = None) -> list[tuple[UdpSink, list[bytes] | None]]:
+        """``pose`` and the face (the performer's at ``render`` unless given) to
+        the station's sinks."""
+        if face is None:
+            face = station.performer.face_at(render)
+        frame = Frame(pose, deadline - self._t_start, render, face)
         outgoing = []
         for sink in station.sinks:      # /VMC/Ext/T (frame.t): seconds since the stream started
             if isinstance(sink, UdpSink):

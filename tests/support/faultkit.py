@@ -72,12 +72,19 @@ def frame_times(datagrams: list[tuple[float, bytes]]) -> np.ndarray:
     return np.array([t for t, _ in vmc_frames(datagrams)])
 
 
+# the face layer's bones (live/output/blend.py): the gaze and the breath go on
+# at rest, so a rest pose is the body without them (tests/test_face.py tests them)
+LIVING = frozenset({"LeftEye", "RightEye", "Chest", "LeftShoulder", "RightShoulder"})
+
+
 def poses(datagrams: list[tuple[float, bytes]]) -> list[tuple[float, dict[str, np.ndarray]]]:
-    """Each VMC frame as (arrival, {bone: quaternion xyzw})."""
+    """Each VMC frame as (arrival, {bone: quaternion xyzw}), the body's bones
+    without the face layer's (``LIVING``)."""
     out = []
     for t, messages in vmc_frames(datagrams):
         bones = {args[0]: np.array(args[4:8], dtype=float)
-                 for address, _, args in messages if address == "/VMC/Ext/Bone/Pos"}
+                 for address, _, args in messages
+                 if address == "/VMC/Ext/Bone/Pos" and args[0] not in LIVING}
         out.append((t, bones))
     return out
 
