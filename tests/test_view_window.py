@@ -86,6 +86,9 @@ def _child() -> None:
     latest = [ViewState()]
     stop = threading.Event()
     favour_the_frame_thread()    # as the daemon does: the window and the frames share the interpreter
+    # as the daemon does too: the kernels loaded before the clock starts (a
+    # first call loads a kernel's machine code, a stall of a few frames)
+    forward_kinematics(rig, swing_poses(rig, np.zeros(31)))
     clock = FrameClock(FPS)
     published: list[float] = []
 

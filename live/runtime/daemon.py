@@ -35,7 +35,7 @@ from typing import Any
 
 import mido
 
-from live.body.rig import Pose
+from live.body.rig import Pose, forward_kinematics
 from live.config.loader import load_config
 from live.config.sections import LiveSection, WebSection
 from live.errors import ConfigError, LiveMotionError
@@ -45,6 +45,7 @@ from live.midi.sources import FileSource, PortSource
 from live.motion.face import NEUTRAL, Face, faded
 from live.output.sink import BeatCue, Cue, Frame, MidiCue, NoteCue, SegmentCue, Sink
 from live.output.sinks import MidiThru, OscSink, UdpSink, VmcSink
+from live.output.vmc import VmcEncoder
 from live.runtime.band import PerformerSetup, build_performers, parse_endpoint
 from live.runtime.control import apply_param, apply_preset, cc_changes, cc_rules
 from live.runtime.control_server import ControlServer
@@ -205,6 +206,7 @@ class Daemon:
         except BaseException:
             self.close()
             raise
+        self._load_kernels()
         self._switch_interval_s = favour_the_frame_thread()
         # the worker first: close() ends it before the frame thread
         self._threads = [threading.Thread(target=self._guard(self._work), name="worker", daemon=True),
@@ -371,6 +373,17 @@ class Daemon:
                 self.stats.thread_failures += 1
                 self.stop_event.set()
         return run
+
+    def _load_kernels(self) -> None:
+        """Each frame's kernels called once before the clock starts: a kernel's
+        first call in a process loads its machine code (compiles it, on the
+        first run after an install), a stall the frame thread would pay in
+        skipped frames."""
+        for station in self.stations:
+            rig = station.performer.rig
+            pose = station.performer.rest_pose()
+            forward_kinematics(rig, pose)
+            VmcEncoder(rig).encode(pose, 0.0)
 
     # --- the worker ----------------------------------------------------------------
 
