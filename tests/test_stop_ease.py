@@ -57,7 +57,7 @@ def test_a_stopped_daemon_eases_to_the_ready_pose(tmp_path, sig):
                                "--vmc", f"127.0.0.1:{vmc.port}", tmp_path=tmp_path).start()
         try:
             deadline = time.monotonic() + 20.0
-            while len(vmc.datagrams) < 3.0 * FPS and time.monotonic() < deadline:
+            while len(vmc_frames(vmc.datagrams)) < 3.0 * FPS and time.monotonic() < deadline:
                 time.sleep(0.05)        # the demo plays 2.5 s and more: the arms are out
             time.sleep(0.5)
             t_signal = time.perf_counter()
