@@ -31,3 +31,11 @@ python3 -m pip install -q --disable-pip-version-check -e ".[test]"
 if [ ! -d tests/support/three_vrm/node_modules/@pixiv/three-vrm ]; then
   (cd tests/support/three_vrm && npm ci --no-audit --no-fund --ignore-scripts --loglevel=error)
 fi
+
+# The kernels compiled once, into numba's cache beside their modules
+# (live/jit.py), so that parallel test workers and the daemons they start
+# load them instead of each compiling them (tens of seconds each).
+warm=$(mktemp -d)
+python3 -m live bench render --minutes 0.1 --repeats 1 --frames 20 --out "$warm/render.json" >/dev/null
+python3 -m live render demo --rig live/data/avatar.vrm -o "$warm/avatar.bvh" --json "$warm/avatar.json" >/dev/null
+rm -rf "$warm"

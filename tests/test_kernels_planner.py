@@ -5,15 +5,12 @@ the shrink), on the demo and the reel; and the kernels called directly on
 chains that leave reach and parts over the speed limits."""
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
 import textwrap
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+from tests.support.plain_python import run_script
 
 SCRIPT = textwrap.dedent("""
     import sys
@@ -65,17 +62,7 @@ SCRIPT = textwrap.dedent("""
 
 
 def _run(tmp_path: Path, disable_jit: bool) -> dict[str, np.ndarray]:
-    script = tmp_path / "fitted.py"
-    script.write_text(SCRIPT)
-    out = tmp_path / f"jit{int(not disable_jit)}.npz"
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    env.pop("NUMBA_DISABLE_JIT", None)
-    if disable_jit:
-        env["NUMBA_DISABLE_JIT"] = "1"
-    subprocess.run([sys.executable, str(script), str(out)], cwd=ROOT, env=env, check=True,
-                   timeout=900)
-    with np.load(out) as data:
-        return dict(data)
+    return run_script(SCRIPT, tmp_path, disable_jit, timeout=900)
 
 
 def test_the_fit_kernels_as_plain_python_give_the_compiled_plan(tmp_path):

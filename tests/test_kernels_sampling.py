@@ -4,9 +4,6 @@ the compiled pieces match an independent numpy reference (the vectorised
 Bezier, profile and arc-table maths of live/motion/bezier.py)."""
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
 import textwrap
 from pathlib import Path
 
@@ -16,8 +13,7 @@ from live.motion import bezier
 from live.motion.speed_profiles import arc_share, profiles
 from live.motion.timeline import make_pieces
 from tests.support.motion_support import planned
-
-ROOT = Path(__file__).resolve().parents[1]
+from tests.support.plain_python import run_script
 
 # what both runs sample: a real plan's rows, its four timelines, the idle and
 # random pieces, at times before, through and after the music
@@ -52,17 +48,7 @@ SCRIPT = textwrap.dedent("""
 
 
 def _run(tmp_path: Path, disable_jit: bool) -> dict[str, np.ndarray]:
-    script = tmp_path / "sampled.py"
-    script.write_text(SCRIPT)
-    out = tmp_path / f"jit{int(not disable_jit)}.npz"
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    env.pop("NUMBA_DISABLE_JIT", None)
-    if disable_jit:
-        env["NUMBA_DISABLE_JIT"] = "1"
-    subprocess.run([sys.executable, str(script), str(out)], cwd=ROOT, env=env, check=True,
-                   timeout=600)
-    with np.load(out) as data:
-        return dict(data)
+    return run_script(SCRIPT, tmp_path, disable_jit, timeout=600)
 
 
 def test_the_kernels_as_plain_python_give_the_compiled_numbers(tmp_path):

@@ -670,7 +670,8 @@ class MotionPlan:
         torso (0, 0, roll), the head (nod, 0, 0) and the two hands' leads
         (live/body/ik.py solve_pose_rows takes them as they are). The kernel
         ``sample_many`` loops over (sampling.plan_rows_into)."""
-        return sampling.plan_rows_one(float(t), *(self._args or self.kernel_args()))
+        return sampling.plan_rows_many(np.array([t], dtype=float),
+                                       *(self._args or self.kernel_args()))[0]
 
     def sample_many(self, times: np.ndarray) -> BodyTargets:
         """Body targets (..., 3) at many times at once (offline). Each hand

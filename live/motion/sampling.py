@@ -342,37 +342,6 @@ def plan_rows_many(times: np.ndarray,
 
 
 @kernel
-def plan_rows_one(t: float,
-                  r_starts: np.ndarray, r_offsets: np.ndarray, r_holds: np.ndarray,
-                  r_t0: np.ndarray, r_dur: np.ndarray, r_ctrl: np.ndarray, r_prof: np.ndarray,
-                  r_arc: np.ndarray,
-                  l_starts: np.ndarray, l_offsets: np.ndarray, l_holds: np.ndarray,
-                  l_t0: np.ndarray, l_dur: np.ndarray, l_ctrl: np.ndarray, l_prof: np.ndarray,
-                  l_arc: np.ndarray,
-                  n_starts: np.ndarray, n_offsets: np.ndarray, n_times: np.ndarray,
-                  n_values: np.ndarray,
-                  s_starts: np.ndarray, s_offsets: np.ndarray, s_times: np.ndarray,
-                  s_values: np.ndarray,
-                  lifted: bool, f_starts: np.ndarray, f_offsets: np.ndarray, f_times: np.ndarray,
-                  f_values: np.ndarray,
-                  body_g0: np.ndarray, body_g1: np.ndarray, torso_g0: np.ndarray,
-                  torso_g1: np.ndarray, idle_consts: np.ndarray, idle_scale: float,
-                  arm: float, pivot_x: float, pivot_y: float, gain: float,
-                  lag: float) -> np.ndarray:
-    """``plan_rows_into`` at one time (the live frame): (6, 3)."""
-    out = np.empty((6, 3))
-    plan_rows_into(out, t,
-                   r_starts, r_offsets, r_holds, r_t0, r_dur, r_ctrl, r_prof, r_arc,
-                   l_starts, l_offsets, l_holds, l_t0, l_dur, l_ctrl, l_prof, l_arc,
-                   n_starts, n_offsets, n_times, n_values,
-                   s_starts, s_offsets, s_times, s_values,
-                   lifted, f_starts, f_offsets, f_times, f_values,
-                   body_g0, body_g1, torso_g0, torso_g1, idle_consts, idle_scale, arm,
-                   pivot_x, pivot_y, gain, lag)
-    return out
-
-
-@kernel
 def pieces_many(t0: np.ndarray, dur: np.ndarray, ctrl: np.ndarray, prof: np.ndarray,
                 arc: np.ndarray, hold: np.ndarray, times: np.ndarray) -> np.ndarray:
     """One Pieces at each of ``times`` (n,): (n, 3); ``hold`` with no pieces."""
