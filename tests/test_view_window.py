@@ -208,8 +208,11 @@ def test_the_real_daemon_keeps_its_frame_rate_with_its_window_open(xvfb, tmp_pat
             [sys.executable, "-m", "live", "run", "demo", "--lookahead", "1",
              "--vmc", f"127.0.0.1:{vmc.port}", "--no-control", "--stats-json", str(stats)],
             cwd=ROOT, env=env, stderr=subprocess.PIPE, text=True)
-        try:
-            time.sleep(8.0)
+        try:   # the daemon takes seconds to start on a loaded machine: 6 s from its first frame
+            give_up = time.monotonic() + 60.0
+            while not vmc.datagrams and time.monotonic() < give_up and proc.poll() is None:
+                time.sleep(0.1)
+            time.sleep(6.0)
         finally:
             proc.send_signal(signal.SIGINT)
             err = proc.communicate(timeout=10)[1]
