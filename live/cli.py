@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import logging
+import os
 import sys
 from typing import NoReturn
 
@@ -82,3 +84,20 @@ def main(argv: list[str] | None = None) -> int:
 
 if __name__ == "__main__":
     sys.exit(main())
+
+
+def entry() -> NoReturn:
+    """The ``live-motion`` command and ``python -m live``: :func:`main`, then
+    the process ends at once. Every command has closed its ports, threads,
+    pools and files when ``main`` returns; what finalizing the interpreter
+    would add is tearing down the heap of numba, scipy and the rest, 0.6-1 s
+    after a show on this machine (twice that under load), in which a stopped
+    show's process would still be there for whoever waits on it."""
+    code = main()
+    logging.shutdown()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):   # a closed pipe: nothing more can reach it
+            pass
+    os._exit(code)

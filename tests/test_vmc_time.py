@@ -13,7 +13,7 @@ import pytest
 from live.body.rig import rest_pose
 from live.body.rigs import load_rig
 from live.output.vmc import VmcEncoder
-from tests.support.daemon_proc import DaemonProcess
+from tests.support.daemon_proc import DaemonProcess, stopped_in_time
 from tests.support.oscwire import UdpRecorder, decode, vmc_frames
 
 pytestmark = pytest.mark.realtime
@@ -53,7 +53,7 @@ def test_daemon_stream_time_starts_at_zero_and_follows_the_clock(tmp_path) -> No
                 time.sleep(0.1)
         finally:
             exit_s = daemon.stop(signal.SIGINT)
-        assert exit_s < 2.0 and daemon.proc.returncode == 0, daemon.stderr()
+        assert daemon.proc.returncode == 0 and stopped_in_time(daemon, exit_s), daemon.stderr()
     stamped = [(arrival, args[0]) for arrival, messages in vmc_frames(vmc.datagrams)
                for address, _, args in messages if address == "/VMC/Ext/T"]
     arrival, t = np.array(stamped).T

@@ -12,7 +12,7 @@ from pathlib import Path
 from live.midi.ports import list_ports
 
 STOP_S = 1.0            # the promise: from the signal to every port closed (the daemon's own stop_s)
-TEARDOWN_MARGIN_S = 1.5  # the interpreter's exit after that, which a loaded machine slows
+TEARDOWN_MARGIN_S = 1.5  # the process gone after that (live.cli.entry skips the teardown; load delays it)
 
 
 class DaemonProcess:
