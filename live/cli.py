@@ -8,6 +8,7 @@ code is 2 (or the error's ``exit_code``).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import logging
 import os
@@ -96,8 +97,6 @@ def entry() -> NoReturn:
     code = main()
     logging.shutdown()
     for stream in (sys.stdout, sys.stderr):
-        try:
+        with contextlib.suppress(OSError, ValueError):   # a closed pipe: nothing can reach it
             stream.flush()
-        except (OSError, ValueError):   # a closed pipe: nothing more can reach it
-            pass
     os._exit(code)

@@ -53,7 +53,7 @@ def test_the_daemon_hears_the_players_tempo(jack_server, tmp_path):
     first, end = history[0][0], PLAY_S + history[0][0]
     spans = [(t, bpm) for t, bpm, _ in history]
     right = 0.0
-    for (t, bpm), (t_next, _) in zip(spans, [*spans[1:], (end, None)]):
+    for (t, bpm), (t_next, _) in zip(spans, [*spans[1:], (end, None)], strict=True):
         start = max(t, first + 4 * 60.0 / TRUE_BPM)
         if t_next > start and abs(bpm / TRUE_BPM - 1.0) < 0.03:
             right += t_next - start
