@@ -23,12 +23,21 @@ follow the root. So ``J[slot] = D[driver[slot]] @ bind[slot]``, with
 H-Anim axes, ``M0`` the joint's rest world matrix, ``IBM`` its inverse
 bind matrix).
 
+The face's expressions are morph targets laid on before the skinning. The
+VRM's own expressions (VRM 0.x ``blendShapeMaster.blendShapeGroups``, binds
+by mesh; VRM 1.0 ``expressions.preset``, binds by node) name the meshes'
+POSITION targets and their weights; at load each primitive gets one delta
+array per expression it takes part in (``Primitive.morphs``, keyed by VRM 0.x
+preset name, lower case), so a frame only adds ``w * delta`` per expression
+(``morphed_positions``).
+
 Errors are one-line ``SkinError``s naming the file (the view then draws the
 capsule figure instead).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -79,6 +88,9 @@ class Primitive:
     indices: np.ndarray       # (3t,) uint32
     material: int             # into SkinnedModel.materials
     name: str = ""
+    # expression (VRM 0.x preset, lower case) -> (v, 3) float32 bind-space
+    # position deltas at weight 1, its binds' targets summed (module doc)
+    morphs: tuple[tuple[str, np.ndarray], ...] = ()
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -99,6 +111,7 @@ class SkinnedModel:
     slot_nodes: tuple[int, ...]         # the glTF node of each slot
     slot_bones: tuple[str | None, ...]  # the humanoid bone at or above it (None: none)
     spine_bones: int = 1                # Spine and the bones sharing its bend
+    expressions: frozenset[str] = frozenset()   # those some primitive's morphs carry
 
     @property
     def vertex_count(self) -> int:
@@ -155,6 +168,7 @@ def _model(gltf: Any, blob: bytes, path: str, version: str, bones: dict[str, int
             slot_nodes.append(node)
         return slot_of[key]
 
+    binds = expression_binds(gltf, version)
     primitives: list[Primitive] = []
     skinned = False
     for node_index in _scene_nodes(gltf, parent):
@@ -174,7 +188,8 @@ def _model(gltf: Any, blob: bytes, path: str, version: str, bones: dict[str, int
             if (prim.mode if prim.mode is not None else TRIANGLES) != TRIANGLES:
                 continue       # points and lines: nothing a VRM body is made of
             name = f"mesh {mesh.name or node.mesh} primitive {k}"
-            primitives.append(_primitive(gltf, blob, path, prim, name, skin_slots, rigid))
+            part = _primitive(gltf, blob, path, prim, name, skin_slots, rigid)
+            primitives.append(_with_morphs(gltf, blob, path, part, prim, node.mesh, binds))
     if not skinned:
         raise SkinError(f"{path}: no mesh has skin data (a skin with JOINTS_0/WEIGHTS_0)")
     if not primitives:
@@ -190,7 +205,8 @@ def _model(gltf: Any, blob: bytes, path: str, version: str, bones: dict[str, int
                         driver=np.asarray([drivers[n] for n in slot_nodes], dtype=np.intp),
                         slot_nodes=tuple(slot_nodes),
                         slot_bones=tuple(_humanoid_above(n, bones, parent) for n in slot_nodes),
-                        spine_bones=1 + len(shares))
+                        spine_bones=1 + len(shares),
+                        expressions=frozenset(n for p in primitives for n, _ in p.morphs))
 
 
 def _scene_nodes(gltf: Any, parent: list[int]) -> list[int]:
@@ -318,6 +334,87 @@ def _primitive(gltf: Any, blob: bytes, path: str, prim: Any, name: str,
                      indices=indices, material=int(material), name=name)
 
 
+# VRM 1.0's preset expression -> VRM 0.x's preset name, as the protocol names them
+VRM1_PRESETS = {"happy": "joy", "angry": "angry", "sad": "sorrow", "relaxed": "fun",
+                "surprised": "surprised", "aa": "a", "ih": "i", "ou": "u", "ee": "e",
+                "oh": "o", "blink": "blink", "blinkLeft": "blink_l", "blinkRight": "blink_r",
+                "lookUp": "lookup", "lookDown": "lookdown", "lookLeft": "lookleft",
+                "lookRight": "lookright", "neutral": "neutral"}
+
+
+def expression_binds(gltf: Any, version: str) -> dict[str, tuple[tuple[int, int, float], ...]]:
+    """The avatar's preset expressions: VRM 0.x preset name (lower case) ->
+    ``(mesh, morph target, weight 0..1)`` binds. VRM 0.x weights are 0..100
+    and bind a mesh; VRM 1.0's are 0..1 and bind a node (its mesh)."""
+    ext = gltf.extensions or {}
+    out: dict[str, tuple[tuple[int, int, float], ...]] = {}
+    if version == "1.0":
+        preset = ((ext.get("VRMC_vrm") or {}).get("expressions") or {}).get("preset") or {}
+        for name, expr in preset.items():
+            key = VRM1_PRESETS.get(name)
+            rows = []
+            for b in (expr or {}).get("morphTargetBinds") or ():
+                node = b.get("node")
+                if isinstance(node, int) and 0 <= node < len(gltf.nodes) \
+                        and gltf.nodes[node].mesh is not None:
+                    rows.append((int(gltf.nodes[node].mesh), int(b.get("index", -1)),
+                                 float(b.get("weight", 1.0))))
+            if key and rows:
+                out[key] = tuple(rows)
+        return out
+    groups = ((ext.get("VRM") or {}).get("blendShapeMaster") or {}).get("blendShapeGroups") or ()
+    for group in groups:
+        key = str(group.get("presetName") or "").lower()
+        rows = [(int(b.get("mesh", -1)), int(b.get("index", -1)), float(b.get("weight", 100.0)) / 100.0)
+                for b in group.get("binds") or ()]
+        if key and key != "unknown" and rows:
+            out[key] = tuple(rows)
+    return out
+
+
+def _with_morphs(gltf: Any, blob: bytes, path: str, part: Primitive, prim: Any, mesh: int,
+                 binds: dict[str, tuple[tuple[int, int, float], ...]]) -> Primitive:
+    """``part`` with the position deltas of each expression binding its mesh."""
+    targets = prim.targets or ()
+    morphs = []
+    for name, rows in binds.items():
+        delta = np.zeros_like(part.positions, dtype=np.float64)
+        used = False
+        for m, index, weight in rows:
+            if m != mesh or weight == 0.0:
+                continue
+            if not 0 <= index < len(targets):
+                raise SkinError(f"{path}: expression {name!r} binds morph target {index} of "
+                                f"mesh {mesh}, which has {len(targets)}")
+            accessor = targets[index].get("POSITION") if isinstance(targets[index], dict) \
+                else getattr(targets[index], "POSITION", None)
+            if accessor is None:
+                continue
+            d = read_accessor(gltf, blob, accessor)
+            if d.shape != delta.shape:
+                raise SkinError(f"{path}: {part.name}: morph target {index} has {len(d)} "
+                                f"deltas for {len(delta)} vertices")
+            delta += weight * d
+            used = True
+        if used:
+            morphs.append((name, delta.astype(np.float32)))
+    if not morphs:
+        return part
+    return replace(part, morphs=tuple(sorted(morphs)))
+
+
+def morphed_positions(primitive: Primitive, weights: Mapping[str, float]) -> np.ndarray:
+    """(v, 3) float32 bind-space positions with the expressions' deltas laid
+    on: ``positions + sum_e weights[e] * delta_e`` (names the primitive does
+    not take, and weights of 0, add nothing)."""
+    out = primitive.positions
+    for name, delta in primitive.morphs:
+        w = weights.get(name, 0.0)
+        if w:
+            out = out + np.float32(w) * delta
+    return out
+
+
 def _humanoid_above(node: int, bones: dict[str, int], parent: list[int]) -> str | None:
     by_node = {n: b for b, n in bones.items()}
     while node >= 0 and node not in by_node:
@@ -363,10 +460,12 @@ def joint_matrices(model: SkinnedModel, rig: Rig, pose: Pose) -> np.ndarray:
     return np.matmul(deltas[model.driver], model.bind).astype(np.float32)
 
 
-def skin_vertices(primitive: Primitive, matrices: np.ndarray) -> np.ndarray:
+def skin_vertices(primitive: Primitive, matrices: np.ndarray,
+                  positions: np.ndarray | None = None) -> np.ndarray:
     """Linear blend skinning on the CPU: (v, 3) posed positions (the reference
-    for the vertex shader, and the body volume's input)."""
+    for the vertex shader, and the body volume's input); ``positions``: the
+    bind-space ones to skin (``morphed_positions``), the primitive's own if None."""
     mats = np.asarray(matrices, dtype=np.float64)[primitive.slots]        # (v, 4, 4, 4)
     blended = np.einsum("vk,vkij->vij", primitive.weights.astype(np.float64), mats)
-    p = primitive.positions.astype(np.float64)
+    p = (primitive.positions if positions is None else positions).astype(np.float64)
     return np.einsum("vij,vj->vi", blended[:, :3, :3], p) + blended[:, :3, 3]

@@ -34,7 +34,7 @@ from live.midi.notes import METRE, RHYTHM
 from live.midi.song import load_song
 from live.motion.params import MotionParams
 from live.render.offline import frame_count
-from live.render.piece import piece_bvh, piece_json, render_piece
+from live.render.piece import piece_bvh, piece_faces, piece_json, render_piece
 from live.render.plot import require_matplotlib
 from live.segmentation.objective import SegmentParams
 from live.segmentation.report import beat_counts
@@ -127,7 +127,8 @@ def run(args: argparse.Namespace) -> int:
         from live.view.params import gui_params
         try:
             video_lines = export_video(args, song, rig, rendered.pose, args.fps, config=config,
-                                       segments=segments, params=gui_params(config))
+                                       segments=segments, params=gui_params(config),
+                                       faces=piece_faces(piece))
             wrote += [line.removeprefix("wrote ") for line in video_lines]
         except VideoError as err:   # checked up front: what fails now failed while writing
             failed.append(str(err))

@@ -16,6 +16,7 @@ from scipy.spatial.transform import Rotation
 from live.body.contact import arm_penetration
 from live.body.ik import elbow_turns, solve_pose
 from live.body.rig import Pose, Rig, forward_kinematics
+from live.motion.face import eye_point, face_many, track_of
 from live.motion.layers import with_limbs
 from live.motion.params import MotionParams
 from live.motion.planner import MotionPlan, plan_song
@@ -64,6 +65,17 @@ def render_plan(plan: MotionPlan, rig: Rig, times: np.ndarray,
         if progress is not None:
             progress(b, n)
     return Rendered(times, plan, Pose(root, rot), pos, top)
+
+
+def plan_faces(plan: MotionPlan, segments: Sequence[Segment], rig: Rig, times: np.ndarray,
+               seed: int) -> np.ndarray:
+    """(F, 7) the face at each time (live/motion/face.py ``FIELDS``), as a live
+    performer's ``face_at`` gives it: the track of the planned segments, the
+    leading hand the eyes glance at, the plan's stillness and idle. ``seed``:
+    motion.variation_seed, as live."""
+    track = track_of(segments, plan.plans, seed)
+    return face_many(track, times, lambda t: plan.sample_rows(t)[0], eye_point(rig),
+                     plan.still(), plan.idle[0])
 
 
 def render_song(segments: Sequence[Segment], rig: Rig, params: MotionParams,

@@ -12,13 +12,15 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from live.body.rig import Rig
 from live.midi.song import Song
 from live.motion.params import MotionParams
 from live.motion.planner import MotionPlan, SegmentPlan, plan_song
 from live.render.beat_alignment import BeatAlignment, beat_alignment
 from live.render.bvh import bvh_text
-from live.render.offline import Rendered, frame_times, render_plan, trace
+from live.render.offline import Rendered, frame_times, plan_faces, render_plan, trace
 from live.segmentation.dp import Segment, segment_notes
 from live.segmentation.objective import SegmentParams
 from live.segmentation.report import segment_report
@@ -52,6 +54,12 @@ def render_piece(song: Song, rig: Rig, params: MotionParams, seg_params: Segment
     alignment = beat_alignment(rendered.positions, fps,
                                [n.onset_s for n in song.notes if n.is_beat])
     return Piece(song, rig, params, fps, fitted, segments, plan, rendered, alignment)
+
+
+def piece_faces(piece: Piece) -> np.ndarray:
+    """(F, 7) the face at each rendered frame (``plan_faces``): what the video draws."""
+    return plan_faces(piece.plan, piece.segments, piece.rig, piece.rendered.times,
+                      piece.params.variation_seed)
 
 
 def sweep_record(plan: SegmentPlan) -> dict[str, Any]:

@@ -6,6 +6,13 @@ joint matrices of the rig's pose, computed on the CPU (a few dozen 4x4s)
 and read by the vertex shader from a float texture. Opaque and alpha-tested
 primitives go first, blended ones after them without depth writes.
 
+The frame's face reaches the avatar as its VRM expressions: the primitives
+with morph targets (``Primitive.morphs``) get their bind-space positions
+with the weights' deltas laid on, re-uploaded only when the weights change
+(a blink, an easing expression), before the shader skins them. An avatar
+with no Blink expression gets the drawn eyes instead (``eyes``,
+live/view/geometry.py), as the capsule figure does.
+
 ``avatar_model(rig)`` decides whether a rig gets its avatar: a rig loaded
 from a ``.vrm``/``.glb`` whose meshes load; otherwise (a built-in rig, or an
 avatar without skin data, which is logged once) the capsules stay.
@@ -21,21 +28,27 @@ from pyglet import gl
 
 from live.body.gltf import GltfDataError, decode_rgba
 from live.body.materials import Material
-from live.body.rig import AVATAR_SUFFIXES, Pose, Rig
+from live.body.rig import AVATAR_SUFFIXES, Pose, Rig, forward_kinematics, rest_pose
 from live.body.skin import (
     Primitive,
     SkinError,
     SkinnedModel,
     joint_matrices,
     load_skinned,
+    morphed_positions,
 )
+from live.motion.face import NEUTRAL, Face
+from live.output.blend import BLEND_NAMES
 from live.view import shaders
+from live.view.geometry import Eyes, head_front_eyes
 from live.view.gpu import Buffer, program
 
 log = logging.getLogger(__name__)
 _FIELDS = (("positions", 3), ("normals", 3), ("uvs", 2), ("colours", 4), ("slots", 4),
            ("weights", 4))
 _failed: set[str] = set()        # sources already warned about: one line per file
+# the Face fields the avatar's expressions show, by VRM 0.x preset name (lower case)
+FACE_EXPRESSIONS = tuple((field, vrm0.lower()) for field, vrm0, _ in BLEND_NAMES if field)
 
 
 def avatar_model(rig: Rig | None) -> SkinnedModel | None:
@@ -49,6 +62,34 @@ def avatar_model(rig: Rig | None) -> SkinnedModel | None:
         _failed.add(source)
         log.warning("%s; drawing the capsule figure instead", err)
         return None
+
+
+def expression_weights(face: Face | None) -> dict[str, float]:
+    """The frame's expression weights by VRM 0.x preset name (lower case)."""
+    face = face or NEUTRAL
+    return {name: float(getattr(face, field)) for field, name in FACE_EXPRESSIONS}
+
+
+def head_points(model: SkinnedModel) -> np.ndarray:
+    """(k, 3) rest positions (character frame) of the vertices the Head moves
+    (their heaviest slot's humanoid bone is the head)."""
+    out = []
+    heads = np.array([b == "head" for b in model.slot_bones], dtype=bool)
+    for prim in model.primitives:
+        slot = prim.slots[np.arange(len(prim.slots)), np.argmax(prim.weights, axis=1)]
+        keep = heads[slot]
+        if keep.any():
+            m = model.bind[slot[keep]]
+            p = prim.positions[keep].astype(np.float64)
+            out.append(np.einsum("kij,kj->ki", m[:, :3, :3], p) + m[:, :3, 3])
+    return np.concatenate(out) if out else np.zeros((0, 3))
+
+
+def model_eyes(model: SkinnedModel, rig: Rig) -> Eyes | None:
+    """The drawn eyes of an avatar without a Blink expression (None: it blinks itself)."""
+    if "blink" in model.expressions:
+        return None
+    return head_front_eyes(head_points(model), rig, forward_kinematics(rig, rest_pose(rig)))
 
 
 def _texture(rgba: np.ndarray, wrap: tuple[int, int]) -> int:
@@ -76,8 +117,10 @@ class _Part:
         self.vao = ident.value
         gl.glBindVertexArray(self.vao)
         self.buffers = []
+        self.prim = prim
         for location, (name, width) in enumerate(_FIELDS):
-            buf = Buffer(usage=gl.GL_STATIC_DRAW)
+            morphing = name == "positions" and bool(prim.morphs)
+            buf = Buffer(usage=gl.GL_DYNAMIC_DRAW if morphing else gl.GL_STATIC_DRAW)
             buf.upload(np.asarray(getattr(prim, name), dtype=np.float32))
             gl.glEnableVertexAttribArray(location)
             gl.glVertexAttribPointer(location, width, gl.GL_FLOAT, gl.GL_FALSE, 0, 0)
@@ -117,6 +160,26 @@ class AvatarDrawer:
         for name in (gl.GL_TEXTURE_MIN_FILTER, gl.GL_TEXTURE_MAG_FILTER):
             gl.glTexParameteri(gl.GL_TEXTURE_2D, name, gl.GL_NEAREST)
         self.last_matrices: np.ndarray | None = None   # what the latest draw uploaded
+        self.morphing = [p for p in self.parts if p.prim.morphs]
+        self.last_weights: dict[str, float] = {}        # the expressions the positions carry
+        self._eyes: tuple[Rig, Eyes | None] | None = None
+
+    def eyes(self, rig: Rig) -> Eyes | None:
+        """The drawn eyes for this avatar on ``rig`` (None when it blinks itself)."""
+        if self._eyes is None or self._eyes[0] is not rig:
+            self._eyes = (rig, model_eyes(self.model, rig))
+        return self._eyes[1]
+
+    def express(self, face: Face | None) -> None:
+        """The face's expressions into the morphing primitives' positions."""
+        weights = expression_weights(face)
+        if weights == self.last_weights or not self.morphing:
+            return
+        for part in self.morphing:
+            gl.glBindVertexArray(part.vao)
+            part.buffers[0].upload(morphed_positions(part.prim, weights))
+        gl.glBindVertexArray(0)
+        self.last_weights = weights
 
     def _decoded(self, model: SkinnedModel, m: Material) -> int:
         """A texture of the material's image; white (its base colour alone)
@@ -142,7 +205,8 @@ class AvatarDrawer:
         self.last_matrices = cols.transpose(0, 2, 1)
 
     def draw(self, rig: Rig, pose: Pose, vp: tuple[float, ...],
-             light: tuple[float, float, float]) -> None:
+             light: tuple[float, float, float], face: Face | None = None) -> None:
+        self.express(face)
         self.upload(joint_matrices(self.model, rig, pose))
         p = self.program
         p.use()

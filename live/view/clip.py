@@ -13,6 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from live.body.rig import Pose, Rig, forward_kinematics
+from live.motion.face import Face
 from live.view.state import Param, ViewState
 
 
@@ -25,13 +26,14 @@ def clip_states(rig: Rig, poses: Pose, fps: float, *, start_s: float = 0.0,
                 boundaries_s: Sequence[float] | npt.NDArray[np.float64] = (),
                 beats_s: Sequence[float] | npt.NDArray[np.float64] = (),
                 trail_s: float = 1.5, tempo_bpm: float | None = None,
-                params: Sequence[Param] = (), hud: Mapping[str, str] | None = None
-                ) -> Iterator[ViewState]:
+                params: Sequence[Param] = (), hud: Mapping[str, str] | None = None,
+                faces: npt.NDArray[np.float64] | None = None) -> Iterator[ViewState]:
     """One ViewState per frame; frame i shows time ``start_s + i / fps``.
 
     ``boundaries_s``: segment start times (sorted); the path runs to the end
     of the segment after the current one (or ``trail_s`` ahead without
-    segments). ``beats_s``: beat onset times (sorted)."""
+    segments). ``beats_s``: beat onset times (sorted). ``faces``: (F, 7) the
+    face of each frame (live/render/offline.py ``plan_faces``), None: neutral."""
     frames = len(poses)
     track = wrist_track(rig, poses).astype(np.float32)
     times = start_s + np.arange(frames) / fps
@@ -56,6 +58,7 @@ def clip_states(rig: Rig, poses: Pose, fps: float, *, start_s: float = 0.0,
         b = int(np.searchsorted(beats, t, side="right"))
         yield ViewState(
             rig=rig, pose=poses.frame(i), time_s=float(t),
+            face=None if faces is None else Face(*(float(v) for v in faces[i])),
             trail=track[max(0, i - trail_n):i + 1],
             path=track[i:path_end + 1],
             boundaries=marks,

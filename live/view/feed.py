@@ -78,7 +78,7 @@ class ViewFeed:
         source = snap.source
         self.seq += 1
         return ViewState(
-            rig=performer.rig, pose=frame.pose, time_s=render,
+            rig=performer.rig, pose=frame.pose, face=frame.face, time_s=render,
             trail=trail, path=NO_POINTS if path is None else path,
             boundaries=NO_POINTS if boundaries is None else boundaries,
             last_beat_s=beats[-1] if beats else None,

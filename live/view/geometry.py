@@ -212,3 +212,75 @@ def marker_instances(pts: np.ndarray, radius: float, colour: tuple[float, float,
     out = np.empty((len(pts), 7), dtype=np.float32)
     out[:, 0:3], out[:, 3], out[:, 4:7] = pts, radius, colour
     return out
+
+
+# --- drawn eyes ------------------------------------------------------------------
+#
+# A head without a face of its own (the capsule figure's sphere, an avatar
+# whose VRM has no Blink expression) gets two dark flattened ellipsoids on
+# its front, whose height follows the blink weight: a blink is seen on every rig.
+
+EYE_SPREAD = 0.33          # each eye this share of the head's radius from the middle ...
+EYE_RAISE = 0.08           # ... this share above the head's centre
+EYE_HALF = (0.13, 0.17, 0.05)   # half width, half height, half depth, per head radius
+EYE_SHUT = 0.12            # a shut eye keeps this share of its height: a dark line
+
+
+class Eyes(NamedTuple):
+    """Where the eyes sit on a head at rest (the T-pose, character frame)."""
+
+    centres: np.ndarray    # (2, 3) left, right
+    half: np.ndarray       # (3,) half width, height, depth, metres
+    head: int              # the rig joint that carries them
+    head_rest: np.ndarray  # (3,) its rest position
+
+
+def capsule_eyes(rig: Rig, fk_rest: FK) -> Eyes:
+    """The eyes on the capsule figure's head sphere (``body_instances``)."""
+    pts = named_points(rig, fk_rest)
+    scale = rig.height / REFERENCE_HEIGHT
+    base = pts["skullbase"]
+    top = pts.get("skullbase.end", base + np.array([0.0, 0.14 * scale, 0.0]))
+    centre = base + HEAD_CENTRE * (top - base)
+    r = HEAD_RADIUS * scale
+    x, y = EYE_SPREAD * r, EYE_RAISE * r
+    z = math.sqrt(r * r - x * x - y * y)
+    centres = centre + np.array([[x, y, z], [-x, y, z]])
+    return Eyes(centres, np.asarray(EYE_HALF) * r, rig.index("skullbase"), base.copy())
+
+
+def head_front_eyes(points: np.ndarray, rig: Rig, fk_rest: FK) -> Eyes | None:
+    """The eyes on a mesh head: ``points`` (k, 3) its vertices at rest
+    (character frame); at 0.45 of its height, on its front surface. None for
+    fewer than a handful of points."""
+    if len(points) < 8:
+        return None
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    r = 0.5 * (hi[0] - lo[0])
+    mid_x, y = 0.5 * (lo[0] + hi[0]), lo[1] + 0.45 * (hi[1] - lo[1])
+    centres = []
+    for side in (1.0, -1.0):
+        x = mid_x + side * EYE_SPREAD * r
+        near = (np.abs(points[:, 0] - x) < 0.3 * r) & (np.abs(points[:, 1] - y) < 0.3 * r)
+        z = float(points[near, 2].max()) if near.any() else float(hi[2])
+        centres.append((x, y, z))
+    head = rig.index("skullbase")
+    return Eyes(np.asarray(centres), np.asarray(EYE_HALF) * r, head,
+                fk_rest.positions[head].copy())
+
+
+def eye_instances(eyes: Eyes, fk: FK, blink: float, colour: tuple[float, float, float]
+                  ) -> np.ndarray:
+    """Ellipsoid instances (2, 15) of the eyes in a posed frame: centre, then
+    the half axes right, up, forward (turned with the head), then the colour;
+    the up axis shrinks toward ``EYE_SHUT`` as ``blink`` goes to 1."""
+    turn = Rotation.from_quat(fk.rotations[eyes.head]).as_matrix()
+    where = fk.positions[eyes.head] + (eyes.centres - eyes.head_rest) @ turn.T
+    opening = EYE_SHUT + (1.0 - EYE_SHUT) * (1.0 - min(1.0, max(0.0, blink)))
+    half = eyes.half * np.array([1.0, opening, 1.0])
+    out = np.empty((2, 15), dtype=np.float32)
+    out[:, 0:3] = where
+    for k in range(3):
+        out[:, 3 + 3 * k:6 + 3 * k] = turn[:, k] * half[k]
+    out[:, 12:15] = colour
+    return out

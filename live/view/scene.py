@@ -12,12 +12,15 @@ import math
 import numpy as np
 from pyglet import gl
 
-from live.body.rig import Rig, forward_kinematics
+from live.body.rig import FK, Rig, forward_kinematics, rest_pose
 from live.view import shaders
 from live.view.avatar import AvatarDrawer, avatar_model
 from live.view.camera import OrbitCamera, gl_matrix
 from live.view.geometry import (
+    Eyes,
     body_instances,
+    capsule_eyes,
+    eye_instances,
     floor_tiles,
     marker_instances,
     ribbon,
@@ -57,6 +60,9 @@ class Scene:
         self.spheres = InstancedMesh(sph.vertices, sph.indices, (4, 3))
         fine = unit_sphere(16, 24)
         self.head = InstancedMesh(fine.vertices, fine.indices, (4, 3))
+        self.eye_program = program(shaders.EYE_VERTEX, shaders.EYE_FRAGMENT)
+        self.eyes = InstancedMesh(sph.vertices, sph.indices, (3, 3, 3, 3, 3))
+        self._capsule_eyes: dict[int, tuple[Rig, Eyes]] = {}   # by id(rig), the rig kept alive
         self.ring_program = program(shaders.RING_VERTEX, shaders.RING_FRAGMENT)
         self.floor = Strip((3,), gl.GL_TRIANGLES, gl.GL_STATIC_DRAW)
         self._floor = floor_tiles(self.theme.floor_extent_m, self.theme.floor_tile_m)
@@ -107,15 +113,19 @@ class Scene:
 
         avatar = self.avatar(state.rig)
         if avatar is not None and state.rig is not None and state.pose is not None:
-            avatar.draw(state.rig, state.pose, vp, light)
+            avatar.draw(state.rig, state.pose, vp, light, state.face)
+            eyes = avatar.eyes(state.rig)
+            if eyes is not None:
+                self._draw_eyes(eyes, forward_kinematics(state.rig, state.pose), state, vp, light)
         elif state.rig is not None and state.pose is not None:
-            body = body_instances(state.rig, forward_kinematics(state.rig, state.pose),
-                                  t.part_colours())
+            fk = forward_kinematics(state.rig, state.pose)
+            body = body_instances(state.rig, fk, t.part_colours())
             self._lit(self.limb_program, vp, light)
             self.limbs.draw(body.limbs)
             self._lit(self.sphere_program, vp, light)
             self.spheres.draw(body.spheres)
             self.head.draw(body.head)
+            self._draw_eyes(self.capsule_eyes(state.rig), fk, state, vp, light)
         if len(state.boundaries):
             scale = state.rig.height / 1.75 if state.rig is not None else 1.0
             self._lit(self.sphere_program, vp, light)
@@ -137,6 +147,20 @@ class Scene:
             model = avatar_model(rig)
             self._avatars[key] = AvatarDrawer(model) if model is not None else None
         return self._avatars[key]
+
+    def capsule_eyes(self, rig: Rig) -> Eyes:
+        kept = self._capsule_eyes.get(id(rig))
+        if kept is None or kept[0] is not rig:
+            kept = (rig, capsule_eyes(rig, forward_kinematics(rig, rest_pose(rig))))
+            self._capsule_eyes[id(rig)] = kept
+        return kept[1]
+
+    def _draw_eyes(self, eyes: Eyes, fk: FK, state: ViewState, vp: tuple[float, ...],
+                   light: tuple[float, float, float]) -> None:
+        """The drawn eyes, their opening the face's blink (open without a face)."""
+        blink = state.face.blink if state.face is not None else 0.0
+        self._lit(self.eye_program, vp, light)
+        self.eyes.draw(eye_instances(eyes, fk, blink, self.theme.eyes))
 
     def _draw_ring(self, vp: tuple[float, ...], centre: np.ndarray, flash: float, age: float) -> None:
         """The beat ring: spreads from the feet and fades with the flash."""

@@ -1,4 +1,4 @@
-"""GLSL 3.30 core sources for the view's four programs.
+"""GLSL 3.30 core sources for the view's programs.
 
 Lighting is one scalar per fragment (hemisphere + Lambert, at most 1), so a
 lit limb keeps its base colour's hue and only its brightness varies: the
@@ -216,3 +216,28 @@ void main() {
     frag = vec4(min(c.rgb * shade + u_emissive, vec3(1.0)), mix(c.a, 1.0, u_opaque));
 }
 """
+
+# The drawn eyes (live/view/geometry.py eye_instances): a unit sphere
+# stretched along three half axes per instance, an ellipsoid.
+EYE_VERTEX = """
+#version 330 core
+layout(location = 0) in vec3 a_unit;
+layout(location = 1) in vec3 i_centre;
+layout(location = 2) in vec3 i_right;
+layout(location = 3) in vec3 i_up;
+layout(location = 4) in vec3 i_forward;
+layout(location = 5) in vec3 i_colour;
+uniform mat4 u_vp;
+out vec3 v_normal;
+out vec3 v_colour;
+void main() {
+    // an ellipsoid's normal: each axis divided by its squared length
+    v_normal = a_unit.x * i_right / max(dot(i_right, i_right), 1e-12)
+             + a_unit.y * i_up / max(dot(i_up, i_up), 1e-12)
+             + a_unit.z * i_forward / max(dot(i_forward, i_forward), 1e-12);
+    v_colour = i_colour;
+    gl_Position = u_vp * vec4(i_centre + a_unit.x * i_right + a_unit.y * i_up
+                              + a_unit.z * i_forward, 1.0);
+}
+"""
+EYE_FRAGMENT = _LIT_FRAGMENT

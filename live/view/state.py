@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from live.body.rig import Pose, Rig
+from live.motion.face import Face
 
 NO_POINTS = np.zeros((0, 3), dtype=np.float32)
 NO_POINTS.setflags(write=False)
@@ -71,6 +72,8 @@ class ViewState:
     """A snapshot of everything the view shows. All fields optional.
 
     rig, pose     the avatar: one frame (``pose.shape == ()``); None draws no body
+    face          its face (live/motion/face.py): blinks and expressions on the
+                  avatar's morph targets, or the drawn eyes' blinks; None: neutral
     time_s        the pose's time on the render clock (the clock ``last_beat_s`` uses)
     trail         (k, 3) the right wrist's recent positions, oldest first
     path          (m, 3) its planned path from now through the end of the next
@@ -88,6 +91,7 @@ class ViewState:
 
     rig: Rig | None = None
     pose: Pose | None = None
+    face: Face | None = None
     time_s: float = 0.0
     trail: np.ndarray = field(default_factory=lambda: NO_POINTS)
     path: np.ndarray = field(default_factory=lambda: NO_POINTS)

@@ -26,6 +26,7 @@ class Theme:
     body: RGB = _VIEW.colour_body
     legs: RGB = (0.42, 0.45, 0.52)
     head: RGB = (0.80, 0.72, 0.62)
+    eyes: RGB = (0.17, 0.10, 0.07)       # drawn on a head without a face of its own: dark brown
     right: RGB = _VIEW.colour_right     # the right arm leads the music: warm
     left: RGB = _VIEW.colour_left
     trail: RGB = _VIEW.colour_trail

@@ -161,9 +161,10 @@ def check_video(args: argparse.Namespace, song: Any, config: Mapping[str, Any] |
 
 def export_video(args: argparse.Namespace, song: Any, rig: Rig, poses: Pose, fps: float, *,
                  config: Mapping[str, Any] | None = None, segments: Sequence[Any] = (),
-                 start_s: float = 0.0, params: Sequence[Any] = ()) -> list[str]:
+                 start_s: float = 0.0, params: Sequence[Any] = (),
+                 faces: Any = None) -> list[str]:
     """Draw every frame of ``poses`` (F frames at ``fps``) and write what
-    ``args`` asks for. ``segments`` (``live.segmentation.dp.Segment``, note indices
+    ``args`` asks for; ``faces`` (F, 7): each frame's face (``piece_faces``). ``segments`` (``live.segmentation.dp.Segment``, note indices
     into ``song.notes``) place the boundary markers and bound the planned
     path. Returns one line per file written, for the command to print."""
     view_cfg = ViewSection.from_config(config)
@@ -189,7 +190,7 @@ def export_video(args: argparse.Namespace, song: Any, rig: Rig, poses: Pose, fps
         try:
             count = _draw_frames(song, rig, poses, fps, width, height, config, segments, start_s,
                                  params, bool(hud), view_cfg.video_samples,
-                                 encoder, frames_dir)
+                                 encoder, frames_dir, faces)
         except BaseException:
             if encoder is not None:
                 encoder.abort()
@@ -206,7 +207,7 @@ def export_video(args: argparse.Namespace, song: Any, rig: Rig, poses: Pose, fps
 def _draw_frames(song: Any, rig: Rig, poses: Pose, fps: float, width: int, height: int,
                  config: Mapping[str, Any] | None, segments: Sequence[Any], start_s: float,
                  params: Sequence[Any], hud: bool, samples: int, encoder: Encoder | None,
-                 frames_dir: Path | None) -> int:
+                 frames_dir: Path | None, faces: Any = None) -> int:
     from live.view.clip import clip_states
     from live.view.offscreen import Offscreen, save_png
 
@@ -216,7 +217,8 @@ def _draw_frames(song: Any, rig: Rig, poses: Pose, fps: float, width: int, heigh
     trail_s = ViewSection.from_config(config).trail_s
     states = clip_states(rig, poses, fps, start_s=start_s, boundaries_s=boundaries,
                          beats_s=beats, trail_s=trail_s,
-                         tempo_bpm=getattr(song, "tempo_bpm", None), params=params)
+                         tempo_bpm=getattr(song, "tempo_bpm", None), params=params,
+                         faces=faces)
     total = len(poses)
     count = 0
     with Offscreen(width, height, config=config, samples=samples, hud=hud) as off:

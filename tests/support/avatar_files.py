@@ -81,3 +81,58 @@ def sent_bones(rig, pose: Pose | None = None) -> dict[str, tuple]:
     messages = [m for d in VmcEncoder(rig).encode(pose, 0.0) for m in decode(d)]
     return {args[0]: args[1:] for address, _, args in messages
             if address in ("/VMC/Ext/Bone/Pos", "/VMC/Ext/Root/Pos")}
+
+
+FACE_Y = (1.36, 1.46)      # the test avatar's face, glTF metres: its front half between these
+BLINK_DELTA = (0.0, -0.03, 0.0)    # what the made-up Blink target does to it (down 3 cm) ...
+JOY_DELTA = (0.0, 0.0, -0.02)      # ... and Joy (forward, VRM 0.x's front is -Z)
+JOY_BIND = 50.0                     # Joy's bind weight (VRM 0.x: 0..100)
+
+
+def with_face_morphs(tmp_path: Path, name: str = "face.vrm") -> Path:
+    """The test avatar with two morph targets on its face and the blend shape
+    groups binding them (Blink at 100, Joy at ``JOY_BIND``): it has none of
+    its own. Returns the file; ``face_morph_deltas`` gives the targets."""
+    doc, blob = read_glb(AVATAR)
+    prim = doc["meshes"][0]["primitives"][0]
+    pos = _positions(doc, blob, prim)
+    deltas = face_morph_deltas(pos)
+    prim["targets"] = []
+    for delta in deltas:
+        offset = len(blob) + (-len(blob) % 4)
+        blob += b"\x00" * (-len(blob) % 4) + delta.astype("<f4").tobytes()
+        doc["bufferViews"].append({"buffer": 0, "byteOffset": offset, "byteLength": len(delta) * 12})
+        doc["accessors"].append({"bufferView": len(doc["bufferViews"]) - 1, "type": "VEC3",
+                                 "componentType": 5126, "count": len(delta),
+                                 "min": delta.min(axis=0).tolist(), "max": delta.max(axis=0).tolist()})
+        prim["targets"].append({"POSITION": len(doc["accessors"]) - 1})
+    doc["buffers"][0]["byteLength"] = len(blob)
+    doc["extensions"]["VRM"]["blendShapeMaster"]["blendShapeGroups"] = [
+        {"name": "Blink", "presetName": "blink", "binds": [{"mesh": 0, "index": 0, "weight": 100}]},
+        {"name": "Joy", "presetName": "joy", "binds": [{"mesh": 0, "index": 1, "weight": JOY_BIND}]},
+        {"name": "A", "presetName": "a", "binds": []},
+    ]
+    return write_glb(tmp_path / name, doc, blob)
+
+
+def _positions(doc: dict, blob: bytes, prim: dict):
+    import numpy as np
+    acc = doc["accessors"][prim["attributes"]["POSITION"]]
+    view = doc["bufferViews"][acc["bufferView"]]
+    at = view.get("byteOffset", 0) + acc.get("byteOffset", 0)
+    return np.frombuffer(blob, "<f4", acc["count"] * 3, at).reshape(-1, 3).astype(float)
+
+
+def face_morph_deltas(positions):
+    """The made-up targets (Blink, Joy) of ``with_face_morphs``: (2, v, 3)."""
+    import numpy as np
+    face = (positions[:, 1] > FACE_Y[0]) & (positions[:, 1] < FACE_Y[1]) & (positions[:, 2] < -0.02)
+    out = np.zeros((2, *positions.shape))
+    out[0, face], out[1, face] = BLINK_DELTA, JOY_DELTA
+    return out
+
+
+def avatar_positions():
+    """The test avatar's mesh positions (glTF axes), as the file holds them."""
+    doc, blob = read_glb(AVATAR)
+    return _positions(doc, blob, doc["meshes"][0]["primitives"][0])
