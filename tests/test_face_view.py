@@ -29,6 +29,7 @@ from tests.support.avatar_files import (
     JOY_BIND,
     avatar_positions,
     face_morph_deltas,
+    vrm1_copy,
     with_face_morphs,
 )
 
@@ -47,7 +48,7 @@ def face_vrm(tmp_path_factory):
 
 def test_the_expressions_morph_deltas_are_the_gltfs_times_the_weight(face_vrm) -> None:
     model = load_skinned(face_vrm)
-    assert model.expressions == {"blink", "joy"}       # "A" binds nothing: no morph
+    assert model.expressions == {"blink", "joy", "sorrow", "fun"}   # "A" binds nothing: no morph
     prim = model.primitives[0]
     blink, joy = face_morph_deltas(avatar_positions())
     assert np.count_nonzero(blink.any(axis=1)) > 10
@@ -55,7 +56,7 @@ def test_the_expressions_morph_deltas_are_the_gltfs_times_the_weight(face_vrm) -
     assert np.array_equal(morphs["blink"], blink.astype(np.float32))
     assert np.allclose(morphs["joy"], JOY_BIND / 100.0 * joy, atol=1e-7)
     for w_blink, w_joy in ((0.0, 0.0), (1.0, 0.0), (0.37, 0.8)):
-        got = morphed_positions(prim, {"blink": w_blink, "joy": w_joy, "sorrow": 1.0})
+        got = morphed_positions(prim, {"blink": w_blink, "joy": w_joy, "angry": 1.0})
         want = avatar_positions() + w_blink * blink + w_joy * JOY_BIND / 100.0 * joy
         assert np.allclose(got, want, atol=1e-6)
     # skinned at rest, the morph moves the face by its deltas in H-Anim axes
@@ -205,3 +206,11 @@ def test_render_frames_show_the_blink_at_its_peak(tmp_path, capsys) -> None:
     assert len(files) == len(blink)
     shut, opened = (np.asarray(Image.open(files[i]).convert("RGB")) for i in (peak, rest))
     assert dark(opened).sum() > 1.5 * dark(shut).sum() > 0
+
+
+def test_a_vrm1_copy_morphs_as_its_vrm0_file(face_vrm, tmp_path) -> None:
+    v0 = load_skinned(face_vrm)
+    v1 = load_skinned(vrm1_copy(tmp_path, source=face_vrm))
+    assert v1.version == "1.0" and v1.expressions == v0.expressions
+    for (n0, d0), (n1, d1) in zip(v0.primitives[0].morphs, v1.primitives[0].morphs, strict=True):
+        assert n0 == n1 and np.allclose(d0, d1, atol=1e-7)

@@ -3,10 +3,14 @@ pinned in tests/support/three_vrm/package-lock.json, installed by tests/setup.sh
 Debian's headless Chromium. The page loads the test avatar and follows our
 VMC datagrams through an OSC-to-WebSocket bridge (tests/support/three_vrm_bridge.py),
 applying them as docs/RECEIVERS.md says. It reports where three-vrm put the
-avatar's bones; here they are compared with the rig's own forward kinematics."""
+avatar's bones, compared here with the rig's own forward kinematics, and the
+weights its expressionManager holds after each frame's Blend/Val, compared
+with the face the stream sent (the avatar: the test one with made-up face
+morph targets and their expressions, tests/support/avatar_files.py)."""
 from __future__ import annotations
 
 import base64
+import dataclasses
 import os
 import shutil
 import signal
@@ -22,11 +26,13 @@ from scipy.spatial.transform import Rotation
 from live.body.rig import Pose, forward_kinematics, rest_pose
 from live.body.rigs import load_rig
 from live.body.spine import carried_joints, spread
+from live.motion.face import NEUTRAL, Face
 from live.motion.params import MotionParams
 from live.motion.planner import plan_song
+from live.output.blend import FaceLayout, face_messages, with_face
 from live.output.vmc import VmcLayout, encode_frame
-from live.render.offline import frame_times, render_plan
-from tests.support.avatar_files import AVATAR, vrm1_copy
+from live.render.offline import frame_times, plan_faces, render_plan
+from tests.support.avatar_files import vrm1_copy, with_face_morphs
 from tests.support.motion_support import config
 from tests.support.motion_support import song as demo_song
 from tests.support.three_vrm_bridge import PeerBridge
@@ -66,12 +72,18 @@ def known_poses(rig) -> dict[str, Pose]:
             "head_down": posed("skullbase", [np.radians(30.0), 0.0, 0.0])}
 
 
-def demo_poses(rig, start_s: float, seconds: float) -> Pose:
+def demo_frames(rig, start_s: float, seconds: float) -> tuple[Pose, list[Face]]:
+    """The demo's poses and faces from ``start_s`` on. The faces breathe not:
+    the breath's chest lift would move the tracked head and hands off the
+    rig's FK, which this test compares against (tests/test_face.py checks it)."""
     song, segments = demo_song("demo")
-    plan = plan_song(segments, rig, MotionParams.from_config(config(), None))
+    params = MotionParams.from_config(config(), None)
+    plan = plan_song(segments, rig, params)
     times = frame_times(song.duration_s, FPS)
     times = times[(times >= start_s) & (times < start_s + seconds)]
-    return render_plan(plan, rig, times).pose
+    faces = plan_faces(plan, segments, rig, times, params.variation_seed)
+    return render_plan(plan, rig, times).pose, [
+        dataclasses.replace(Face(*(float(v) for v in row)), breath=0.0) for row in faces]
 
 
 def expected(rig, pose: Pose, version: str) -> dict[str, np.ndarray]:
@@ -88,8 +100,9 @@ def expected(rig, pose: Pose, version: str) -> dict[str, np.ndarray]:
     return out
 
 
-def run_peer(vrm: Path, rig, frames: list[Pose], tmp_path: Path) -> dict:
-    """Stream ``frames`` at 60 fps to three-vrm; its report, frames keyed by T."""
+def run_peer(vrm: Path, rig, frames: list[Pose], faces: list[Face], tmp_path: Path) -> dict:
+    """Stream ``frames`` with their ``faces`` at 60 fps to three-vrm; its
+    report, frames keyed by T."""
     bridge = PeerBridge({"www": PEER / "www", "node_modules": PEER / "node_modules"}, vrm).start()
     url = f"http://127.0.0.1:{bridge.http_port}/www/index.html?vrm=/avatar.vrm"
     log = open(tmp_path / "chromium.log", "w")  # noqa: SIM115 - closed below
@@ -100,12 +113,13 @@ def run_peer(vrm: Path, rig, frames: list[Pose], tmp_path: Path) -> dict:
         stdout=subprocess.DEVNULL, stderr=log, start_new_session=True)
     try:
         assert bridge.wait_for("ready", 120.0), "the page never connected"
-        layout = VmcLayout.for_rig(rig)
+        layout, face_layout = VmcLayout.for_rig(rig), FaceLayout.for_rig(rig)
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as tx:
             start = time.perf_counter()
-            for k, pose in enumerate(frames):   # T in every frame: the page tags frames by it
-                for d in encode_frame(layout, pose.root_position, pose.rotations, k / FPS,
-                                      status=True):
+            for k, (pose, face) in enumerate(zip(frames, faces, strict=True)):
+                body = encode_frame(layout, pose.root_position, pose.rotations, k / FPS,
+                                    status=True)   # T in every frame: the page tags frames by it
+                for d in with_face(body, face_messages(face_layout, face, pose.rotations)):
                     tx.sendto(d, ("127.0.0.1", bridge.udp_port))
                 time.sleep(max(0.0, start + (k + 1) / FPS - time.perf_counter()))
         time.sleep(0.5)
@@ -124,18 +138,25 @@ def run_peer(vrm: Path, rig, frames: list[Pose], tmp_path: Path) -> dict:
         bridge.stop()
 
 
+def got_face(report: dict) -> dict[int, dict[str, float]]:
+    """The page's expression weights after each frame, keyed by frame number."""
+    return {round(f["t"] * FPS): f["expr"] for f in report["frames"]}
+
+
 @pytest.mark.display
 @pytest.mark.network
 @pytest.mark.parametrize("version", ["0", "1"])
 def test_three_vrm_follows_the_stream(tmp_path: Path, version: str) -> None:
-    vrm = AVATAR if version == "0" else vrm1_copy(tmp_path)
+    vrm = with_face_morphs(tmp_path)
+    vrm = vrm if version == "0" else vrm1_copy(tmp_path, source=vrm)
     rig = load_rig(vrm)
     hold = 20                                   # frames each known pose is held
     poses = known_poses(rig)
-    demo = demo_poses(rig, 4.0, 6.0)
+    demo, demo_faces = demo_frames(rig, 4.0, 6.0)
     frames = [p for p in poses.values() for _ in range(hold)]
     frames += [demo.frame(i) for i in range(len(demo))]
-    report = run_peer(vrm, rig, frames, tmp_path)
+    faces = [NEUTRAL] * (len(frames) - len(demo)) + demo_faces
+    report = run_peer(vrm, rig, frames, faces, tmp_path)
     assert report["metaVersion"] == version and report["decodeErrors"] == 0
     got = {round(f["t"] * FPS): f["at"] for f in report["frames"]}
     assert len(got) >= 0.99 * len(frames)       # loopback UDP at 60 fps: next to no loss
@@ -168,6 +189,19 @@ def test_three_vrm_follows_the_stream(tmp_path: Path, version: str) -> None:
     for axis in (0, 1):
         assert np.corrcoef(shown[:, axis], want[:, axis])[0, 1] > 0.98
     assert np.abs(shown - want).max() < 0.005
+
+    # The face: the expressionManager holds each frame's Blend/Val (VRM 0.x
+    # names, mapped to three-vrm's), blinks shut at 1, expressions moving.
+    sent = {"blink": [f.blink for f in faces], "happy": [f.joy for f in faces],
+            "sad": [f.sorrow for f in faces], "relaxed": [f.fun for f in faces]}
+    held = got_face(report)
+    keys = sorted(k for k in held if k < len(frames))
+    for name, values in sent.items():
+        page = np.array([held[k][name] for k in keys])
+        assert np.abs(page - np.float32(values)[keys]).max() < 1e-6, name
+    blink = np.array([held[k]["blink"] for k in keys])
+    assert blink.max() == 1.0 and (blink == 1.0).sum() >= 2
+    assert np.ptp([held[k]["sad"] for k in keys]) > 0.02
     for label, data in report["shots"].items():
         png = base64.b64decode(data.split(",", 1)[1])
         assert png.startswith(b"\x89PNG")

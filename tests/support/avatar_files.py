@@ -44,11 +44,18 @@ def write_glb(path: Path, doc: dict, blob: bytes) -> Path:
     return path
 
 
-def vrm1_copy(tmp_path: Path, turn: bool = True, name: str = "avatar1.vrm") -> Path:
-    """The test avatar as VRM 1.0: the humanoid under VRMC_vrm and, since a VRM
+# VRM 0.x preset -> VRM 1.0 preset expression (those the copies carry)
+VRM1_PRESET = {"blink": "blink", "joy": "happy", "sorrow": "sad", "fun": "relaxed", "angry": "angry",
+               "a": "aa", "i": "ih", "u": "ou", "e": "ee", "o": "oh"}
+
+
+def vrm1_copy(tmp_path: Path, turn: bool = True, name: str = "avatar1.vrm",
+              source: Path = AVATAR) -> Path:
+    """The test avatar (or ``source``, a VRM 0.x file) as VRM 1.0: the humanoid
+    and the preset expressions (binds by node) under VRMC_vrm and, since a VRM
     1.0 avatar faces +Z where a 0.x one faces -Z, the scene turned half a turn
     about Y (on its root nodes: their children follow)."""
-    doc, blob = read_glb(AVATAR)
+    doc, blob = read_glb(source)
     vrm0 = doc["extensions"].pop("VRM")
     doc["extensionsUsed"] = [e for e in doc["extensionsUsed"] if e != "VRM"] + ["VRMC_vrm"]
     doc["extensions"]["VRMC_vrm"] = {
@@ -58,6 +65,13 @@ def vrm1_copy(tmp_path: Path, turn: bool = True, name: str = "avatar1.vrm") -> P
         "humanoid": {"humanBones": {b["bone"]: {"node": b["node"]}
                                     for b in vrm0["humanoid"]["humanBones"]}},
     }
+    node_of = {n["mesh"]: i for i, n in enumerate(doc["nodes"]) if "mesh" in n}
+    preset = {VRM1_PRESET[g["presetName"]]: {"morphTargetBinds": [
+        {"node": node_of[b["mesh"]], "index": b["index"], "weight": b["weight"] / 100.0}
+        for b in g["binds"]]}
+        for g in vrm0["blendShapeMaster"]["blendShapeGroups"] if g["presetName"] in VRM1_PRESET}
+    if preset:
+        doc["extensions"]["VRMC_vrm"]["expressions"] = {"preset": preset}
     if turn:
         half = Rotation.from_euler("y", 180, degrees=True)
         for root in doc["scenes"][doc.get("scene", 0)]["nodes"]:
@@ -91,8 +105,8 @@ JOY_BIND = 50.0                     # Joy's bind weight (VRM 0.x: 0..100)
 
 def with_face_morphs(tmp_path: Path, name: str = "face.vrm") -> Path:
     """The test avatar with two morph targets on its face and the blend shape
-    groups binding them (Blink at 100, Joy at ``JOY_BIND``): it has none of
-    its own. Returns the file; ``face_morph_deltas`` gives the targets."""
+    groups binding them (Blink the first at 100, Joy the second at
+    ``JOY_BIND``, Sorrow and Fun the second at 100): it has none of its own. Returns the file; ``face_morph_deltas`` gives the targets."""
     doc, blob = read_glb(AVATAR)
     prim = doc["meshes"][0]["primitives"][0]
     pos = _positions(doc, blob, prim)
@@ -110,6 +124,8 @@ def with_face_morphs(tmp_path: Path, name: str = "face.vrm") -> Path:
     doc["extensions"]["VRM"]["blendShapeMaster"]["blendShapeGroups"] = [
         {"name": "Blink", "presetName": "blink", "binds": [{"mesh": 0, "index": 0, "weight": 100}]},
         {"name": "Joy", "presetName": "joy", "binds": [{"mesh": 0, "index": 1, "weight": JOY_BIND}]},
+        {"name": "Sorrow", "presetName": "sorrow", "binds": [{"mesh": 0, "index": 1, "weight": 100}]},
+        {"name": "Fun", "presetName": "fun", "binds": [{"mesh": 0, "index": 1, "weight": 100}]},
         {"name": "A", "presetName": "a", "binds": []},
     ]
     return write_glb(tmp_path / name, doc, blob)

@@ -68,6 +68,10 @@ const cameraFor = (side) => {
   return cam;
 };
 const tracked = ['rightUpperArm', 'rightHand', 'leftHand', 'head'];
+// docs/RECEIVERS.md: Blend/Val's VRM 0.x names -> three-vrm's (VRM 1.0's, for either version)
+const V1_NAME = { blink: 'blink', blink_l: 'blinkLeft', blink_r: 'blinkRight', joy: 'happy',
+  angry: 'angry', sorrow: 'sad', fun: 'relaxed', a: 'aa', i: 'ih', u: 'ou', e: 'ee', o: 'oh' };
+const reported = ['blink', 'happy', 'sad', 'relaxed'];
 const headTop = new THREE.Vector3(0, 0.2, 0);   // 20 cm above the head, on its normalized bone
 const frames = [];
 let decodeErrors = 0;
@@ -86,6 +90,8 @@ function apply(messages) {
     } else if (address === '/VMC/Ext/Root/Pos') {
       hips.position.set(hipsRest.x + P[0] * args[1], hipsRest.y + P[1] * args[2],
                         hipsRest.z + P[2] * args[3]);
+    } else if (address === '/VMC/Ext/Blend/Val') {
+      vrm.expressionManager.setValue(V1_NAME[args[0].toLowerCase()] ?? args[0], args[1]);
     } else if (address === '/VMC/Ext/Blend/Apply') {
       const now = performance.now();
       vrm.update((now - last) / 1000);
@@ -98,7 +104,9 @@ function apply(messages) {
       }
       const top = vrm.humanoid.getNormalizedBoneNode('head').localToWorld(headTop.clone());
       at.headTop = [top.x, top.y, top.z];
-      frames.push({ n: count++, t, at });
+      const expr = {};
+      for (const name of reported) expr[name] = vrm.expressionManager.getValue(name);
+      frames.push({ n: count++, t, at, expr });
     }
   }
 }
