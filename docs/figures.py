@@ -115,17 +115,19 @@ def camera(rig: Any, side: bool):
 def view_state(piece: Piece, t: float):
     """The ViewState at ``t``: the pose, its trail and the path ahead (1.5 s each way)."""
     from live.config.sections import ViewSection
-    from live.render.offline import render_plan
+    from live.render.offline import plan_faces, render_plan
     from live.view.clip import clip_states
 
     trail_s = ViewSection.from_config(None).trail_s
     t0 = max(0.0, t - trail_s)
     times = np.arange(round(t0 * FPS), round((t + 1.5) * FPS) + 1) / FPS
     rendered = render_plan(piece.plan, piece.rig, times)
+    faces = plan_faces(piece.plan, piece.segments, piece.rig, times,
+                       piece.plan.plans[0].params.variation_seed)
     bounds = [piece.song.notes[s.start].onset_s for s in piece.segments]
     index = int(round((t - times[0]) * FPS))
     for i, state in enumerate(clip_states(piece.rig, rendered.pose, FPS, start_s=float(times[0]),
-                                          boundaries_s=bounds, trail_s=trail_s)):
+                                          boundaries_s=bounds, trail_s=trail_s, faces=faces)):
         if i == index:
             return state
     raise ValueError(f"{t} s is past the plan")
@@ -133,10 +135,33 @@ def view_state(piece: Piece, t: float):
 
 def frames(shots: Sequence[tuple[Piece, float, bool]]) -> list[np.ndarray]:
     """One RGB image per (piece, time, side) through one offscreen context."""
+    return drawn([(view_state(p, t), camera(p.rig, side)) for p, t, side in shots])
+
+
+def drawn(states: Sequence[tuple[Any, Any]], size: tuple[int, int] = TILE) -> list[np.ndarray]:
+    """One RGB image per (ViewState, camera), without the trail and the path
+    (close-ups), through one offscreen context."""
     from live.view.offscreen import Offscreen
-    states = [(view_state(p, t), camera(p.rig, side)) for p, t, side in shots]
-    with Offscreen(*TILE, hud=False) as off:
+    with Offscreen(*size, hud=False) as off:
         return [off.render(state, cam) for state, cam in states]
+
+
+def close_up(target: np.ndarray, distance: float, yaw: float, pitch: float = 0.0):
+    """A camera ``distance`` from a point, ``yaw`` 0 in front of the avatar."""
+    from live.view.camera import OrbitCamera
+    return OrbitCamera(target=np.asarray(target, dtype=float), yaw=yaw,
+                       pitch=math.radians(pitch), distance=distance)
+
+
+def bare(state):
+    """The state without its trail, path and boundary markers."""
+    import dataclasses
+    return dataclasses.replace(state, trail=None, path=None, boundaries=None)
+
+
+def joint_at(state, name: str) -> np.ndarray:
+    from live.body.rig import forward_kinematics
+    return forward_kinematics(state.rig, state.pose).positions[state.rig.index(name)]
 
 
 def frame_grid(out: Path, images: Sequence[np.ndarray], titles: Sequence[str], cols: int,
@@ -329,6 +354,73 @@ def long_silence(out: Path) -> None:
                         f"the low rest {entry - rise:.2f} s before the entry")
 
 
+def hands(out: Path) -> None:
+    """The right hand conducting in classical (an open palm) and country
+    (gathered on a baton) and the left hand open in a loud passage: rendered
+    frames of the demo, from the front and from the hand's side."""
+    t = 21.5                               # a broad, loud passage of the demo
+    shots = [("classical", "r", "right, classical"), ("country", "r", "right, country"),
+             (None, "l", "left, default")]
+    states, titles = [], []
+    for side in (False, True):
+        for preset, hand, title in shots:
+            state = bare(view_state(planned(demo_file(), preset=preset), t))
+            wrist, tip = joint_at(state, f"{hand}_wrist"), joint_at(state, f"{hand}_middle3")
+            # the second row from the hand's outside and below: the palm and the curl
+            yaw = (-1.0 if hand == "r" else 1.0) * math.pi / 3 if side else 0.0
+            states.append((state, close_up(0.5 * (wrist + tip), 0.36, yaw, -20.0 if side else 8.0)))
+            titles.append(f"{title}, {'outside' if side else 'front'}")
+    frame_grid(out, drawn(states), titles, cols=3,
+               suptitle=f"the hands at {t:g} s of the demo: hand_grip 0.15 (classical) and 0.9 "
+                        f"(country)")
+
+
+def face_blink(out: Path) -> None:
+    """The bundled avatar's face through one blink of the demo (its VRM has
+    no Blink expression: the view draws its eyes), from the front and three
+    quarters."""
+    from live.motion.face import CLOSE_S, SHUT_S, blink_starts, track_of
+    piece = planned(demo_file(), rig=str(ROOT / "live" / "data" / "avatar.vrm"))
+    track = track_of(piece.segments, piece.plan.plans, piece.plan.plans[0].params.variation_seed)
+    start = blink_starts(track, 10.0, 40.0)[0]
+    moments = ((start - 0.3, "open"), (start + CLOSE_S * 0.6, "closing"),
+               (start + CLOSE_S + SHUT_S / 2, "shut"), (start + CLOSE_S + SHUT_S + 0.035, "opening"))
+    states, titles = [], []
+    for side in (False, True):
+        for t, label in moments:
+            state = bare(view_state(piece, round(t * FPS) / FPS))
+            head = joint_at(state, "skullbase")
+            states.append((state, close_up(head + np.array([0.0, 0.09, 0.0]), 0.55,
+                                           math.radians(-40.0) if side else 0.0)))
+            blink = state.face.blink if state.face is not None else 0.0
+            titles.append(f"{label}, blink {blink:.2f} ({'three quarters' if side else 'front'})")
+    frame_grid(out, drawn(states, (360, 360)), titles, cols=4,
+               suptitle=f"a blink of the demo at {start:.2f} s on the bundled avatar")
+
+
+def legs(out: Path) -> None:
+    """The weight moving from one leg to the other at a phrase boundary of the
+    demo (country: a shift every 12 s or more, a knee dip on beats), the whole
+    body from the side and the front."""
+    from live.render.offline import render_plan
+    piece = planned(demo_file(), preset="country")
+    t = np.arange(0.0, piece.song.duration_s, 1.0 / FPS)
+    hips = render_plan(piece.plan, piece.rig, t).positions[:, piece.rig.index("sacroiliac"), 0]
+    moving = np.abs(np.gradient(hips, 1.0 / FPS))
+    mid = float(t[int(np.argmax(moving))])             # the steepest of the shifts
+    moments = ((mid - 2.0, "before"), (mid, "shifting"), (mid + 2.0, "after"))
+    still = np.array([hips.mean(), 0.62, 0.0])          # the camera stays put: the hips move in it
+    states, titles = [], []
+    for side in (True, False):
+        for m, label in moments:
+            state = bare(view_state(piece, round(m * FPS) / FPS))
+            x = 100.0 * (joint_at(state, "sacroiliac")[0] - hips.mean())
+            states.append((state, close_up(still, 2.6, -math.pi / 2 if side else 0.0, 4.0)))
+            titles.append(f"{label}, {m:.1f} s: hips {x:+.1f} cm, {'side' if side else 'front'}")
+    frame_grid(out, drawn(states), titles, cols=3,
+               suptitle=f"the weight moving between the legs at {mid:.1f} s of the demo (country)")
+
+
 FIGURES: dict[str, Callable[[Path], None]] = {
     "styles": styles,
     "e1-e2": e1_e2,
@@ -337,6 +429,9 @@ FIGURES: dict[str, Callable[[Path], None]] = {
     "dynamics-ff": lambda out: dynamics_plot(out, 112),
     "dynamics-frames": dynamics_frames,
     "long-silence": long_silence,
+    "hands": hands,
+    "face-blink": face_blink,
+    "legs": legs,
 }
 
 

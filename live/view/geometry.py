@@ -151,18 +151,21 @@ def named_points(rig: Rig, fk: FK) -> dict[str, np.ndarray]:
     return out
 
 
-def _joint_spheres() -> tuple[tuple[str, float, str], ...]:
+def _joint_spheres(limbs: tuple[tuple[str, str, float, float, str], ...]
+                   ) -> tuple[tuple[str, float, str], ...]:
     """One sphere per limb end point: the largest radius that meets there
     (and that limb's part), so shared joints are drawn once, not twice."""
     best: dict[str, tuple[float, str]] = {}
-    for a, b, ra, rb, part in LIMBS:
+    for a, b, ra, rb, part in limbs:
         for name, r in ((a, ra), (b, rb)):
             if name not in best or r > best[name][0]:
                 best[name] = (r, part)
     return tuple((name, r, part) for name, (r, part) in best.items())
 
 
-JOINT_SPHERES = _joint_spheres()
+JOINT_SPHERES = _joint_spheres(LIMBS)
+# with fingers: their knuckles, and no ball where the paddle hand ended
+SPHERES_WITH_FINGERS = _joint_spheres(LIMBS_WITH_FINGERS)
 
 
 def body_instances(rig: Rig, fk: FK, colours: dict[str, tuple[float, float, float]]
@@ -176,8 +179,9 @@ def body_instances(rig: Rig, fk: FK, colours: dict[str, tuple[float, float, floa
         limbs[k, 0:3], limbs[k, 3:6] = pts[a], pts[b]
         limbs[k, 6], limbs[k, 7] = ra * scale, rb * scale
         limbs[k, 8:11] = colours[part]
-    spheres = np.empty((len(JOINT_SPHERES), 7), dtype=np.float32)
-    for k, (name, r, part) in enumerate(JOINT_SPHERES):
+    joints = SPHERES_WITH_FINGERS if rig.has_fingers else JOINT_SPHERES
+    spheres = np.empty((len(joints), 7), dtype=np.float32)
+    for k, (name, r, part) in enumerate(joints):
         spheres[k, 0:3], spheres[k, 3], spheres[k, 4:7] = pts[name], r * scale, colours[part]
     base = pts["skullbase"]
     top = pts.get("skullbase.end", base + np.array([0.0, 0.14 * scale, 0.0]))
