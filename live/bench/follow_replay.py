@@ -23,6 +23,8 @@ from live.midi.file_player import schedule
 from live.midi.smf import read_midi
 from live.midi.song import load_song
 from live.motion.keyframes import Kind
+from live.motion.params import MotionParams
+from live.motion.planner import plan_song
 from live.runtime.band import PerformerSetup, build_performers
 from live.runtime.reactive import ReactivePerformer
 from live.segmentation.dp import make_segment, segment_notes, total_cost
@@ -57,6 +59,7 @@ class FollowRun:
     keyframes: tuple[Keyframe, ...]
     boundaries: tuple[int, ...]    # note index opening each sweep
     cue_latency_s: np.ndarray      # per note cue: wall time out - wall time played
+    offline_wrist: np.ndarray      # (n, 3) FK right wrist of the offline render at ``times``
     offline_segments: int
     offline_cost: float
     sweep_cost: float
@@ -65,15 +68,20 @@ class FollowRun:
 
 
 def replay(path: str, lookahead_s: float, config: Mapping[str, Any], *, fps: float = 60.0,
-           tick_s: float = 0.002, follow: str | None = None, rig: str = "adult") -> FollowRun:
+           tick_s: float = 0.002, follow: str | None = None, rig: str = "adult",
+           tempo: str | float | None = None) -> FollowRun:
+    """``tempo``: None, the file's tempo map sent as MIDI clock (a sequencer);
+    else played as from a keyboard, no clock, with the performer told that
+    tempo (``--bpm``) or, "auto", left to hear it (``--tempo auto``)."""
     settings: dict[str, Any] = copy.deepcopy(dict(config))
     if follow is not None:
         settings["live"] = {**settings["live"], "follow": follow}
     config = settings
     data = read_midi(path)
     setup = PerformerSetup(rig=rig, vmc=None)
-    perf = build_performers(config, setup, data, lookahead_s, None)[0]
-    messages = list(schedule(data))
+    bpm = tempo if isinstance(tempo, (int, float)) else None
+    perf = build_performers(config, setup, data, lookahead_s, bpm, tempo_auto=tempo == "auto")[0]
+    messages = list(schedule(data, clock=tempo is None))
     end = messages[-1][0] if messages else 0.0
     cues: dict[float, float] = {}
     seen_plans: dict[int, Any] = {}
@@ -120,6 +128,8 @@ def replay(path: str, lookahead_s: float, config: Mapping[str, Any], *, fps: flo
                      if (note := song.notes[sp.note_start + k]).pitch is not None)
     params = SegmentParams.from_config(config).for_notes(song.notes)
     offline = segment_notes(song.notes, params)
+    offline_fk = forward_kinematics(perf.rig, solve_pose(perf.rig, plan_song(
+        offline, perf.rig, MotionParams.from_config(config)).sample_many(np.array(frame_times))))
     if isinstance(perf, ReactivePerformer):
         onsets = np.array([n.onset_s for n in song.notes])
         firsts: dict[int, float] = {}
@@ -132,8 +142,19 @@ def replay(path: str, lookahead_s: float, config: Mapping[str, Any], *, fps: flo
     return FollowRun(lookahead_s, "live" if isinstance(perf, ReactivePerformer) else "score", fps,
                      np.array(frame_times), wrist, fk.positions[:, perf.rig.index("l_wrist")],
                      fk.positions, fk.rotations, perf.rig,
-                     keys, bounds, latency, len(offline), total_cost(offline),
+                     keys, bounds, latency, offline_fk.positions[:, perf.rig.index("r_wrist")],
+                     len(offline), total_cost(offline),
                      _sweep_cost(song.notes, bounds, params), song.duration_s, cpu)
+
+
+def with_offline_rho_ref(config: Mapping[str, Any], path: str) -> dict[str, Any]:
+    """``config`` with ``segment.rho_ref`` pinned to what the offline render
+    of ``path`` takes (live takes a running estimate): a replay then differs
+    from offline by what is under test alone."""
+    pinned: dict[str, Any] = copy.deepcopy(dict(config))
+    notes = load_song(path, config=config).notes
+    pinned["segment"]["rho_ref"] = SegmentParams.from_config(config).for_notes(notes).rho_ref
+    return pinned
 
 
 def _sweep_cost(notes: tuple[Any, ...], starts: tuple[int, ...], params: SegmentParams) -> float:
@@ -161,6 +182,7 @@ def measure(run: FollowRun) -> dict[str, float]:
         "offline_segments_per_min": run.offline_segments / minutes,
         "segment_ratio": len(groups) / max(1, run.offline_segments),
         "cost_gap": run.sweep_cost / run.offline_cost - 1.0 if run.offline_cost else 0.0,
+        "offline_rms_m": _offline_rms(run),
         "alternation": alternation,
         "pitch_order": float(np.mean(ordered)) if ordered else 1.0,
         "beat_stops_seen": _stops_seen(run),
@@ -172,6 +194,13 @@ def measure(run: FollowRun) -> dict[str, float]:
         + run.lookahead_s,
         "cpu_share": run.cpu_s / max(run.duration_s, 1e-9),
     }
+
+
+def _offline_rms(run: FollowRun) -> float:
+    """The right wrist's RMS distance from the offline render's while the piece plays."""
+    playing = (run.times >= 0.0) & (run.times <= run.duration_s)
+    gap = run.wrist[playing] - run.offline_wrist[playing]
+    return float(np.sqrt(np.mean(np.sum(gap ** 2, axis=1)))) if len(gap) else 0.0
 
 
 def _keeps_order(group: list[Keyframe]) -> bool:

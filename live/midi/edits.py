@@ -5,6 +5,7 @@ real melodies (tests/test_performer_shapes.py) and the docs' pictures
 
     revoiced("air.mid", "cresc.mid", 30, 120)     # note_on velocities 30 -> 120 by time
     cut_s = silenced("air.mid", "gap.mid", 30.0, 12.0)
+    retempoed("air.mid", "air90.mid", 90.0)         # the same music at 90 bpm
 """
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ from pathlib import Path
 import mido
 import numpy as np
 
-__all__ = ["revoiced", "silenced", "timed_events", "track_from"]
+__all__ = ["retempoed", "revoiced", "silenced", "timed_events", "track_from"]
 
 
 def timed_events(track: mido.MidiTrack) -> Iterator[tuple[int, mido.Message]]:
@@ -79,3 +80,20 @@ def silenced(src: str | Path, dst: str | Path, at_s: float, gap_s: float) -> flo
         out.tracks.append(track_from(events))
     out.save(dst)
     return float(mido.tick2second(cut, tpb, tempo))
+
+
+def retempoed(src: str | Path, dst: str | Path, bpm: float) -> Path:
+    """``src`` played at ``bpm``: every tempo of its map scaled by one factor,
+    the first one becoming ``bpm`` (a file without a tempo is at 120)."""
+    mid = mido.MidiFile(src)
+    first = next((m.tempo for tr in mid.tracks for m in tr if m.type == "set_tempo"), 500000)
+    scale = 60_000_000 / bpm / first
+    out = mido.MidiFile(type=mid.type, ticks_per_beat=mid.ticks_per_beat)
+    for k, tr in enumerate(mid.tracks):
+        events = [(t, m.copy(tempo=round(m.tempo * scale)) if m.type == "set_tempo" else m)
+                  for t, m in timed_events(tr)]
+        if k == 0 and not any(m.type == "set_tempo" for _, m in events):
+            events.insert(0, (0, mido.MetaMessage("set_tempo", tempo=round(first * scale))))
+        out.tracks.append(track_from(events))
+    out.save(dst)
+    return Path(dst)

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from live.config.sections import MidiSection
@@ -214,6 +214,21 @@ class NoteTracker:
         history = self.tempo_history
         if not history or abs(found.bpm / history[-1][1] - 1.0) > TEMPO_CHANGE:
             history.append((t, found.bpm, found.confidence))
+
+    @property
+    def hears_tempo(self) -> bool:
+        """The tempo is the onsets' own (``tempo_auto``, and no clock or tempo meta came)."""
+        return self.tempo_auto and not (self._tempo_from_meta or self._tempo_from_clock)
+
+    def retimed(self, note: Note) -> Note:
+        """``note`` with its sixteenths counted at the tempo heard now
+        (``hears_tempo``; else as it is): a note timed at the default or at
+        an estimate from its first few onsets, told what more onsets say."""
+        sixteenth_s = self.sixteenth_s
+        if not self.hears_tempo or sixteenth_s == note.sixteenth_s:
+            return note
+        return replace(note, duration=min(MAX_DURATION, note.duration_s / sixteenth_s),
+                       sixteenth_s=sixteenth_s)
 
     def feed(self, t: float, msg: Any) -> None:
         """Take one mido message (or meta message) stamped at ``t`` seconds."""

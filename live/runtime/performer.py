@@ -25,6 +25,7 @@ from live.body.rig import DEFAULT_RIG, Pose, Rig
 from live.config.sections import MidiSection
 from live.midi.lead import Followed, LiveLead
 from live.midi.notes import Note, retune_tracker, tracker_from_config
+from live.midi.tempo import WINDOW_S as TEMPO_WINDOW_S
 from live.motion.face import Face, FaceTrack, eye_point, face_at
 from live.motion.layers import with_limbs
 from live.motion.params import AUTO_PRESET, AutoParams, MotionParams, following
@@ -90,6 +91,9 @@ class Performer:
         self.notes_seen = 0
         self.segments_planned = 0
         self.last_segment: Segment | None = None
+        # The show's first notes while the player's tempo is being heard
+        # (``_timed``); None once they have gone on.
+        self._unsettled: list[Note] | None = []
         # Called with nothing once a committed segment's cues are in ``events``,
         # before the segment is planned: its cues go out on time however long
         # planning takes (the daemon hands them to the sinks from here).
@@ -131,8 +135,7 @@ class Performer:
         self._time_passes(now)
         planned: list[Segment] = []
         render = now - self.lookahead_s
-        for note in self.tracker.advance(now):
-            self.notes_seen += 1
+        for note in self._timed(self.tracker.advance(now), now):
             for segment in self.segmenter.push(note):
                 self._plan(segment, render)
                 planned.append(segment)
@@ -156,6 +159,27 @@ class Performer:
             pending = self.segmenter.pending
         return planned
 
+    def _timed(self, notes: list[Note], now: float) -> list[Note]:
+        """The final notes to segment now. While the tempo is heard from the
+        onsets (``--tempo auto``, no clock) the show's first notes wait, as
+        long as the look-ahead allows and at most the estimator's window:
+        then their sixteenths are counted again at what all the onsets heard
+        by then say, not at the 120 bpm default or a guess from the first
+        three or four (docs/DESIGN.md §1)."""
+        self.notes_seen += len(notes)
+        held = self._unsettled
+        if held is None:
+            return notes
+        held += notes
+        if not held:
+            return []
+        render = now - self.lookahead_s
+        if (self.tracker.hears_tempo and now < held[0].onset_s + TEMPO_WINDOW_S
+                and render + PLAN_MARGIN_S < self._commit_due(tuple(held))):
+            return []
+        self._unsettled = None
+        return [self.tracker.retimed(note) for note in held]
+
     def due_s(self) -> float:
         """When (on the input clock) ``advance`` next has work that time alone
         brings: the first pending segment's commit, as ``advance`` decides it;
@@ -163,6 +187,10 @@ class Performer:
         the melody rests) next releases notes. The worker sleeps until then or
         the next message."""
         lead = self.lead.due_s()
+        held = self._unsettled
+        if held:
+            return min(lead, held[0].onset_s + TEMPO_WINDOW_S,
+                       self._commit_due(tuple(held)) - PLAN_MARGIN_S + self.lookahead_s)
         pending = self.segmenter.pending
         if not pending:
             return lead
@@ -184,8 +212,12 @@ class Performer:
         """End of input: close what sounds, commit and plan everything left."""
         self._time_passes(now)
         committed: list[Segment] = []
-        for note in self.tracker.flush(now):
-            self.notes_seen += 1
+        notes = self.tracker.flush(now)
+        self.notes_seen += len(notes)
+        if self._unsettled is not None:      # the input ended while the first notes waited
+            notes = [self.tracker.retimed(note) for note in (*self._unsettled, *notes)]
+            self._unsettled = None
+        for note in notes:
             committed += self.segmenter.push(note)
         committed += self.segmenter.flush()
         for segment in committed:
