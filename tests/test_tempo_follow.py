@@ -7,8 +7,8 @@ every case is ``live-motion bench follow --played-at`` (docs/DESIGN.md §1).
 
 What the look-ahead buys: the show's first notes wait in it for the tempo
 (live/runtime/performer.py ``_timed``), so none is planned at the 120 bpm
-default or at a guess from three or four onsets. Before, the jig at 72 bpm
-played 29 cm RMS from offline with the tempo heard, 0 with it given."""
+default or at a guess from three or four onsets (the old performer failed
+the long look-ahead and first-notes tests here)."""
 from __future__ import annotations
 
 from functools import cache
