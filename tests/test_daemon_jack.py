@@ -18,7 +18,7 @@ from live.body.rig import forward_kinematics
 from live.body.rigs import load_rig
 from live.config.loader import load_config
 from live.midi.file_player import play, schedule
-from live.midi.ports import open_output
+from live.midi.output_port import open_output
 from live.midi.smf import read_midi
 from live.midi.song import load_song
 from live.motion.params import MotionParams
@@ -212,7 +212,7 @@ def test_thru_and_live_parameter_changes_through_the_running_daemon(jack_server,
     apply from the next segment, and refused ones change nothing."""
     import socket
 
-    from live.midi.ports import open_input
+    from live.midi.polled_input import open_input
     piece = first_bars(tmp_path)
     lookahead = 1.0
     control_port = _free_udp_port()

@@ -41,7 +41,8 @@ from live.body.rigs import load_rig
 from live.config.loader import load_config
 from live.config.schema import Bool, Choice, Float, FloatList, Int, OptionalFloat
 from live.config.sections import SCHEMA
-from live.midi.ports import open_input, open_output
+from live.midi.output_port import open_output
+from live.midi.polled_input import open_input
 from live.midi.sources import RETRY_S
 from live.motion.params import MotionParams
 from live.runtime.control import live_keys

@@ -14,7 +14,7 @@ from live.body.rig import forward_kinematics
 from live.body.rigs import load_rig
 from live.config.loader import load_config
 from live.midi.file_player import play, schedule
-from live.midi.ports import open_output
+from live.midi.output_port import open_output
 from live.midi.smf import read_midi
 from live.midi.song import load_song
 from live.segmentation.dp import segment_notes

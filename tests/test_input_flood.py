@@ -5,7 +5,7 @@ wanting the GIL, as the daemon's worker and frame clock do). What the dump
 heard is what JACK delivered: our input must have the same messages, but in
 a cycle JACK logged it late for, and be late no more often than the dump. (With a Python callback in JACK's process thread, as before, the
 input was late for 1300-odd cycles, waiting for the GIL, and missed 6-12% of
-this flood where the dump missed none; live.midi.ports polls rtmidi's ring
+this flood where the dump missed none; live.midi.polled_input polls rtmidi's ring
 instead.)"""
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from live.midi.ports import open_input
+from live.midi.polled_input import open_input
 from tests.support.jack import JackServer, wait_until
 from tests.support.machine_load import Worker, cpu_burner, gil_hog, realtime_child, settled
 from tests.support.midi_flood import flood_messages

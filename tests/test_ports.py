@@ -1,4 +1,5 @@
-"""live.midi.ports: API choice, port listing and matching, the stamping callback;
+"""live.midi.ports and the modules behind it: API choice, port listing and
+matching, probing JACK, the stamping callback;
 JACK tests use a private dummy server (tests/support/jack.py)."""
 from __future__ import annotations
 
@@ -12,11 +13,11 @@ import pytest
 
 from live import cli
 from live.errors import PortError
-from live.midi import ports
+from live.midi import alsa, jack_probe, port_names, ports
 from live.midi.arrival import ArrivalClock
 from tests.support.jack import wait_until
 
-NO_ALSA = not os.path.exists(ports.ALSA_SEQ_DEVICE)
+NO_ALSA = not os.path.exists(alsa.ALSA_SEQ_DEVICE)
 
 
 def one_line(err: BaseException) -> str:
@@ -54,7 +55,7 @@ def test_auto_without_jack_or_alsa(monkeypatch, capfd):
 
 def test_jack_requested_without_server(monkeypatch, capfd):
     monkeypatch.setenv("JACK_DEFAULT_SERVER", "lm-no-such-server")
-    assert not ports.jack_available()
+    assert not jack_probe.jack_available()
     with pytest.raises(PortError) as info:
         ports.open_output("x", api="jack")
     assert "no JACK server 'lm-no-such-server'" in one_line(info.value)
@@ -79,7 +80,7 @@ def fake_jack_lsp(monkeypatch, tmp_path, script: str) -> Path:
     tool.write_text(f"#!/bin/bash\necho x >> {calls}\n{script}\n")
     tool.chmod(0o755)
     monkeypatch.setenv("PATH", f"{tool.parent}{os.pathsep}{os.environ['PATH']}")
-    monkeypatch.setattr(ports, "LSP_RETRY_S", 0.001)
+    monkeypatch.setattr(jack_probe, "LSP_RETRY_S", 0.001)
     return calls
 
 
@@ -88,29 +89,29 @@ def test_a_busy_server_is_not_a_missing_one(monkeypatch, tmp_path):
     slow to answer, as under load) leaves the server available: the daemon
     quit its start-up for that, its virtual input already open."""
     calls = fake_jack_lsp(monkeypatch, tmp_path, f"printf '{BUSY}' >&2; exit 1")
-    assert ports.jack_available()
+    assert jack_probe.jack_available()
     assert ports.resolve_api("jack") == "jack"
-    assert len(calls.read_text().split()) == 2 * ports.LSP_ATTEMPTS   # each retried in full
-    assert ports.jack_midi_ports() is None     # no listing: rtmidi's is the fallback
+    assert len(calls.read_text().split()) == 2 * jack_probe.LSP_ATTEMPTS   # each retried in full
+    assert jack_probe.jack_midi_ports() is None     # no listing: rtmidi's is the fallback
 
 
 def test_a_probe_that_hangs_is_not_a_missing_server(monkeypatch, tmp_path):
     calls = fake_jack_lsp(monkeypatch, tmp_path, "sleep 5")
-    monkeypatch.setattr(ports, "LSP_TIMEOUT_S", 0.05)
-    assert ports.jack_available()
-    assert len(calls.read_text().split()) == ports.LSP_ATTEMPTS
+    monkeypatch.setattr(jack_probe, "LSP_TIMEOUT_S", 0.05)
+    assert jack_probe.jack_available()
+    assert len(calls.read_text().split()) == jack_probe.LSP_ATTEMPTS
 
 
 def test_a_probe_that_fails_once_answers_the_next_time(monkeypatch, tmp_path):
     calls = fake_jack_lsp(monkeypatch, tmp_path, f"""[ "$(wc -l < {tmp_path / 'calls'})" -gt 1 ] || {{ printf '{BUSY}' >&2; exit 1; }}
 printf 'live-motion:in\\n\\tproperties: input,\\n\\t8 bit raw midi\\n'""")
-    assert ports.jack_midi_ports() == ((), ("live-motion:in",))
+    assert jack_probe.jack_midi_ports() == ((), ("live-motion:in",))
     assert len(calls.read_text().split()) == 2
 
 
 def test_not_running_is_final_at_once(monkeypatch, tmp_path):
     calls = fake_jack_lsp(monkeypatch, tmp_path, f"printf '{NOT_THERE}' >&2; exit 1")
-    assert not ports.jack_available()
+    assert not jack_probe.jack_available()
     assert len(calls.read_text().split()) == 1
     with pytest.raises(PortError, match="JACK MIDI is unavailable"):
         ports.resolve_api("jack")
@@ -140,12 +141,12 @@ NAMES = ("Midi Through:Port-0", "FLUID Synth (123):Synth input port", "live-moti
     ("Midi Through:Port-0", "Midi Through:Port-0"),
 ])
 def test_match_port(wanted, found):
-    assert ports.match_port(wanted, NAMES) == found
+    assert port_names.match_port(wanted, NAMES) == found
 
 
 def test_match_port_unknown_lists_ports_in_one_line():
     with pytest.raises(PortError) as info:
-        ports.match_port("korg", NAMES, "input port")
+        port_names.match_port("korg", NAMES, "input port")
     text = one_line(info.value)
     assert "no MIDI input port matches 'korg'" in text
     assert all(repr(n) in text for n in NAMES)
@@ -153,7 +154,7 @@ def test_match_port_unknown_lists_ports_in_one_line():
 
 def test_match_port_ambiguous():
     with pytest.raises(PortError, match="matches several"):
-        ports.match_port("i", NAMES)
+        port_names.match_port("i", NAMES)
 
 
 def test_stamped_queue_stamps_and_never_raises():

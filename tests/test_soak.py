@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 from live.midi.file_player import play, schedule
-from live.midi.ports import open_output
+from live.midi.output_port import open_output
 from live.midi.smf import read_midi
 from live.midi.song import pick_channels
 from tests.support.daemon_proc import DaemonProcess, stopped_in_time

@@ -11,7 +11,7 @@ import mido
 import pytest
 
 from live.midi.file_player import play, schedule
-from live.midi.ports import open_output
+from live.midi.output_port import open_output
 from live.midi.smf import read_midi
 from tests.support.daemon_proc import DaemonProcess
 from tests.support.machine_load import realtime_thread

@@ -38,8 +38,9 @@ from live.bench.harness import BenchError, JackDummy, UdpCapture, cpu_seconds, l
 from live.bench.stats import summary, table, write_json
 from live.commands import checks
 from live.commands.checks import Bounded, MidiFile, Numbers, OutputFolder, Setting
+from live.midi.apis import list_ports
 from live.midi.file_player import play, schedule
-from live.midi.ports import list_ports, open_output
+from live.midi.output_port import open_output
 from live.midi.smf import read_midi
 from live.midi.song import pick_channels, resolve_path
 from live.runtime.performer import PLAN_MARGIN_S

@@ -9,18 +9,18 @@ from __future__ import annotations
 import argparse
 
 from live.commands import checks
-from live.midi import ports
+from live.midi.apis import API_CHOICES, list_ports, resolve_api
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--api", choices=ports.API_CHOICES, default="auto",
+    parser.add_argument("--api", choices=API_CHOICES, default="auto",
                         help="MIDI API (default auto: JACK if a server is running, else ALSA)")
 
 
 def run(args: argparse.Namespace) -> int:
     checks.start_work()
-    api = ports.resolve_api(args.api)
-    inputs, outputs = ports.list_ports(api)
+    api = resolve_api(args.api)
+    inputs, outputs = list_ports(api)
     print(f"MIDI API: {api.upper()}")
     for title, names in (("inputs", inputs), ("outputs", outputs)):
         print(f"{title} ({len(names)}):")

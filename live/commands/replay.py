@@ -21,7 +21,8 @@ from pathlib import Path
 from live.commands import checks
 from live.commands.checks import Bounded, MidiFile, Name
 from live.midi import file_player as player
-from live.midi import ports
+from live.midi.apis import API_CHOICES
+from live.midi.output_port import open_output
 
 DEMO = Path(__file__).resolve().parent.parent / "data" / "bach_air_bwv1068.mid"
 
@@ -39,7 +40,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="output port (unique part of its name); unmatched: a new virtual output")
     parser.add_argument("--virtual", action="store_true",
                         help="always create a virtual output named by --to")
-    parser.add_argument("--api", choices=ports.API_CHOICES, default="auto",
+    parser.add_argument("--api", choices=API_CHOICES, default="auto",
                         help="MIDI API (default auto: JACK if a server is running, else ALSA)")
     parser.add_argument("--speed", type=Bounded(player.MIN_SPEED, player.MAX_SPEED), default=1.0, metavar="X",
                         help="tempo factor (default 1.0; 2 plays twice as fast)")
@@ -60,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     checks.start_work()
     target = args.to if args.to is not None else "replay"
     virtual = True if (args.virtual or args.to is None) else None
-    with ports.open_output(target, args.api, virtual=virtual) as port:
+    with open_output(target, args.api, virtual=virtual) as port:
         lead = args.lead if args.lead is not None else (2.0 if port.virtual else 0.0)
         kind = "virtual output" if port.virtual else "output"
         length = events[-1][0] if events else 0.0

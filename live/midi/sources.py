@@ -19,16 +19,15 @@ from pathlib import Path
 import mido
 
 from live.errors import LiveMotionError, PortError
+from live.midi.apis import list_ports
 from live.midi.file_player import play, schedule
-from live.midi.ports import (
-    MidiInput,
+from live.midi.jack_probe import (
     jack_midi_ports,
     jack_port_names,
     jack_server_lost,
     jack_server_token,
-    list_ports,
-    open_input,
 )
+from live.midi.polled_input import MidiInput, open_input
 from live.midi.smf import MidiData, read_midi
 from live.midi.song import resolve_path
 
@@ -195,7 +194,7 @@ class PortSource:
                     continue
                 if self._port is not None:
                     self.losses += 1
-                    jack_server_lost()   # maybe the server went (live.midi.ports checks before closing)
+                    jack_server_lost()   # maybe the server went (live.midi.open_port checks before closing)
                     log.warning("MIDI input %r is gone; retrying every %.1f s", self.info.name, RETRY_S)
                     self._port.close()
                     self._port = None

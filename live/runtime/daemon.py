@@ -40,8 +40,9 @@ from live.config.loader import load_config
 from live.config.sections import LiveSection, WebSection
 from live.errors import ConfigError, LiveMotionError
 from live.midi.file_player import release_messages
-from live.midi.ports import MidiOutput, StampedQueue, open_output
+from live.midi.output_port import MidiOutput, open_output
 from live.midi.sources import FileSource, PortSource
+from live.midi.stamped_queue import StampedQueue
 from live.motion.face import NEUTRAL, Face, faded
 from live.output.sink import BeatCue, Cue, Frame, MidiCue, NoteCue, SegmentCue, Sink
 from live.output.sinks import MidiThru, OscSink, UdpSink, VmcSink
@@ -289,7 +290,7 @@ class Daemon:
 
     def _thru_lost(self) -> None:
         """The input went away (its port, or the JACK server with everything).
-        If the thru output went with the server, let go of it (live.midi.ports never
+        If the thru output went with the server, let go of it (live.midi.open_port never
         closes a port of a dead server) until the input is back; else, once what
         came before has gone out, end the notes left sounding, whose note-offs
         will not come now."""

@@ -9,7 +9,7 @@ import sys
 import time
 from pathlib import Path
 
-from live.midi.ports import list_ports
+from live.midi.apis import list_ports
 
 STOP_S = 1.0            # the promise: from the signal to every port closed (the daemon's own stop_s)
 TEARDOWN_MARGIN_S = 1.5  # the interpreter's exit after that, which a loaded machine slows

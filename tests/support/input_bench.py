@@ -1,4 +1,4 @@
-"""How close live.midi.ports' input stamps are to arrival, and what its
+"""How close live.midi.polled_input's input stamps are to arrival, and what its
 polling adds to the latency (a benchmark, run by hand; not a test).
 
     python -m tests.support.input_bench [--rate 200] [--seconds 20] [--load]
@@ -61,7 +61,7 @@ def quantiles(values: list[float]) -> dict[str, float]:
 
 
 def bench(rate: float, seconds: float, load: bool) -> dict:
-    from live.midi.ports import open_input
+    from live.midi.polled_input import open_input
     from tests.support.jack import JackServer
     from tests.support.machine_load import Worker, cpu_burner, gil_hog, realtime_child, settled
 

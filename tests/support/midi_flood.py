@@ -76,7 +76,7 @@ def flood(port_name: str, seconds: float, rate: float, seed: int = 1,
     on stdout and wait for a line on stdin (the test connects it meanwhile, to
     the daemon and to an independent receiver). ``min_gap_s``: the spacing
     when catching up after the process was descheduled."""
-    from live.midi.ports import open_output
+    from live.midi.output_port import open_output
 
     with contextlib.suppress(OSError, AttributeError):
         ctypes.CDLL(None).prctl(PR_SET_TIMERSLACK, 1000)     # 1 us, this thread only
