@@ -24,8 +24,9 @@ from live.midi.lead import Followed, LiveLead
 from live.midi.smf import read_midi
 from live.midi.song import load_song
 from live.motion.idle import BREATH_S, IN_S, SHIFT_S, idle_at, moving_spans
+from live.motion.motion_plan import MotionPlan
 from live.motion.params import MotionParams
-from live.motion.planner import MotionPlan, plan_song
+from live.motion.planner import plan_song
 from live.motion.timeline import Extremes
 from live.runtime.band import PerformerSetup, build_performers
 from live.segmentation.dp import segment_notes

@@ -12,8 +12,9 @@ import pytest
 from live.body.rigs import load_rig
 from live.motion.durations import longer
 from live.motion.keyframes import Kind
+from live.motion.motion_plan import MotionPlan, MotionState
 from live.motion.params import MotionParams
-from live.motion.planner import MotionPlan, MotionState, plan_segment, plan_song
+from live.motion.planner import plan_segment, plan_song
 from live.motion.reach import body_frame
 from live.motion.trajectory import turn_angle
 from tests.support.motion_support import LEFT_OWN, PIECES, RIGS, planned, song, speeds

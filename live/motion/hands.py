@@ -30,7 +30,7 @@ import numpy as np
 
 from live.body.limbs import CURL_MAX
 from live.jit import inline_kernel
-from live.motion.planner import LIMB_COLUMNS
+from live.motion.motion_plan import LIMB_COLUMNS
 from live.motion.sampling import bisect_right
 
 # Curls (0 straight .. 1 each joint at its limit), thumb, index, middle, ring, pinky

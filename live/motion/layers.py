@@ -24,7 +24,7 @@ from live.body import limbs
 from live.body.rig import Pose, Rig
 from live.jit import kernel
 from live.motion.hands import hand_row, ruling
-from live.motion.planner import LIMB_COLUMNS, MotionPlan
+from live.motion.motion_plan import LIMB_COLUMNS, MotionPlan
 from live.motion.stance import leg_row
 
 HANDS_ON, LEGS_ON = 1, 2           # limb_frame's flags

@@ -31,7 +31,7 @@ import numpy as np
 from live.body.limbs import sink
 from live.jit import inline_kernel
 from live.motion.hands import END, GAP_S, NOD, START, smooth
-from live.motion.planner import LIMB_COLUMNS
+from live.motion.motion_plan import LIMB_COLUMNS
 
 SHIFT_S = 1.8          # a weight shift eases over this long
 REST_SIDE = 1.0        # the weight's leg at rest: the left

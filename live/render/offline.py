@@ -17,8 +17,9 @@ from live.body.contact import arm_penetration
 from live.body.ik import elbow_turns, solve_pose
 from live.body.rig import Pose, Rig, forward_kinematics
 from live.motion.layers import with_limbs
+from live.motion.motion_plan import MotionPlan
 from live.motion.params import MotionParams
-from live.motion.planner import MotionPlan, plan_song
+from live.motion.planner import plan_song
 from live.segmentation.dp import Segment
 
 CHUNK = 4096                # frames per IK batch: bounded memory, and a progress tick

@@ -14,8 +14,9 @@ from typing import Any
 
 from live.body.rig import Rig
 from live.midi.song import Song
+from live.motion.motion_plan import MotionPlan, SegmentPlan
 from live.motion.params import MotionParams
-from live.motion.planner import MotionPlan, SegmentPlan, plan_song
+from live.motion.planner import plan_song
 from live.render.beat_alignment import BeatAlignment, beat_alignment
 from live.render.bvh import bvh_text
 from live.render.offline import Rendered, frame_times, render_plan, trace

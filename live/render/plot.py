@@ -16,7 +16,7 @@ import numpy as np
 from live.errors import UsageError
 from live.midi.notes import Note
 from live.motion.keyframes import Kind
-from live.motion.planner import MotionPlan
+from live.motion.motion_plan import MotionPlan
 from live.motion.reach import body_frame
 
 MARKERS = {  # kind -> (marker, size, face, label)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from live.motion.planner import MotionPlan
+from live.motion.motion_plan import MotionPlan
 
 EASE_S = 0.1      # how long a late plan's gap takes to close (six frames at 60 fps)
 

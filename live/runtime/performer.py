@@ -27,8 +27,9 @@ from live.midi.lead import Followed, LiveLead
 from live.midi.notes import Note, retune_tracker, tracker_from_config
 from live.motion.face import Face, FaceTrack, eye_point, face_at
 from live.motion.layers import with_limbs
+from live.motion.motion_plan import MotionPlan, MotionState
 from live.motion.params import AUTO_PRESET, AutoParams, MotionParams, following
-from live.motion.planner import MotionPlan, MotionState, part_start, plan_segment
+from live.motion.planner import part_start, plan_segment
 from live.runtime.handover import Handover, Rows
 from live.segmentation.dp import Segment
 from live.segmentation.objective import SegmentParams

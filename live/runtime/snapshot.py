@@ -15,7 +15,7 @@ from typing import Any
 from live.body.rig import Rig
 from live.midi.lead import Followed
 from live.midi.notes import TrackerStats
-from live.motion.planner import MotionPlan
+from live.motion.motion_plan import MotionPlan
 from live.output.sink import SinkStats, ThruStats
 from live.segmentation.online import OnlineStats
 

@@ -15,8 +15,9 @@ from live.body.rigs import load_rig
 from live.config.loader import load_config
 from live.midi.song import Song, load_song
 from live.motion.keyframes import Kind
+from live.motion.motion_plan import MotionPlan
 from live.motion.params import MotionParams
-from live.motion.planner import MotionPlan, plan_song
+from live.motion.planner import plan_song
 from live.segmentation.dp import Segment, segment_notes
 from live.segmentation.objective import SegmentParams
 
