@@ -103,29 +103,35 @@ class MotionPlan:
     # show's start; +inf: not yet), and (its scale, the arm length in m)
     idle_from: float = 0.0
     idle: tuple[float, float] = (0.0, 0.0)
+    # Derived when the plan is made (on the worker that plans): a frame only
+    # samples, with what ``kernel_args`` and ``limb_table`` hand it.
     _pivot_xy: tuple[float, float] = field(init=False, repr=False, compare=False)
-    _gaps: Stillness | None = field(init=False, repr=False, compare=False)
-    _args: tuple[Any, ...] | None = field(init=False, repr=False, compare=False)
-    _limbs: tuple[np.ndarray, np.ndarray] | None = field(init=False, repr=False, compare=False)
+    _gaps: Stillness = field(init=False, repr=False, compare=False)
+    _args: tuple[Any, ...] = field(init=False, repr=False, compare=False)
+    _limbs: tuple[np.ndarray, np.ndarray] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_pivot_xy", (float(self.pivot[0]), float(self.pivot[1])))
-        object.__setattr__(self, "_gaps", None)
-        object.__setattr__(self, "_args", None)
-        object.__setattr__(self, "_limbs", None)
+        torso = [(line.starts, line.parts) for line in (self.nod, self.sway)]
+        hands = [(line.starts, line.parts) for line in (self.right, self.left, self.lift)
+                 if line is not None]
+        object.__setattr__(self, "_gaps", Stillness(still_gaps(hands + torso, self.idle_from),
+                                                    still_gaps(torso, self.idle_from, TORSO_GAP_S)))
+        lift = self.lift.line if self.lift is not None else _NO_LIFT
+        gain, lag = self.follow
+        object.__setattr__(self, "_args", (
+            *self.right.line, *self.left.line, *self.nod.line, *self.sway.line,
+            self.lift is not None, *lift, *self._gaps.arrays, IDLE_CONSTS,
+            float(self.idle[0]), float(self.idle[1]), *self._pivot_xy,
+            float(gain), float(lag)))
+        rows = [_limb_row(p.start_s, p.end_s, p.params, p.level, p.weight_side)
+                for p in self.plans] or [_limb_row(math.inf, math.inf, MotionParams(), 0.5, 1.0)]
+        arr = np.array(rows, dtype=float).reshape(len(rows), len(LIMB_COLUMNS))
+        object.__setattr__(self, "_limbs", (np.ascontiguousarray(arr[:, 0]), arr))
 
     def still(self) -> Stillness:
-        """Where the body, and where head and torso, have nothing to do
-        (computed once per plan, on first use)."""
-        gaps = self._gaps
-        if gaps is None:
-            torso = [(line.starts, line.parts) for line in (self.nod, self.sway)]
-            hands = [(line.starts, line.parts) for line in (self.right, self.left, self.lift)
-                     if line is not None]
-            gaps = Stillness(still_gaps(hands + torso, self.idle_from),
-                             still_gaps(torso, self.idle_from, TORSO_GAP_S))
-            object.__setattr__(self, "_gaps", gaps)
-        return gaps
+        """Where the body, and where head and torso, have nothing to do."""
+        return self._gaps
 
     def idling_from(self, t: float) -> MotionPlan:
         """This plan, the body free to idle from ``t`` on (a live show's start)."""
@@ -144,13 +150,21 @@ class MotionPlan:
                    zero, zero, (params.wrist_follow, params.wrist_lag_s),
                    idle_from=idle_from, idle=(params.idle, frame.arm))
 
-    def appended(self, plan: SegmentPlan) -> MotionPlan:
-        """This plan with one more segment; it rules from its parts' starts on."""
-        left = self.left.appended(_joined(self.left, plan.left)) if len(plan.left) else self.left
-        return MotionPlan(self.rig, self.pivot, self.plans + (plan,), self.right.appended(plan.right),
-                          left, self.nod.appended(plan.nod), self.sway.appended(plan.sway),
-                          (plan.params.wrist_follow, plan.params.wrist_lag_s),
-                          idle_from=self.idle_from, idle=(plan.params.idle, self.idle[1]))
+    def appended(self, *plans: SegmentPlan) -> MotionPlan:
+        """This plan with more segments, in order; each rules from its parts'
+        starts on. Made once, however many: a plan's derived tables cover
+        every segment."""
+        if not plans:
+            return self
+        right, left, nod, sway = self.right, self.left, self.nod, self.sway
+        for plan in plans:
+            left = left.appended(_joined(left, plan.left)) if len(plan.left) else left
+            right, nod, sway = right.appended(plan.right), nod.appended(plan.nod), \
+                sway.appended(plan.sway)
+        last = plans[-1].params
+        return MotionPlan(self.rig, self.pivot, self.plans + plans, right, left, nod, sway,
+                          (last.wrist_follow, last.wrist_lag_s),
+                          idle_from=self.idle_from, idle=(last.idle, self.idle[1]))
 
     def with_parts(self, right: Pieces | None, nod: Extremes | None, sway: Extremes | None,
                    left: Pieces | None = None, keep_from: float = -math.inf,
@@ -180,10 +194,8 @@ class MotionPlan:
                 break
         if not drop:
             return self
-        out = MotionPlan.empty(self.rig, self.plans[drop].params, self.idle_from)
-        for p in self.plans[drop:]:
-            out = out.appended(p)
-        return out
+        return MotionPlan.empty(self.rig, self.plans[drop].params, self.idle_from).appended(
+            *self.plans[drop:])
 
     def resume_state(self, state: MotionState, now: float) -> MotionState:
         """``state`` moved to ``now`` when the next segment comes late (the
@@ -213,31 +225,15 @@ class MotionPlan:
 
     def kernel_args(self) -> tuple[Any, ...]:
         """The arrays and scalars ``sampling.plan_rows_into`` reads, in its
-        order (gathered once per plan, on first use)."""
-        args = self._args
-        if args is None:
-            lift = self.lift.line if self.lift is not None else _NO_LIFT
-            gain, lag = self.follow
-            args = (*self.right.line, *self.left.line, *self.nod.line, *self.sway.line,
-                    self.lift is not None, *lift, *self.still().arrays, IDLE_CONSTS,
-                    float(self.idle[0]), float(self.idle[1]), *self._pivot_xy,
-                    float(gain), float(lag))
-            object.__setattr__(self, "_args", args)
-        return args
+        order."""
+        return self._args
 
     def limb_table(self) -> tuple[np.ndarray, np.ndarray]:
-        """What the limb layers read (live/motion/layers.py), gathered once
-        per plan on first use: the segments' starts (S,) and one row per
-        segment of LIMB_COLUMNS (S, 11); a plan with no segments has one row
-        of the defaults starting at +inf (it never rules; its settings apply)."""
-        table = self._limbs
-        if table is None:
-            rows = [_limb_row(p.start_s, p.end_s, p.params, p.level, p.weight_side)
-                    for p in self.plans] or [_limb_row(math.inf, math.inf, MotionParams(), 0.5, 1.0)]
-            arr = np.array(rows, dtype=float).reshape(len(rows), len(LIMB_COLUMNS))
-            table = (np.ascontiguousarray(arr[:, 0]), arr)
-            object.__setattr__(self, "_limbs", table)
-        return table
+        """What the limb layers read (live/motion/layers.py): the segments'
+        starts (S,) and one row per segment of LIMB_COLUMNS (S, 11); a plan
+        with no segments has one row of the defaults starting at +inf (it
+        never rules; its settings apply)."""
+        return self._limbs
 
     def sample(self, t: float) -> BodyTargets:
         """Body targets at one time (the live path)."""
@@ -249,8 +245,7 @@ class MotionPlan:
         torso (0, 0, roll), the head (nod, 0, 0) and the two hands' leads
         (live/body/ik.py solve_pose_rows takes them as they are). The kernel
         ``sample_many`` loops over (sampling.plan_rows_into)."""
-        return sampling.plan_rows_many(np.array([t], dtype=float),
-                                       *(self._args or self.kernel_args()))[0]
+        return sampling.plan_rows_many(np.array([t], dtype=float), *self._args)[0]
 
     def sample_many(self, times: np.ndarray) -> BodyTargets:
         """Body targets (..., 3) at many times at once (offline). Each hand
@@ -260,7 +255,7 @@ class MotionPlan:
         ictus), trailing as the hand speeds up."""
         times = np.asarray(times, dtype=float)
         flat = np.ascontiguousarray(times.reshape(-1))
-        rows = sampling.plan_rows_many(flat, *(self._args or self.kernel_args()))
+        rows = sampling.plan_rows_many(flat, *self._args)
         rows = rows.reshape(times.shape + (6, 3))
         return BodyTargets(rows[..., 0, :], rows[..., 1, :], rows[..., 2, :], rows[..., 3, :],
                            rows[..., 4:6, :])

@@ -454,13 +454,14 @@ def plan_song(segments: Iterable[Segment], rig: Rig,
     """Plan every segment in order (``params`` may vary per segment)."""
     choose = params if callable(params) else (lambda _k, _s: params)
     state = state or MotionState()
-    plan: MotionPlan | None = None
+    empty: MotionPlan | None = None
+    planned: list[SegmentPlan] = []
     for k, seg in enumerate(segments):
         p = choose(k, seg)
-        if plan is None:
-            plan = MotionPlan.empty(rig, p)
+        if empty is None:
+            empty = MotionPlan.empty(rig, p)
         sp, state = plan_segment(seg, state, p, rig, index=k)
-        plan = plan.appended(sp)
-    if plan is None:
-        plan = MotionPlan.empty(rig, params if isinstance(params, MotionParams) else MotionParams())
-    return plan
+        planned.append(sp)
+    if empty is None:
+        empty = MotionPlan.empty(rig, params if isinstance(params, MotionParams) else MotionParams())
+    return empty.appended(*planned)     # made once: a plan derives its tables when made

@@ -37,7 +37,9 @@ class Pieces:
     hold: np.ndarray                       # (3,) where the hand is with no piece yet
     arc: np.ndarray = field(init=False, repr=False)
     length: np.ndarray = field(init=False, repr=False)
-    _moving: list[tuple[float, float]] | None = field(init=False, repr=False, compare=False)
+    # (start, end) of each piece that goes somewhere, worked out here: the idle
+    # asks of every part of a plan as it is made (live/motion/idle.py)
+    _moving: list[tuple[float, float]] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         n = len(self.t0)
@@ -48,29 +50,24 @@ class Pieces:
         if n and np.any(t0[1:] < t0[:-1]):
             raise ValueError("pieces must be in time order")
         arc, length = sampling.arc_tables(ctrl)
+        if n:
+            moves = np.any(np.abs(ctrl - ctrl[:, :1]) > MOVE_TOL, axis=(1, 2))
+            a = t0[moves]
+            spans = list(zip(a.tolist(), (a + dur[moves]).tolist(), strict=True))
+        else:
+            spans = []
         for name, value in (("t0", t0), ("dur", dur), ("ctrl", ctrl), ("prof", prof),
                             ("hold", np.ascontiguousarray(self.hold, dtype=float).reshape(3)),
-                            ("arc", arc), ("length", length)):
+                            ("arc", arc), ("length", length), ("_moving", spans)):
             object.__setattr__(self, name, value)
-        object.__setattr__(self, "_moving", None)
 
     def __len__(self) -> int:
         return len(self.t0)
 
     def moving(self) -> list[tuple[float, float]]:
         """(start, end) of each piece that goes somewhere (a still piece, the
-        hold after a beat, does not), worked out once: the idle asks of every
-        part at each re-plan (live/motion/idle.py)."""
-        spans = self._moving
-        if spans is None:
-            if len(self):
-                moves = np.any(np.abs(self.ctrl - self.ctrl[:, :1]) > MOVE_TOL, axis=(1, 2))
-                a = self.t0[moves]
-                spans = list(zip(a.tolist(), (a + self.dur[moves]).tolist(), strict=True))
-            else:
-                spans = []
-            object.__setattr__(self, "_moving", spans)
-        return spans
+        hold after a beat, does not), worked out when the pieces are made."""
+        return self._moving
 
     @property
     def start(self) -> float:
@@ -118,7 +115,7 @@ class Extremes:
 
     times: np.ndarray
     values: np.ndarray
-    _moving: list[tuple[float, float]] | None = field(init=False, repr=False, compare=False)
+    _moving: list[tuple[float, float]] = field(init=False, repr=False, compare=False)   # see moving()
 
     def __post_init__(self) -> None:
         times = np.ascontiguousarray(self.times, dtype=float).reshape(-1)
@@ -127,9 +124,11 @@ class Extremes:
             raise ValueError("extremes need matching, non-empty times and values")
         if np.any(times[1:] < times[:-1]):
             raise ValueError("extremes must be in time order")
+        moves = np.abs(np.diff(values)) > MOVE_TOL
         object.__setattr__(self, "times", times)
         object.__setattr__(self, "values", values)
-        object.__setattr__(self, "_moving", None)
+        object.__setattr__(self, "_moving", list(zip(times[:-1][moves].tolist(),
+                                                     times[1:][moves].tolist(), strict=True)))
 
     @property
     def start(self) -> float:
@@ -137,14 +136,8 @@ class Extremes:
 
     def moving(self) -> list[tuple[float, float]]:
         """(start, end) of each ease between two different extremes (holding
-        one across a silence does not move), worked out once."""
-        spans = self._moving
-        if spans is None:
-            moves = np.abs(np.diff(self.values)) > MOVE_TOL
-            spans = list(zip(self.times[:-1][moves].tolist(), self.times[1:][moves].tolist(),
-                             strict=True))
-            object.__setattr__(self, "_moving", spans)
-        return spans
+        one across a silence does not move), worked out when they are made."""
+        return self._moving
 
     def sample(self, times: np.ndarray) -> np.ndarray:
         times = np.asarray(times, dtype=float)
