@@ -7,25 +7,9 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-LIVE = Path(__file__).resolve().parent.parent / "live"
+from tests.support.layers import LAYERS
 
-# bottom to top; a layer of several packages lets them import each other
-LAYERS: tuple[tuple[str, ...], ...] = (
-    ("live", "live.errors", "live.jit"),
-    ("live.config",),
-    ("live.midi",),
-    ("live.segmentation",),
-    ("live.body",),
-    ("live.motion",),
-    ("live.output",),
-    ("live.web",),
-    ("live.render",),
-    ("live.corpus",),
-    ("live.runtime",),
-    ("live.view",),
-    ("live.bench", "live.commands"),
-    ("live.cli", "live.__main__"),
-)
+LIVE = Path(__file__).resolve().parent.parent / "live"
 
 
 def _modules() -> dict[str, Path]:
@@ -58,7 +42,7 @@ def _layer(module: str) -> int:
     for k, names in enumerate(LAYERS):
         if any(module == n or (n != "live" and module.startswith(n + ".")) for n in names):
             return k
-    raise AssertionError(f"{module} is in no layer of tests/test_layers.py")
+    raise AssertionError(f"{module} is in no layer of tests/support/layers.py")
 
 
 def _graph() -> dict[str, set[str]]:

@@ -14,6 +14,9 @@
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+from live import lazy_exports
 from live.corpus.inputs import Source, discover, input_problem
 from live.corpus.job import FORMATS, Settings, Task, render_file
 from live.corpus.manifest import NAME as MANIFEST_NAME
@@ -21,6 +24,11 @@ from live.corpus.manifest import read_manifest
 from live.corpus.pool import connect, require_dask, runner_for
 from live.corpus.run import Summary, run_batch
 
+if TYPE_CHECKING:   # handed out when first asked for
+    from live.corpus.synthetic import write_corpus
+
 __all__ = ["FORMATS", "MANIFEST_NAME", "Settings", "Source", "Summary", "Task", "connect",
            "discover", "input_problem", "read_manifest", "render_file", "require_dask",
-           "run_batch", "runner_for"]
+           "run_batch", "runner_for", "write_corpus"]
+
+__getattr__ = lazy_exports(__name__, __file__, __all__)

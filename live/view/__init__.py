@@ -21,11 +21,25 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any
 
+from live import lazy_exports
 from live.view.camera import OrbitCamera
 from live.view.display import ViewUnavailable, prepare, require, view_available
 from live.view.state import EMPTY_STATE, Param, ViewState
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:   # handed out when first asked for (AvatarView imports pyglet.window)
+    from live.view.avatar import avatar_model
+    from live.view.clip import clip_states
+    from live.view.demo import bar_times, beat_times, swing_poses
+    from live.view.feed import ViewFeed
+    from live.view.offscreen import Offscreen
+    from live.view.params import gui_params
+    from live.view.video import (
+        VideoError,
+        add_video_arguments,
+        check_video,
+        export_video,
+        wants_video,
+    )
     from live.view.window import AvatarView
 
 
@@ -48,12 +62,9 @@ def open_view(get_state: Callable[[], ViewState],
     return AvatarView(get_state, control, preset, **kwargs)
 
 
-def __getattr__(name: str) -> Any:
-    if name == "AvatarView":   # lazily: it imports pyglet.window
-        from live.view.window import AvatarView
-        return AvatarView
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__all__ = ["EMPTY_STATE", "AvatarView", "Offscreen", "OrbitCamera", "Param", "VideoError",
+           "ViewFeed", "ViewState", "ViewUnavailable", "add_video_arguments", "avatar_model",
+           "bar_times", "beat_times", "check_video", "clip_states", "export_video", "gui_params",
+           "open_view", "prepare", "require", "swing_poses", "view_available", "wants_video"]
 
-
-__all__ = ["EMPTY_STATE", "AvatarView", "OrbitCamera", "Param", "ViewState", "ViewUnavailable",
-           "open_view", "view_available"]
+__getattr__ = lazy_exports(__name__, __file__, __all__)

@@ -14,8 +14,15 @@ in one line when it is missing.
 from __future__ import annotations
 
 import importlib.util
+from typing import TYPE_CHECKING
 
+from live import lazy_exports
 from live.errors import LiveMotionError
+
+if TYPE_CHECKING:   # handed out when first asked for (the server imports websockets)
+    from live.web.files import avatar_of, avatar_url
+    from live.web.protocol import FrameEncoder, shown
+    from live.web.server import WebServer, WebSink
 
 EXTRA_HINT = "--web needs the websockets package: pip install 'live-motion[web]'"
 
@@ -30,4 +37,7 @@ def require() -> None:
         raise WebUnavailable(EXTRA_HINT)
 
 
-__all__ = ["EXTRA_HINT", "WebUnavailable", "require"]
+__all__ = ["EXTRA_HINT", "FrameEncoder", "WebServer", "WebSink", "WebUnavailable", "avatar_of",
+           "avatar_url", "require", "shown"]
+
+__getattr__ = lazy_exports(__name__, __file__, __all__)
