@@ -24,14 +24,21 @@ if TYPE_CHECKING:
     )
     from live.body.rigs import load_rig
     from live.body.rotations import mul, quat_multiply_one, quat_to_euler_zxy, rotate
-    from live.body.skin import Primitive, SkinError, SkinnedModel, joint_matrices, load_skinned
+    from live.body.skin import (
+        Primitive,
+        SkinError,
+        SkinnedModel,
+        joint_matrices,
+        load_skinned,
+        morphed_positions,
+    )
     from live.body.spine import share_one
 
-__all__ = ["AVATAR_SUFFIXES", "BodyTargets", "CURL_MAX", "DEFAULT_RIG", "FK", "GltfDataError",
-           "LOA1_JOINTS", "Material", "Pose", "Primitive", "Rig", "SkinError", "SkinnedModel",
-           "arm_penetration", "decode_rgba", "elbow_turns", "forward_kinematics", "joint_matrices",
-           "list_rigs", "load_rig", "load_skinned", "mul", "quat_multiply_one",
-           "quat_to_euler_zxy", "reach_radius", "rest_pose", "rotate", "share_one", "sink",
-           "solve_pose", "solve_pose_rows"]
+__all__ = ["arm_penetration", "AVATAR_SUFFIXES", "BodyTargets", "CURL_MAX", "decode_rgba",
+           "DEFAULT_RIG", "elbow_turns", "FK", "forward_kinematics", "GltfDataError",
+           "joint_matrices", "list_rigs", "LOA1_JOINTS", "load_rig", "load_skinned", "Material",
+           "morphed_positions", "mul", "Pose", "Primitive", "quat_multiply_one",
+           "quat_to_euler_zxy", "reach_radius", "rest_pose", "Rig", "rotate", "share_one", "sink",
+           "SkinError", "SkinnedModel", "solve_pose", "solve_pose_rows"]
 
 __getattr__ = lazy_exports(__name__, __file__, __all__)

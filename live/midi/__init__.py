@@ -8,6 +8,7 @@ from live import lazy_exports
 
 if TYPE_CHECKING:
     from live.midi.apis import API_CHOICES, list_ports, resolve_api
+    from live.midi.edits import retempoed
     from live.midi.file_player import DEFAULT_MIN_GAP_S, play, release_messages, schedule
     from live.midi.lead import Followed, LiveLead
     from live.midi.notes import (
@@ -25,12 +26,14 @@ if TYPE_CHECKING:
     from live.midi.song import DEMO_FILE, DEMO_NAME, Song, load_song, pick_channels, resolve_path
     from live.midi.sources import FileSource, PortSource
     from live.midi.stamped_queue import StampedMessage, StampedQueue
+    from live.midi.tempo import WINDOW_S
 
 __all__ = ["API_CHOICES", "ClockAt", "DEFAULT_MIN_GAP_S", "DEMO_FILE", "DEMO_NAME", "FileSource",
-           "Followed", "LiveLead", "MidiData", "MidiInput", "MidiOutput", "NOTES_OFF_CONTROLS",
-           "Note", "NoteTracker", "PortSource", "Song", "StampedMessage", "StampedQueue",
-           "TimedMessage", "TrackerStats", "list_ports", "load_song", "open_input", "open_output",
-           "pick_channels", "play", "read_midi", "read_midi_bytes", "release_messages",
-           "resolve_api", "resolve_path", "retune_tracker", "schedule", "tracker_from_config"]
+           "Followed", "list_ports", "LiveLead", "load_song", "MidiData", "MidiInput",
+           "MidiOutput", "Note", "NOTES_OFF_CONTROLS", "NoteTracker", "open_input", "open_output",
+           "pick_channels", "play", "PortSource", "read_midi", "read_midi_bytes",
+           "release_messages", "resolve_api", "resolve_path", "retempoed", "retune_tracker",
+           "schedule", "Song", "StampedMessage", "StampedQueue", "TimedMessage",
+           "tracker_from_config", "TrackerStats", "WINDOW_S"]
 
 __getattr__ = lazy_exports(__name__, __file__, __all__)

@@ -17,7 +17,9 @@ if TYPE_CHECKING:
         FaceTrack,
         eye_point,
         face_at,
+        face_many,
         faded,
+        track_of,
     )
     from live.motion.keyframes import Kind
     from live.motion.layers import with_limbs
@@ -41,13 +43,13 @@ if TYPE_CHECKING:
     from live.motion.style import StyleState, styled
     from live.motion.timeline import Pieces, make_pieces
 
-__all__ = ["AutoParams", "EYE_PITCH", "EYE_REST_PER_HEAD", "EYE_YAW_MAX", "End", "Expression",
-           "Face", "FaceTrack", "FollowState", "Kind", "MIN_APPROACH_S", "MotionParams",
-           "MotionPlan", "MotionState", "NEUTRAL", "NO_LEVEL", "Pieces", "SegmentPlan", "Start",
-           "StyleState", "anchors_of", "beat_grid", "body_frame", "eased_place", "expected_length",
-           "eye_point", "face_at", "faded", "following", "key_time", "left_extended",
-           "level_speed", "make_pieces", "part_start", "plan_segment", "plan_song", "play_note",
-           "preset_names", "profile", "rest", "shaped", "styled", "to_ready", "varied",
-           "with_limbs"]
+__all__ = ["anchors_of", "AutoParams", "beat_grid", "body_frame", "eased_place", "End",
+           "expected_length", "Expression", "EYE_PITCH", "eye_point", "EYE_REST_PER_HEAD",
+           "EYE_YAW_MAX", "Face", "face_at", "face_many", "FaceTrack", "faded", "following",
+           "FollowState", "key_time", "Kind", "left_extended", "level_speed", "make_pieces",
+           "MIN_APPROACH_S", "MotionParams", "MotionPlan", "MotionState", "NEUTRAL", "NO_LEVEL",
+           "part_start", "Pieces", "plan_segment", "plan_song", "play_note", "preset_names",
+           "profile", "rest", "SegmentPlan", "shaped", "Start", "styled", "StyleState", "to_ready",
+           "track_of", "varied", "with_limbs"]
 
 __getattr__ = lazy_exports(__name__, __file__, __all__)
