@@ -79,7 +79,8 @@ MAX_GAP_S = 0.2          # "a few frames": 12 at 60 fps, on a loaded box
 # ... but once, as a killed JACK server comes back: python-rtmidi holds the
 # interpreter while it closes the dead server's clients and opens new ones
 # (live/midi/sources.py), and with a busy loop on the other core that took
-# 0.22-0.55 s here; frames pause that long once, then go on
+# 0.22-0.55 s here (0.63 s on a busier machine); frames pause that long once,
+# then go on, for no longer than the same ports take to open in the test
 RESTART_GAP_S = 0.6
 MIN_RATE = 0.9           # share of the frame rate that must arrive through a fault
 RECONNECT_S = 2.0        # docs/FAULTS.md: input back within 2 s of the port's return
@@ -207,6 +208,13 @@ def test_jack_server_killed_and_restarted(own_jack, spawn, tmp_path):
             play_notes(out, [72, 74, 76, 77, 79])
             time.sleep(LOOKAHEAD + 1.0)
             after_restart = [m.message for m in synth_again.queue.drain()]
+        # what the daemon's reconnect does with the interpreter held (a virtual
+        # input and output opened on the new server), timed here on the same
+        # server and machine: the frames' one pause may take that long
+        t_open = time.perf_counter()
+        with open_input(virtual_name=f"baseline-in-{os.getpid()}", api="jack"), \
+                open_output(f"baseline-out-{os.getpid()}", api="jack", virtual=True):
+            reopen_s = time.perf_counter() - t_open
         exit_s = daemon.stop()
         xruns_after = server.xruns()
     stats = daemon.stats()
@@ -241,9 +249,10 @@ def test_jack_server_killed_and_restarted(own_jack, spawn, tmp_path):
           f"input back {t_back - t_ready:+.2f} s after that; frames {rate:.1f}/s with the "
           f"longest gap {gap * 1e3:.0f} ms from kill to reconnect + 1.5 s; largest step "
           f"{outage_step:.2f} deg/frame in the outage ({music_step:.2f} with music), wrist "
-          f"{outage_hop * 100:.2f} cm/frame ({music_hop * 100:.2f} with music); exit {exit_s:.2f} s")
+          f"{outage_hop * 100:.2f} cm/frame ({music_hop * 100:.2f} with music); exit {exit_s:.2f} s; "
+          f"a virtual input and output opened here in {reopen_s * 1e3:.0f} ms")
     assert t_back - t_ready < RECONNECT_S
-    assert gap <= RESTART_GAP_S and rate >= MIN_RATE * FPS
+    assert gap <= max(RESTART_GAP_S, reopen_s + MAX_GAP_S) and rate >= MIN_RATE * FPS
     assert rested < 0.5                                  # eased to the ready pose...
     limit = MotionParams.from_config(load_config()).wrist_speed_max / FPS
     assert outage_hop <= max(music_hop, limit)           # ...without a jump
