@@ -16,10 +16,14 @@ Only the stages import this module; commands that need no kernel (``ports``,
 """
 from __future__ import annotations
 
-from collections.abc import Callable
+import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from typing import Any, TypeVar
 
 import numba
+from numba.core.compiler_lock import global_compiler_lock
+from numba.core.dispatcher import Dispatcher
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -45,3 +49,27 @@ def parallel_kernel(fn: F) -> F:
 
 
 prange = numba.prange
+
+
+@contextmanager
+def plain_python() -> Iterator[None]:
+    """Inside, every kernel of the imported ``live`` modules runs as the plain
+    Python it is written in (``NUMBA_DISABLE_JIT=1`` for a moment): nothing
+    is compiled or loaded, so a few calls cost milliseconds where a first
+    compiled call can cost seconds (the daemon's ready pose while its kernels
+    load, live/runtime/warm_up.py). Kernels call each other by their
+    modules' names, so each name is pointed at the plain function and back
+    after. No compile runs meanwhile (numba reads the same names); only for
+    when no other thread runs kernels."""
+    swapped = [(module, name, value)
+               for module_name, module in list(sys.modules.items())
+               if module_name == "live" or module_name.startswith("live.")
+               for name, value in list(vars(module).items()) if isinstance(value, Dispatcher)]
+    with global_compiler_lock:
+        for module, name, value in swapped:
+            setattr(module, name, value.py_func)
+        try:
+            yield
+        finally:
+            for module, name, value in swapped:
+                setattr(module, name, value)

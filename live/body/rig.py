@@ -298,8 +298,11 @@ def _fk(parents: np.ndarray, offsets: np.ndarray, root: np.ndarray, local: np.nd
     """world[j] = world[parent] * local[j], pos[j] = pos[parent] + world[parent]
     offset[j], joint by joint in the rig's order (parents before children)."""
     for f in range(local.shape[0]):
-        world[f, 0] = local[f, 0]
-        pos[f, 0] = root[f]
+        # component by component: an array assigned to a slice compiles
+        # numba's broadcasting setitem, seconds on the first run (docs/DESIGN.md §7)
+        world[f, 0, 0], world[f, 0, 1], world[f, 0, 2], world[f, 0, 3] = \
+            local[f, 0, 0], local[f, 0, 1], local[f, 0, 2], local[f, 0, 3]
+        pos[f, 0, 0], pos[f, 0, 1], pos[f, 0, 2] = root[f, 0], root[f, 1], root[f, 2]
         for j in range(1, local.shape[1]):
             p = parents[j]
             parent = world[f, p]

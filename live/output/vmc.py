@@ -211,9 +211,14 @@ def _frame_rows(blank: np.ndarray, own: np.ndarray, shared: np.ndarray, spine: i
     """One frame's rows (position, rotation) into ``out``: each bone's own
     rotation or its share of the spine's, non-finite rotations as identity,
     the root folded into the bones hanging from it, then Unity's axes."""
-    out[:] = blank
+    # element by element: an array assigned to a slice compiles numba's
+    # broadcasting setitem, seconds on the first run (docs/DESIGN.md §7)
+    for row in range(out.shape[0]):
+        for c in range(out.shape[1]):
+            out[row, c] = blank[row, c]
     for k in range(own.shape[0]):
-        out[own[k, 0], 3:] = rot[own[k, 1]]
+        for c in range(4):
+            out[own[k, 0], 3 + c] = rot[own[k, 1], c]
     if shared.size:
         s = share_one(rot[spine], shared.size)
         for row in shared:

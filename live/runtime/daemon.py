@@ -3,11 +3,14 @@
     source thread   port / virtual port / file player -> StampedQueue (stamp, enqueue)
     worker thread   drains the queue: performers' notes, segments and plans;
                     MIDI thru; CC and OSC control; config reloads
+    loader thread   the kernels' first calls (live/runtime/warm_up.py), then starts
+                    the worker and a file source
     frame thread    a FrameClock at ``fps``, woken ``frame_lead_s`` before each
                     deadline: each performer's pose at render time ``deadline -
                     lookahead``, encoded for each UDP sink at once and sent by
                     this thread on the deadline (non-blocking sockets: none
-                    delays another); the window's feed takes the frame
+                    delays another); the window's feed takes the frame. Until
+                    the loader is done, each avatar holds its ready pose
     sink threads    one per sink, for cues at their due times (and frames
                     submitted from elsewhere, such as the rest pose at exit)
     main thread     waits (or runs the pyglet view) and handles signals
@@ -35,7 +38,7 @@ from typing import Any
 
 import mido
 
-from live.body.rig import Pose, forward_kinematics
+from live.body.rig import Pose
 from live.config.loader import load_config
 from live.config.sections import LiveSection, WebSection
 from live.errors import ConfigError, LiveMotionError
@@ -45,11 +48,11 @@ from live.midi.sources import FileSource, PortSource
 from live.motion.face import NEUTRAL, Face, faded
 from live.output.sink import BeatCue, Cue, Frame, MidiCue, NoteCue, SegmentCue, Sink
 from live.output.sinks import MidiThru, OscSink, UdpSink, VmcSink
-from live.output.vmc import VmcEncoder
 from live.runtime.band import PerformerSetup, build_performers, parse_endpoint
 from live.runtime.control import apply_param, apply_preset, cc_changes, cc_rules
 from live.runtime.control_server import ControlServer
 from live.runtime.frame_clock import (
+    ClockStats,
     FrameClock,
     favour_the_frame_thread,
     frame_work,
@@ -66,6 +69,7 @@ from live.runtime.snapshot import (
     SourceSnapshot,
 )
 from live.runtime.stop_ease import Leaving, ease_weight
+from live.runtime.warm_up import load_encoders, ready_pose, rehearse
 
 log = logging.getLogger(__name__)
 
@@ -85,6 +89,7 @@ def worker_wait_s(now: float, due: float) -> float:
 STOP_JOIN_S = 0.8         # what close() waits for each thread (the frame thread's stop ease: 0.35 s)
 FINISH_GRACE_S = 0.1      # after a file's last message, before its notes are flushed
 CONFIG_POLL_S = 1.0
+LOAD_POLL_S = 0.05        # how often the frame thread, waiting for its encoders to load, looks for a stop
 
 
 _LIVE = LiveSection()       # the config's live defaults (stated there once)
@@ -181,7 +186,11 @@ class Daemon:
         self.web: Any = None                    # live.web.server.WebServer with --web
         self.clock = FrameClock(options.fps, now=now)
         self._thru_delay_s = 0.0                # a message's arrival stamp -> its thru due time
-        self._threads: list[threading.Thread] = []
+        self._threads: list[threading.Thread] = []     # the worker (once started), the frame thread
+        self._ready_poses: tuple[Pose, ...] = ()       # what each avatar holds while the kernels load
+        self._encoders_loaded = threading.Event()      # the held frames can be encoded
+        self._kernels_loaded = threading.Event()       # the show's path is loaded; the worker runs
+        self._starting = threading.Lock()              # the loader starts the worker unless stopped
         self._frame_priority = 0
         self._switch_interval_s = sys.getswitchinterval()   # what the show's interval replaced
         self._finished = threading.Event()     # a file source has played out and been flushed
@@ -206,16 +215,35 @@ class Daemon:
         except BaseException:
             self.close()
             raise
-        self._load_kernels()
+        # before any thread runs a kernel (warm_up.ready_pose)
+        self._ready_poses = tuple(ready_pose(station.performer) for station in self.stations)
         self._switch_interval_s = favour_the_frame_thread()
-        # the worker first: close() ends it before the frame thread
-        self._threads = [threading.Thread(target=self._guard(self._work), name="worker", daemon=True),
-                         threading.Thread(target=self._guard(self._frames), name="frames", daemon=True)]
-        for thread in self._threads:
-            thread.start()
-        if isinstance(self.source, FileSource):
-            self.source.start()     # a port source started when it opened
+        self._threads = [threading.Thread(target=self._guard(self._frames), name="frames", daemon=True)]
+        self._threads[0].start()
+        # not joined: a compile cannot be cut short, and nothing waits on it once stopped
+        threading.Thread(target=self._guard(self._load), name="loader", daemon=True).start()
         return self
+
+    def _load(self) -> None:
+        """The kernels' first calls, off the frame path (live/runtime/warm_up.py):
+        the held frames' encoders first, then the show's; then the show starts."""
+        for station, pose in zip(self.stations, self._ready_poses, strict=True):
+            load_encoders(station.performer.rig, pose)
+        self._encoders_loaded.set()
+        for station in self.stations:
+            if self.stop_event.is_set():
+                return
+            rehearse(station.performer, self.config)
+        with self._starting:
+            if self.stop_event.is_set():
+                return
+            # the worker first: close() ends it before the frame thread
+            worker = threading.Thread(target=self._guard(self._work), name="worker", daemon=True)
+            self._threads.insert(0, worker)
+            worker.start()
+            if isinstance(self.source, FileSource):
+                self.source.start()     # a port source started when it opened
+            self._kernels_loaded.set()
 
     def _open_source_and_performers(self) -> None:
         o = self.options
@@ -326,8 +354,11 @@ class Daemon:
 
     def close(self) -> None:
         """Stop every thread, leave the avatars at rest, release the ports."""
-        self.stop_event.set()       # the worker ends; the frame thread eases to the ready pose
-        for thread in self._threads[:1]:
+        with self._starting:
+            self.stop_event.set()   # the worker ends; the frame thread eases to the ready pose
+        workers = [thread for thread in self._threads if thread.name == "worker"]
+        frames = [thread for thread in self._threads if thread.name != "worker"]
+        for thread in workers:
             thread.join(STOP_JOIN_S)
         # the input and the listener close while the frame thread eases (closing a
         # JACK client takes tens of ms, more on a loaded machine), not after it
@@ -335,16 +366,18 @@ class Daemon:
             self.source.close()
         if self.control is not None:
             self.control.close()
-        for thread in self._threads[1:]:
+        for thread in frames:
             thread.join(STOP_JOIN_S)
         self._halt.set()
         for thread in self._threads:
             thread.join(STOP_JOIN_S)
-        for station in self.stations:
+        loaded = self._kernels_loaded.is_set()
+        for i, station in enumerate(self.stations):
             try:
                 now = self.now()
-                rest = Frame(station.performer.rest_pose(), now - self._t_start,
-                             now - self.options.lookahead_s, NEUTRAL)
+                # stopped while loading: the pose held, not a first compiled call
+                pose = station.performer.rest_pose() if loaded else self._ready_poses[i]
+                rest = Frame(pose, now - self._t_start, now - self.options.lookahead_s, NEUTRAL)
                 for sink in station.sinks:
                     sink.submit(rest)
             except Exception:  # noqa: BLE001 - closing must finish
@@ -373,17 +406,6 @@ class Daemon:
                 self.stats.thread_failures += 1
                 self.stop_event.set()
         return run
-
-    def _load_kernels(self) -> None:
-        """Each frame's kernels called once before the clock starts: a kernel's
-        first call in a process loads its machine code (compiles it, on the
-        first run after an install), a stall the frame thread would pay in
-        skipped frames."""
-        for station in self.stations:
-            rig = station.performer.rig
-            pose = station.performer.rest_pose()
-            forward_kinematics(rig, pose)
-            VmcEncoder(rig).encode(pose, 0.0)
 
     # --- the worker ----------------------------------------------------------------
 
@@ -486,25 +508,37 @@ class Daemon:
         # right after the last is sent: one wake-up a frame. The clock's
         # stats count when frames went out, not when the thread woke.
         lead = min(self.options.frame_lead_s, clock.period)
+        while not self._encoders_loaded.wait(LOAD_POLL_S):
+            if self.stop_event.is_set() or self._halt.is_set():
+                return
         self._frame_priority = realtime_priority(self.options.frame_priority)
         if self.options.frame_priority and not self._frame_priority:
             log.info("frame thread: ordinary scheduling (the system grants no realtime priority)")
         self._t_start = clock.start()
         next_status = self.now() + self.options.status_interval_s
         leaving: list[Leaving] | None = None      # the stop's ease, once asked (stop_ease.py)
+        held = True                               # the ready poses, until the kernels are loaded
         while True:
             woke_for = clock.wait(stop=self._halt.is_set, record=False)
             if woke_for is None:
                 return
             deadline = woke_for + lead
             render = deadline - lookahead
+            if held and self._kernels_loaded.is_set():
+                held = False
+                # the show's frame statistics count from here: the held frames
+                # waited on the kernels' loading (the GIL), not on the show
+                clock.stats = ClockStats()
             if stop.is_set() and leaving is None:
-                if self._finished.is_set():
-                    return          # played out: the avatars are at rest already
+                if self._finished.is_set() or held:
+                    return          # played out, or not begun: the avatars are at rest already
                 leaving = [Leaving(deadline, render) for _ in self.stations]
             outgoing: list[tuple[UdpSink, list[bytes] | None]] = []
             with frame_work():
-                if leaving is None:
+                if held:
+                    for station, pose in zip(self.stations, self._ready_poses, strict=True):
+                        outgoing += self._send(station, pose, render, deadline, NEUTRAL)
+                elif leaving is None:
                     for station in self.stations:
                         outgoing += self._frame(station, render, deadline)
                 else:
