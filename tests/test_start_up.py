@@ -17,26 +17,49 @@ from live.jit import plain_python
 from live.motion import sampling
 from live.output.vmc import VmcEncoder
 from live.runtime.band import PerformerSetup, build_performers
-from live.runtime.daemon import Daemon, RunOptions
-from live.runtime.warm_up import ready_pose
+from live.runtime.daemon import Daemon, RunOptions, Station
+from live.runtime.warm_up import hold_ready_poses
 from tests.support.daemon_proc import STOP_S
 from tests.support.oscwire import UdpRecorder, decode, vmc_frames
 
 RIGS = ("adult", "child", "tall")
 
 
-def _performer(rig: str):
+def _performer(rig: str, lookahead_s: float = 4.0):
     config = load_config(None)
-    return build_performers(config, PerformerSetup(rig=rig), None, 4.0, None)[0]
+    return build_performers(config, PerformerSetup(rig=rig), None, lookahead_s, None)[0]
 
 
 @pytest.mark.parametrize("rig", RIGS)
 def test_the_plain_ready_pose_is_the_compiled_one(rig):
     performer = _performer(rig)
-    plain = ready_pose(performer)
+    plain = hold_ready_poses([Station(performer)])[0]
     compiled = performer.rest_pose()
     assert np.allclose(plain.rotations, compiled.rotations, rtol=0, atol=1e-12)
     assert np.allclose(plain.root_position, compiled.root_position, rtol=0, atol=1e-12)
+
+
+def _arrays(value):
+    if isinstance(value, np.ndarray):
+        return [value]
+    if isinstance(value, tuple | list):
+        return [a for v in value for a in _arrays(v)]
+    return [np.asarray(value)]
+
+
+@pytest.mark.parametrize("lookahead_s", [4.0, 1.0], ids=["score", "live follow"])
+@pytest.mark.parametrize("rig", RIGS)
+def test_a_performer_built_as_plain_python_is_the_compiled_one(rig, lookahead_s):
+    """The daemon builds its performers as plain Python (before its first
+    frame): what they hold is what compiled code builds, bit for bit."""
+    with plain_python():
+        plain = _performer(rig, lookahead_s)
+    compiled = _performer(rig, lookahead_s)
+    assert type(plain) is type(compiled)
+    for a, b in zip(_arrays(plain.plan.kernel_args()), _arrays(compiled.plan.kernel_args()),
+                    strict=True):
+        assert a.shape == b.shape and np.array_equal(a, b, equal_nan=True)
+    assert np.array_equal(plain.ready_rows(), compiled.ready_rows())
 
 
 def test_plain_python_runs_the_python_and_puts_the_kernels_back():

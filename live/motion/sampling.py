@@ -407,9 +407,3 @@ def joined_controls(t0: np.ndarray, dur: np.ndarray, ctrl: np.ndarray, prof: np.
                 out[i, m, 2] += sz * share
     return out
 
-
-# Numba's code generator starts up on a process's first compiled call (about
-# a second here, even with every kernel cached); that call is made now, at
-# import, so it is not the first frame's or the first plan's, nor inside a
-# daemon's start-up once its clock runs.
-clip01(0.5)

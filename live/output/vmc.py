@@ -271,13 +271,12 @@ def encode_frame(
 ) -> list[bytes]:
     """One frame as datagrams; ``status`` adds ``/VMC/Ext/OK 1`` and ``/VMC/Ext/T t``."""
     return VmcEncoder.packing(layout, status, bundled, bundle_limit).pack(
-        _tails(layout, root_position, rotations, t, status))
+        _tails(frame_bytes(layout, root_position, rotations), t, status))
 
 
-def _tails(layout: VmcLayout, root_position: Any, rotations: Any, t: float,
-           status: bool) -> bytes:
-    """Every message's numbers of one frame, in order (FixedPacking's buffer)."""
-    raw = frame_bytes(layout, root_position, rotations)
+def _tails(raw: bytes, t: float, status: bool) -> bytes:
+    """Every message's numbers of one frame, in order (FixedPacking's buffer),
+    from the frame's ``frame_bytes``."""
     return struct.pack(">f", _stream_time(t)) + raw if status else raw
 
 
@@ -301,6 +300,7 @@ class VmcEncoder:
         self.bundle_limit = bundle_limit
         self.status_interval_s = status_interval_s
         self._next_status: float | None = None
+        self._held: tuple[Any, bytes] | None = None   # a pose whose rows are worked out (hold)
         self._plain = self.packing(self.layout, False, bundled, bundle_limit)
         self._status = self.packing(self.layout, True, bundled, bundle_limit)
 
@@ -318,5 +318,13 @@ class VmcEncoder:
         status = self._next_status is None or t >= self._next_status or t < self._next_status - 2 * self.status_interval_s
         if status:
             self._next_status = t + self.status_interval_s
-        tails = _tails(self.layout, pose.root_position, pose.rotations, t, status)
-        return (self._status if status else self._plain).pack(tails)
+        held = self._held
+        raw = held[1] if held is not None and held[0] is pose else \
+            frame_bytes(self.layout, pose.root_position, pose.rotations)
+        return (self._status if status else self._plain).pack(_tails(raw, t, status))
+
+    def hold(self, pose: Any) -> None:
+        """Work out ``pose``'s rows now, for every frame that sends this very
+        Pose object: the daemon's ready pose, held while the kernels load,
+        encoded then with no kernel call (live/runtime/warm_up.py)."""
+        self._held = (pose, frame_bytes(self.layout, pose.root_position, pose.rotations))

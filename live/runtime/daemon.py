@@ -42,6 +42,7 @@ from live.body.rig import Pose
 from live.config.loader import load_config
 from live.config.sections import LiveSection, WebSection
 from live.errors import ConfigError, LiveMotionError
+from live.jit import plain_python
 from live.midi.file_player import release_messages
 from live.midi.ports import MidiOutput, StampedQueue, open_output
 from live.midi.sources import FileSource, PortSource
@@ -69,7 +70,7 @@ from live.runtime.snapshot import (
     SourceSnapshot,
 )
 from live.runtime.stop_ease import Leaving, ease_weight
-from live.runtime.warm_up import load_encoders, ready_pose, rehearse
+from live.runtime.warm_up import hold_ready_poses, rehearse
 
 log = logging.getLogger(__name__)
 
@@ -89,7 +90,6 @@ def worker_wait_s(now: float, due: float) -> float:
 STOP_JOIN_S = 0.8         # what close() waits for each thread (the frame thread's stop ease: 0.35 s)
 FINISH_GRACE_S = 0.1      # after a file's last message, before its notes are flushed
 CONFIG_POLL_S = 1.0
-LOAD_POLL_S = 0.05        # how often the frame thread, waiting for its encoders to load, looks for a stop
 
 
 _LIVE = LiveSection()       # the config's live defaults (stated there once)
@@ -188,7 +188,6 @@ class Daemon:
         self._thru_delay_s = 0.0                # a message's arrival stamp -> its thru due time
         self._threads: list[threading.Thread] = []     # the worker (once started), the frame thread
         self._ready_poses: tuple[Pose, ...] = ()       # what each avatar holds while the kernels load
-        self._encoders_loaded = threading.Event()      # the held frames can be encoded
         self._kernels_loaded = threading.Event()       # the show's path is loaded; the worker runs
         self._starting = threading.Lock()              # the loader starts the worker unless stopped
         self._frame_priority = 0
@@ -215,8 +214,7 @@ class Daemon:
         except BaseException:
             self.close()
             raise
-        # before any thread runs a kernel (warm_up.ready_pose)
-        self._ready_poses = tuple(ready_pose(station.performer) for station in self.stations)
+        self._ready_poses = hold_ready_poses(self.stations)
         self._switch_interval_s = favour_the_frame_thread()
         self._threads = [threading.Thread(target=self._guard(self._frames), name="frames", daemon=True)]
         self._threads[0].start()
@@ -225,11 +223,8 @@ class Daemon:
         return self
 
     def _load(self) -> None:
-        """The kernels' first calls, off the frame path (live/runtime/warm_up.py):
-        the held frames' encoders first, then the show's; then the show starts."""
-        for station, pose in zip(self.stations, self._ready_poses, strict=True):
-            load_encoders(station.performer.rig, pose)
-        self._encoders_loaded.set()
+        """The kernels' first calls, off the frame path (live/runtime/warm_up.py);
+        then the show starts."""
         for station in self.stations:
             if self.stop_event.is_set():
                 return
@@ -256,7 +251,9 @@ class Daemon:
             midi_data = self.source.data
         # a file has its own tempo (its metas, else the SMF default) as offline; a port, the player's
         auto = o.tempo == "auto" and o.bpm is None and midi_data is None
-        performers = build_performers(self.config, o.setup, midi_data, o.lookahead_s, o.bpm, auto)
+        with plain_python():    # no compiled call before the first frame (warm_up.py)
+            performers = build_performers(self.config, o.setup, midi_data, o.lookahead_s, o.bpm,
+                                          auto)
         for performer in performers:
             station = Station(performer)
             performer.on_events = functools.partial(self._post_events, station)
@@ -375,9 +372,10 @@ class Daemon:
         for i, station in enumerate(self.stations):
             try:
                 now = self.now()
-                # stopped while loading: the pose held, not a first compiled call
-                pose = station.performer.rest_pose() if loaded else self._ready_poses[i]
-                rest = Frame(pose, now - self._t_start, now - self.options.lookahead_s, NEUTRAL)
+                # stopped while loading: the pose held, as held (no first compiled call)
+                rest = Frame(station.performer.rest_pose() if loaded else self._ready_poses[i],
+                             now - self._t_start, now - self.options.lookahead_s,
+                             NEUTRAL if loaded else None)
                 for sink in station.sinks:
                     sink.submit(rest)
             except Exception:  # noqa: BLE001 - closing must finish
@@ -508,9 +506,6 @@ class Daemon:
         # right after the last is sent: one wake-up a frame. The clock's
         # stats count when frames went out, not when the thread woke.
         lead = min(self.options.frame_lead_s, clock.period)
-        while not self._encoders_loaded.wait(LOAD_POLL_S):
-            if self.stop_event.is_set() or self._halt.is_set():
-                return
         self._frame_priority = realtime_priority(self.options.frame_priority)
         if self.options.frame_priority and not self._frame_priority:
             log.info("frame thread: ordinary scheduling (the system grants no realtime priority)")
@@ -536,8 +531,11 @@ class Daemon:
             outgoing: list[tuple[UdpSink, list[bytes] | None]] = []
             with frame_work():
                 if held:
+                    # without the face layer (compiled maths); the VMC rows are
+                    # worked out already (warm_up.hold_ready_poses)
                     for station, pose in zip(self.stations, self._ready_poses, strict=True):
-                        outgoing += self._send(station, pose, render, deadline, NEUTRAL)
+                        held_frame = Frame(pose, deadline - self._t_start, render, None)
+                        outgoing += self._hand_over(station, held_frame, deadline)
                 elif leaving is None:
                     for station in self.stations:
                         outgoing += self._frame(station, render, deadline)
@@ -592,7 +590,12 @@ class Daemon:
         the station's sinks."""
         if face is None:
             face = station.performer.face_at(render)
-        frame = Frame(pose, deadline - self._t_start, render, face)
+        return self._hand_over(station, Frame(pose, deadline - self._t_start, render, face),
+                               deadline)
+
+    def _hand_over(self, station: Station, frame: Frame,
+                   deadline: float) -> list[tuple[UdpSink, list[bytes] | None]]:
+        """``frame`` submitted to the station's sinks, the UDP sinks' datagrams returned."""
         outgoing = []
         for sink in station.sinks:      # /VMC/Ext/T (frame.t): seconds since the stream started
             if isinstance(sink, UdpSink):

@@ -7,13 +7,13 @@ frames and the worker in late segments. The daemon's loader thread makes
 those first calls on a stand-in: ``rehearse`` plays a short phrase to a copy
 of each performer, through the performer's own public path (feed, advance,
 finish, the frame's pose and face), so what the show then calls is loaded.
-Meanwhile the frame thread holds each avatar in ``ready_pose``, worked out
-as plain Python (no kernel compiled or loaded), encoded by the kernels
-``load_encoders`` loads first.
+Meanwhile the frame thread holds each avatar in its ready pose, worked out
+with its VMC rows as plain Python before the threads start
+(``hold_ready_poses``): nothing is compiled or loaded before the first frame.
 """
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from typing import Any
 
 import mido
@@ -23,6 +23,7 @@ from live.body.rig import Pose, Rig, forward_kinematics
 from live.jit import plain_python
 from live.motion.face import NEUTRAL
 from live.output.blend import FaceLayout, face_messages
+from live.output.sinks import VmcSink
 from live.output.vmc import VmcEncoder
 from live.runtime.performer import Performer
 
@@ -36,16 +37,25 @@ REHEARSAL_FRAME_S = 0.25     # the stand-in's frames, over its whole plan
 RHYTHM_PITCH = 36
 
 
-def ready_pose(performer: Performer) -> Pose:
-    """``performer.rest_pose()`` as plain Python: nothing compiles or loads.
-    Only before the show's threads start (``plain_python``)."""
+def hold_ready_poses(stations: Iterable[Any]) -> tuple[Pose, ...]:
+    """Each station's ready pose (``performer.rest_pose()``), worked out as
+    plain Python, its VMC rows too (``VmcEncoder.hold``): the frame thread
+    then sends it with no kernel call. Only before the show's threads start
+    (``plain_python``)."""
+    poses = []
     with plain_python():
-        return performer.rest_pose()
+        for station in stations:
+            pose = station.performer.rest_pose()
+            for sink in station.sinks:
+                if isinstance(sink, VmcSink):
+                    sink.encoder.hold(pose)
+            poses.append(pose)
+    return tuple(poses)
 
 
 def load_encoders(rig: Rig, pose: Pose) -> None:
-    """The kernels a VMC frame of ``pose`` is encoded by (the held ready
-    pose's), called on throwaway encoders."""
+    """The kernels a VMC frame of ``pose`` is encoded by, face and all,
+    called on throwaway encoders."""
     VmcEncoder(rig).encode(pose, 0.0)
     face_messages(FaceLayout.for_rig(rig), NEUTRAL, pose.rotations)
 
