@@ -38,4 +38,14 @@ fi
 warm=$(mktemp -d)
 python3 -m live bench render --minutes 0.1 --repeats 1 --frames 20 --out "$warm/render.json" >/dev/null
 python3 -m live render demo --rig live/data/avatar.vrm -o "$warm/avatar.bvh" --json "$warm/avatar.json" >/dev/null
+# and the daemon's own first calls (its loader's rehearsal, live/runtime/warm_up.py: the face layer's too)
+python3 - <<'PY'
+from live.config.loader import load_config
+from live.config.sections import LiveSection
+from live.runtime.band import PerformerSetup, build_performers
+from live.runtime.warm_up import rehearse
+config = load_config(None)
+for performer in build_performers(config, PerformerSetup(), None, LiveSection().lookahead_s, None):
+    rehearse(performer, config)
+PY
 rm -rf "$warm"
