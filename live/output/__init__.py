@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 from live import lazy_exports
 
 if TYPE_CHECKING:
-    from live.output.blend import BLEND_NAMES
+    from live.output.blend import BLEND_NAMES, FaceLayout, face_messages
     from live.output.sink import (
         BeatCue,
         Cue,
@@ -25,7 +25,7 @@ if TYPE_CHECKING:
     from live.output.sinks import MidiThru, OscSink, UdpSink, VmcSink
     from live.output.vmc import VmcEncoder, VmcLayout, frame_bytes
 
-__all__ = ["BeatCue", "BLEND_NAMES", "Cue", "FeedStats", "Frame", "frame_bytes", "MidiCue",
+__all__ = ["BeatCue", "BLEND_NAMES", "Cue", "FaceLayout", "face_messages", "FeedStats", "Frame", "frame_bytes", "MidiCue",
            "MidiThru", "NoteCue", "OscSink", "SegmentCue", "Sink", "SinkStats", "TempoCue",
            "ThruStats", "UdpSink", "VmcEncoder", "VmcLayout", "VmcSink", "WebStats"]
 
