@@ -182,7 +182,11 @@ def test_jack_server_killed_and_restarted(own_jack, spawn, tmp_path):
         with open_output(port, api="jack", virtual=False) as out:
             play_notes(out, [60, 62, 64, 65, 67])
             out.send(mido.Message("note_on", channel=0, note=69, velocity=90))  # its note_off dies with the server
-            time.sleep(0.3)
+            # the server dies once the note's cue is out (a beat window after it began;
+            # a busy loop delayed it past a fixed 0.3 s once), or 2 s on: a daemon that
+            # held the cue to the note's end then shows in the duration asserted below
+            wait_for(lambda: any(args[0] == 69 for args in notes_received(osc)), 2.0, 0.02)
+            time.sleep(0.1)
         xruns_before = server.xruns()
         t_kill = time.perf_counter()
         server.proc.kill()
