@@ -182,6 +182,7 @@ def test_jack_server_killed_and_restarted(own_jack, spawn, tmp_path):
         with open_output(port, api="jack", virtual=False) as out:
             play_notes(out, [60, 62, 64, 65, 67])
             out.send(mido.Message("note_on", channel=0, note=69, velocity=90))  # its note_off dies with the server
+            t_in_flight = time.perf_counter()
             # the server dies once the note's cue is out (a beat window after it began;
             # a busy loop delayed it past a fixed 0.3 s once), or 2 s on: a daemon that
             # held the cue to the note's end then shows in the duration asserted below
@@ -271,10 +272,12 @@ def test_jack_server_killed_and_restarted(own_jack, spawn, tmp_path):
     assert_notes_arrived(osc, [60, 62, 64, 65, 67], xruns_before, "before the kill")
     assert_notes_arrived(osc, [72, 74, 76, 77, 79], xruns_after, "after the restart")
     # The note in flight loses its note_off with the server. At this look-ahead the
-    # daemon follows live: its cue went out as it began, with the duration it had
-    # sounded by then (the beat window), and the avatar played it before the kill.
+    # daemon follows live: its cue went out as the worker saw it begin, with the
+    # duration it had sounded by then (the beat window on a quiet machine, more
+    # when a busy loop kept the worker waiting), and the avatar played it before
+    # the kill: not a cue made from the All Notes Off that the loss brings.
     assert 69 in received, "the note in flight was lost"
-    assert received[69][2] <= 0.1
+    assert received[69][2] < t_kill - t_in_flight
 
 
 ORPHANS = """
